@@ -1,0 +1,83 @@
+"""Writing a simulation's outputs: metrics as JSON and Markdown, figures as PNG."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, is_dataclass
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; never open a window
+import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
+
+Row = Mapping[str, Any]
+
+
+def _jsonable(value: Any) -> Any:
+    """Dataclasses, tuples and numpy scalars as plain JSON; NaN as null."""
+    if is_dataclass(value) and not isinstance(value, type):
+        return _jsonable(asdict(value))
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if hasattr(value, "item"):  # numpy scalar
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, float):
+        return "n/a" if not math.isfinite(value) else f"{value:.4g}"
+    return str(value)
+
+
+def markdown_table(rows: Sequence[Row]) -> str:
+    """A Markdown table with the keys of the first row as columns."""
+    columns = list(rows[0])
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(_cell(row[c]) for c in columns) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def write_report(
+    out_dir: Path,
+    name: str,
+    title: str,
+    params: Any,
+    tables: Mapping[str, Sequence[Row]],
+    summary: Mapping[str, Any],
+    figures: Mapping[str, Figure],
+) -> list[Path]:
+    """Write ``metrics.json``, ``metrics.md`` and one PNG per figure into ``out_dir``.
+
+    Existing files of the same names are overwritten; nothing else in ``out_dir`` is touched.
+    Returns the paths written.
+    """
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    payload = {"simulation": name, "summary": summary, "tables": tables, "parameters": params}
+    path = out_dir / "metrics.json"
+    path.write_text(json.dumps(_jsonable(payload), indent=2, allow_nan=False) + "\n")
+    written.append(path)
+    md = [f"# {title}", ""]
+    md += [f"- {key}: {_cell(value)}" for key, value in summary.items()]
+    for caption, rows in tables.items():
+        md += ["", f"## {caption}", "", markdown_table(rows)]
+    md += ["", "Figures: " + ", ".join(f"`{fig}.png`" for fig in figures), ""]
+    path = out_dir / "metrics.md"
+    path.write_text("\n".join(md))
+    written.append(path)
+    for fig_name, fig in figures.items():
+        path = out_dir / f"{fig_name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written

@@ -1,0 +1,359 @@
+"""Chapter 10: tendon force control with fixed and gain-scheduled PD gains.
+
+Sign convention (errata 16): a positive motor angle theta winds the tendon onto the pulley, so
+the tendon elongates by h = r theta and pulls the motor back with tau_t = -r f_t(theta). The plant
+(10.1) is B theta_dd = tau_fric + tau_m - r f_t, and the torque feedback of (10.2) is +r f_meas,
+which cancels tau_t.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from forcedist.control.plant import FloatArray, Friction, TendonSpring
+from forcedist.control.report import Row, plt, write_report
+
+Gains = tuple[FloatArray, FloatArray]
+
+
+@dataclass(frozen=True)
+class TendonPlant:
+    """Motor, pulley and tendon of one tendon drive (10.1).
+
+    Representative values, not an identification of the hardware: chosen so that the spring
+    of ``awiwi-index`` sets the dynamics and the torque limit holds f_max = 120 N statically
+    but is reached by the scheduled gains on a 5 N step from 5 N, as Figure 10.3 reports.
+    """
+
+    inertia: float = 1.0e-4  # B, kg m^2, reflected to the pulley
+    pulley_radius: float = 0.005  # r, m
+    spring: TendonSpring = field(default_factory=TendonSpring)
+    friction: Friction = field(
+        default_factory=lambda: Friction(
+            coulomb=0.005, static=0.0075, viscous=1.0e-4, stribeck_velocity=0.05
+        )
+    )
+    torque_limit: float = 0.7  # N m, motor saturation at the pulley
+
+    def force(self, theta: ArrayLike) -> FloatArray:
+        """Tendon force f_t(theta) (N)."""
+        return self.spring.force(self.pulley_radius * np.asarray(theta, dtype=float))
+
+    def angle(self, f: ArrayLike) -> FloatArray:
+        """Motor angle at which the tendon carries force ``f`` (the equilibrium theta_eq)."""
+        return self.spring.elongation(f) / self.pulley_radius
+
+    def alpha(self, f: ArrayLike) -> FloatArray:
+        """alpha = df_t/dtheta = r k_t(f) (N/rad), the scheduling variable of (10.6)."""
+        return self.pulley_radius * self.spring.stiffness(f)
+
+    def step(
+        self, theta: FloatArray, v: FloatArray, tau_m: FloatArray, dt: float
+    ) -> tuple[FloatArray, FloatArray]:
+        """Advance (10.1) by ``dt`` (semi-implicit Euler, friction implicit)."""
+        tau = tau_m - self.pulley_radius * self.force(theta)
+        v_new, _ = self.friction.step(v, tau, dt, self.inertia)
+        return theta + dt * v_new, v_new
+
+
+@dataclass(frozen=True)
+class ForceSensor:
+    """Tendon force sensor: white noise, then quantisation (amplitudes are assumptions)."""
+
+    noise_std: float = 0.05  # N
+    quantum: float = 0.025  # N, about 12 bit over 100 N
+
+    def measure(self, f: FloatArray, rng: np.random.Generator) -> FloatArray:
+        """One noisy, quantised sample of the true forces ``f``."""
+        noisy = f + self.noise_std * rng.standard_normal(np.shape(f))
+        return self.quantum * np.round(noisy / self.quantum)
+
+
+def pd_gains(alpha: ArrayLike, inertia: float, omega: float, damping: float) -> Gains:
+    """Gains placing the poles of the linearised loop (10.9) at (omega, damping).
+
+    errata 13: K_p = omega^2 B / alpha and K_d = 2 xi omega B / gamma; the printed (10.10)/(10.11)
+    swap alpha and beta. errata 12: gamma = d(fdot)/d(thetadot) = alpha, so K_d uses alpha too.
+    """
+    alpha = np.asarray(alpha, dtype=float)
+    return omega**2 * inertia / alpha, 2.0 * damping * omega * inertia / alpha
+
+
+@dataclass(frozen=True)
+class TendonController:
+    """PD force control with feedforward (10.2), fixed or gain-scheduled (Section 10.3).
+
+    Fixed gains are those of ``pd_gains`` at ``tuning_force`` (critical damping at 30 N for
+    ``damping = 1``). Scheduled gains come from a table over ``table_forces``, linearly
+    interpolated (Section 10.3) at the measured force: the working point of the frozen-parameter
+    design is where the tendon is now. The friction feedforward uses ``friction_model``, a
+    deliberately imperfect copy of the plant's friction; ``feedforward=False`` drops both
+    feedforward terms (the plain PD of Figure 10.1 and (10.3)).
+    """
+
+    scheduled: bool
+    feedforward: bool = True
+    omega: float = 300.0  # rad/s
+    damping: float = 1.0
+    tuning_force: float = 30.0  # N
+    table_forces: tuple[float, ...] = tuple(np.linspace(5.0, 120.0, 24))
+    friction_model: Friction = field(default_factory=lambda: TendonPlant().friction.scaled(0.8))
+    friction_smoothing: float = 0.05  # rad/s
+
+    def gains(self, plant: TendonPlant, f_meas: FloatArray) -> Gains:
+        """(K_p, K_d) at the measured forces."""
+        if not self.scheduled:
+            kp, kd = pd_gains(
+                plant.alpha(self.tuning_force), plant.inertia, self.omega, self.damping
+            )
+            return np.full(np.shape(f_meas), kp), np.full(np.shape(f_meas), kd)
+        table = np.asarray(self.table_forces)
+        kp_tab, kd_tab = pd_gains(plant.alpha(table), plant.inertia, self.omega, self.damping)
+        return np.interp(f_meas, table, kp_tab), np.interp(f_meas, table, kd_tab)
+
+    def torque(
+        self,
+        plant: TendonPlant,
+        f_meas: FloatArray,
+        theta_dot: FloatArray,
+        f_des: FloatArray,
+        fdot_des: FloatArray,
+    ) -> FloatArray:
+        """Motor torque of (10.2), saturated at the plant's limit.
+
+        fdot is estimated as alpha(f_meas) * theta_dot from the motor encoder (errata 12), which
+        avoids differentiating the noisy, quantised force signal.
+        """
+        kp, kd = self.gains(plant, f_meas)
+        fdot = plant.alpha(f_meas) * theta_dot
+        tau = kp * (f_des - f_meas) + kd * (fdot_des - fdot)
+        if self.feedforward:
+            tau += self.friction_model.estimate(theta_dot, self.friction_smoothing)
+            tau += plant.pulley_radius * f_meas
+        return np.clip(tau, -plant.torque_limit, plant.torque_limit)
+
+
+@dataclass(frozen=True)
+class StepTestParams:
+    """Step tests of Figures 10.2 and 10.3 (one independent run per step, started at rest)."""
+
+    large_steps: tuple[tuple[float, float], ...] = ((10, 20), (20, 30), (30, 40), (40, 50))
+    small_step: float = 5.0  # N, Figure 10.3
+    small_step_starts: tuple[float, ...] = (5.0, 10.0, 20.0, 30.0, 40.0, 50.0)
+    control_period: float = 1.0e-3  # s, 1 kHz controller
+    substeps: int = 10  # plant steps per control period
+    hold_before: float = 0.02  # s at the initial force
+    duration_after: float = 0.15  # s after the step
+    settling_band: float = 0.02  # fraction of the step size
+    seed: int = 0
+    plant: TendonPlant = field(default_factory=TendonPlant)
+    sensor: ForceSensor = field(default_factory=ForceSensor)
+    # the scheduled design; the fixed and no-feedforward variants are derived from it
+    controller: TendonController = field(default_factory=lambda: TendonController(scheduled=True))
+    feedforward_step: tuple[float, float] = (20.0, 30.0)  # Figure 10.1
+
+    def steps(self) -> list[tuple[float, float]]:
+        """All (initial, target) pairs: the 10 N steps, then the 5 N steps."""
+        small = [(f0, f0 + self.small_step) for f0 in self.small_step_starts]
+        return [(float(a), float(b)) for a, b in self.large_steps] + small
+
+
+@dataclass
+class TendonRun:
+    """Sampled trajectories of a batch of tendons at the controller rate."""
+
+    t: FloatArray  # (N,)
+    f: FloatArray  # (N, k) true force
+    f_meas: FloatArray  # (N, k)
+    f_des: FloatArray  # (N, k)
+    tau_m: FloatArray  # (N, k)
+    saturated: NDArray[np.bool_]  # (N, k)
+
+
+def simulate_steps(
+    params: StepTestParams, controller: TendonController, steps: list[tuple[float, float]]
+) -> TendonRun:
+    """Run all ``steps`` in parallel (one tendon each) with a zero-order hold at the control rate."""
+    plant, dt = params.plant, params.control_period / params.substeps
+    f0, f1 = (np.array(col, dtype=float) for col in zip(*steps, strict=True))
+    n = int(round((params.hold_before + params.duration_after) / params.control_period))
+    rng = np.random.default_rng(params.seed)
+    theta, v = plant.angle(f0), np.zeros_like(f0)
+    t = np.arange(n) * params.control_period
+    rec = {key: np.empty((n, len(steps))) for key in ("f", "f_meas", "f_des", "tau_m")}
+    for k in range(n):
+        f_des = f0 if t[k] < params.hold_before else f1
+        f_meas = params.sensor.measure(plant.force(theta), rng)
+        tau_m = controller.torque(plant, f_meas, v, f_des, np.zeros_like(f0))
+        rec["f"][k], rec["f_meas"][k], rec["f_des"][k], rec["tau_m"][k] = (
+            plant.force(theta), f_meas, f_des, tau_m,
+        )  # fmt: skip
+        for _ in range(params.substeps):
+            theta, v = plant.step(theta, v, tau_m, dt)
+    saturated = np.abs(rec["tau_m"]) >= plant.torque_limit
+    return TendonRun(t=t, saturated=saturated, **rec)
+
+
+def step_metrics(
+    t: FloatArray, f: FloatArray, t_step: float, f0: float, f1: float, band: float
+) -> dict[str, float]:
+    """Overshoot (% of the step), 10-90% rise time, settling time into +-band, steady-state error.
+
+    The steady-state error is the mean of f1 - f over the last fifth of the run (N). Times are
+    measured from the step and are NaN when the response never meets the criterion.
+    """
+    after = t >= t_step
+    ta, fa = t[after] - t_step, f[after]
+    size = f1 - f0
+    progress = (fa - f0) / size
+    outside = np.abs(fa - f1) > band * abs(size)
+    settle = ta[np.nonzero(outside)[0][-1] + 1] if outside[-1] == 0 and outside.any() else 0.0
+    if outside[-1]:
+        settle = np.nan
+
+    def first_time(level: float) -> float:
+        hit = np.nonzero(progress >= level)[0]
+        return ta[hit[0]] if hit.size else np.nan
+
+    return {
+        "overshoot_pct": float(max(0.0, 100.0 * (progress.max() - 1.0))),
+        "rise_time_s": float(first_time(0.9) - first_time(0.1)),
+        "settling_time_s": float(settle),
+        "steady_state_error_N": float(np.mean(f1 - fa[-max(1, len(fa) // 5) :])),
+    }
+
+
+@dataclass
+class TendonStudy:
+    """Outcome of the chapter 10 study: one row of metrics per step and controller."""
+
+    params: StepTestParams
+    steps: list[tuple[float, float]]
+    runs: dict[str, TendonRun]  # keyed by controller name
+    rows: list[Row]
+
+    def metric(self, controller: str, step: tuple[float, float], key: str) -> float:
+        """One metric of one step (``key`` as in :func:`step_metrics`, or ``saturated_ms``)."""
+        for row in self.rows:
+            if row["controller"] == controller and (row["f0_N"], row["f1_N"]) == step:
+                return float(row[key])
+        raise KeyError((controller, step))
+
+
+def tendon_study(params: StepTestParams | None = None) -> TendonStudy:
+    """Figures 10.1-10.3: every step with fixed and scheduled gains, and one step without
+    feedforward. The same noise sequence is used for every controller."""
+    params = params or StepTestParams()
+    steps = params.steps()
+    controllers = {
+        "fixed": replace(params.controller, scheduled=False),
+        "scheduled": replace(params.controller, scheduled=True),
+    }
+    runs = {name: simulate_steps(params, ctrl, steps) for name, ctrl in controllers.items()}
+    ff_steps = [params.feedforward_step]
+    runs["scheduled, no feedforward"] = simulate_steps(
+        params, replace(controllers["scheduled"], feedforward=False), ff_steps
+    )
+    rows = []
+    for name, run in runs.items():
+        for j, (f0, f1) in enumerate(ff_steps if "no feedforward" in name else steps):
+            metrics = step_metrics(
+                run.t, run.f[:, j], params.hold_before, f0, f1, params.settling_band
+            )
+            saturated_ms = 1e3 * params.control_period * float(run.saturated[:, j].sum())
+            rows.append({"controller": name, "f0_N": f0, "f1_N": f1, **metrics,
+                         "saturated_ms": saturated_ms})  # fmt: skip
+    return TendonStudy(params=params, steps=steps, runs=runs, rows=rows)
+
+
+def _plot_steps(ax: plt.Axes, study: TendonStudy, name: str, indices: list[int]) -> None:
+    run, t0 = study.runs[name], study.params.hold_before
+    for j in indices:
+        (line,) = ax.plot(1e3 * (run.t - t0), run.f[:, j], lw=1.2)
+        ax.plot(1e3 * (run.t - t0), run.f_des[:, j], ":", color=line.get_color(), lw=1)
+    ax.set_title(f"{name} gains")
+    ax.set_xlabel("time after the step (ms)")
+    ax.grid(alpha=0.3)
+
+
+def tendon_figures(study: TendonStudy) -> dict[str, plt.Figure]:
+    """Figure 10.2/10.3a (10 N steps), 10.3 (5 N steps, with the motor torque) and 10.1."""
+    p, steps = study.params, study.steps
+    large = list(range(len(p.large_steps)))
+    small = list(range(len(p.large_steps), len(steps)))
+    figures = {}
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, name in zip(axes, ("fixed", "scheduled"), strict=True):
+        _plot_steps(ax, study, name, large)
+    axes[0].set_ylabel("tendon force (N)")
+    fig.suptitle(
+        f"10 N steps, fixed gains tuned for critical damping at {p.controller.tuning_force:g} N"
+    )
+    fig.tight_layout()
+    figures["steps_10N"] = fig
+
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True, sharey="row")
+    for col, name in enumerate(("fixed", "scheduled")):
+        _plot_steps(axes[0, col], study, name, small)
+        run = study.runs[name]
+        for j in small:
+            axes[1, col].plot(1e3 * (run.t - p.hold_before), run.tau_m[:, j], lw=1,
+                              label=f"{steps[j][0]:g} N")  # fmt: skip
+        for sign in (-1, 1):
+            axes[1, col].axhline(sign * p.plant.torque_limit, color="k", ls="--", lw=0.8)
+        axes[1, col].set_xlabel("time after the step (ms)")
+        axes[1, col].grid(alpha=0.3)
+    axes[0, 0].set_ylabel("tendon force (N)")
+    axes[1, 0].set_ylabel("motor torque (N m)")
+    axes[1, 1].legend(fontsize=7, ncol=2)
+    axes[0, 0].set_xlim(-5, 60)
+    fig.suptitle(f"{p.small_step:g} N steps from several forces (dashed: torque limit)")
+    fig.tight_layout()
+    figures["steps_5N"] = fig
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    run = study.runs["scheduled"]
+    j = steps.index(p.feedforward_step) if p.feedforward_step in steps else None
+    no_ff = study.runs["scheduled, no feedforward"]
+    ax.plot(1e3 * no_ff.t, no_ff.f_des[:, 0], ":", color="g", label="desired")
+    ax.plot(1e3 * no_ff.t, no_ff.f[:, 0], "--", label="PD without feedforward")
+    if j is not None:
+        ax.plot(1e3 * run.t, run.f[:, j], label="PD with feedforward (10.2)")
+    ax.set(xlabel="time (ms)", ylabel="tendon force (N)", title="Feedforward terms (Figure 10.1)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    figures["feedforward"] = fig
+    return figures
+
+
+def tendon_summary(study: TendonStudy) -> dict[str, float]:
+    """The headline numbers: worst overshoot and spread of settling times per controller."""
+    summary: dict[str, float] = {}
+    for name in ("fixed", "scheduled"):
+        os = [study.metric(name, s, "overshoot_pct") for s in study.steps]
+        ts = [study.metric(name, s, "settling_time_s") for s in study.steps]
+        summary[f"{name}: max overshoot (%)"] = max(os)
+        summary[f"{name}: settling time min..max (ms)"] = (
+            f"{1e3 * min(ts):.1f}..{1e3 * max(ts):.1f}"
+        )
+    ff = study.params.feedforward_step
+    summary["steady-state error without feedforward (N)"] = study.metric(
+        "scheduled, no feedforward", ff, "steady_state_error_N"
+    )
+    summary["linear design settling time 5.83/omega (ms)"] = 5.83e3 / study.params.controller.omega
+    return summary
+
+
+def run_tendon_simulation(out_dir: Path, params: StepTestParams | None = None) -> list[Path]:
+    """Run the chapter 10 study and write its metrics and figures to ``out_dir``."""
+    study = tendon_study(params)
+    return write_report(
+        out_dir, "tendon", "Tendon force control: fixed vs scheduled gains (chapter 10)",
+        study.params, {"Step responses": study.rows}, tendon_summary(study),
+        tendon_figures(study),
+    )  # fmt: skip

@@ -1,0 +1,157 @@
+"""The hand model: joints, tendons, force limits, spring laws and the coupling.
+
+Conventions (errata 1): the coupling P(q) = dh/dq is m x n (m tendons, n joints), h the tendon
+lengths, so the joint torque is tau = P(q)^T f and the joint stiffness of (7.1) is
+
+    K_q(f, q) = P(q)^T K_t(f) P(q) + sum_i f_i d^2 h_i / dq^2,     K_t = diag(k_t,i(f_i)).
+
+A positive force is a pulling tendon. The derivative term is zero for a constant coupling and
+comes by automatic differentiation of h(q) (CasADi or JAX) otherwise, never by hand.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+import scipy.linalg
+
+from forcedist.backend import CASADI, Expr, Ops
+from forcedist.springs import SpringLaw
+
+
+@dataclass(frozen=True, eq=False)
+class ConstantCoupling:
+    """A constant m x n coupling matrix P."""
+
+    P: np.ndarray
+
+    def matrix(self, ops: Ops, q: Expr) -> Expr:
+        return ops.const(self.P)
+
+    def derivative_term(self, ops: Ops, f: Expr, q: Expr) -> Expr | None:
+        return None
+
+
+@dataclass(frozen=True, eq=False)
+class LengthCoupling:
+    """A coupling defined by the tendon length functions h(q), written once against :class:`Ops`.
+    ``block_structure`` optionally lists (tendon indices, joint indices) blocks of P(q)."""
+
+    lengths: Callable[[Ops, Expr], Expr]
+    block_structure: tuple[tuple[tuple[int, ...], tuple[int, ...]], ...] = ()
+
+    def matrix(self, ops: Ops, q: Expr) -> Expr:
+        return ops.jacobian(lambda x: self.lengths(ops, x), q)
+
+    def derivative_term(self, ops: Ops, f: Expr, q: Expr) -> Expr:
+        # sum_i f_i d^2 h_i / dq^2 = Hessian of f^T h(q) with f held fixed
+        return ops.hessian(lambda x: ops.sum(f * self.lengths(ops, x)), q)
+
+
+Coupling = ConstantCoupling | LengthCoupling
+
+
+@dataclass(frozen=True, eq=False)
+class HandModel:
+    """A tendon-driven finger. ``springs`` holds one law per tendon; ``q_nominal`` is the joint
+    position used when a request gives none."""
+
+    name: str
+    joints: tuple[str, ...]
+    tendons: tuple[str, ...]
+    f_min: np.ndarray
+    f_max: np.ndarray
+    springs: tuple[SpringLaw, ...]
+    coupling: Coupling
+    q_nominal: np.ndarray
+    description: str = ""
+    source: str = field(default="built-in")
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.joints)
+
+    @property
+    def m(self) -> int:
+        """Number of tendons."""
+        return len(self.tendons)
+
+    @property
+    def constant_coupling(self) -> bool:
+        return isinstance(self.coupling, ConstantCoupling)
+
+    # -- the symbolic definitions, one per quantity, for any backend --------------------------
+
+    def coupling_matrix(self, ops: Ops, q: Expr) -> Expr:
+        """P(q) = dh/dq, m x n."""
+        return self.coupling.matrix(ops, q)
+
+    def tendon_stiffness(self, ops: Ops, f: Expr) -> Expr:
+        """k_t(f), one entry per tendon (the diagonal of K_t in (7.1))."""
+        first = self.springs[0]
+        if all(s is first for s in self.springs):
+            return first.stiffness(ops, f)
+        return ops.stack([s.stiffness(ops, f[i]) for i, s in enumerate(self.springs)])
+
+    def joint_torque(self, ops: Ops, f: Expr, q: Expr) -> Expr:
+        """tau = P(q)^T f."""
+        return self.coupling_matrix(ops, q).T @ f
+
+    def joint_stiffness(self, ops: Ops, f: Expr, q: Expr) -> Expr:
+        """K_q(f, q) of (7.1)."""
+        P = self.coupling_matrix(ops, q)
+        K = P.T @ (ops.diag(self.tendon_stiffness(ops, f)) @ P)
+        D = self.coupling.derivative_term(ops, f, q)
+        return K if D is None else K + D
+
+    # -- numeric evaluation (compiled CasADi functions, built once per model) -----------------
+
+    @cached_property
+    def _numeric(self) -> ca.Function:
+        f = ca.SX.sym("f", self.m)
+        q = ca.SX.sym("q", self.n)
+        P = self.coupling_matrix(CASADI, q)
+        return ca.Function(
+            "hand",
+            [f, q],
+            [P, P.T @ f, self.joint_stiffness(CASADI, f, q)],
+            ["f", "q"],
+            ["P", "tau", "K_q"],
+        )
+
+    def evaluate(self, f: np.ndarray, q: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+        """(P, tau, K_q) at forces f and joint position q (default ``q_nominal``), as numpy."""
+        q = self.q_nominal if q is None else q
+        P, tau, K = self._numeric(np.asarray(f, float), np.asarray(q, float))
+        return np.asarray(P), np.asarray(tau).ravel(), np.asarray(K)
+
+    def P(self, q: np.ndarray | None = None) -> np.ndarray:
+        """The numeric coupling matrix at q."""
+        if isinstance(self.coupling, ConstantCoupling):
+            return self.coupling.P
+        return self.evaluate(np.zeros(self.m), q)[0]
+
+    def torque_basis(self, q: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``(pinv(P^T), W)`` at q: f = pinv(P^T) tau + W alpha gives the torque tau exactly for
+        any alpha (7.7). W is an orthonormal basis of ker(P^T), of dimension m - rank(P)
+        (errata 2). Computed once for a constant coupling."""
+        if isinstance(self.coupling, ConstantCoupling):
+            return self._constant_basis
+        return _basis(self.P(q))
+
+    @cached_property
+    def _constant_basis(self) -> tuple[np.ndarray, np.ndarray]:
+        return _basis(self.coupling.P)
+
+    @property
+    def kernel_dim(self) -> int:
+        return self.torque_basis()[1].shape[1]
+
+
+def _basis(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.linalg.pinv(P.T), scipy.linalg.null_space(P.T)

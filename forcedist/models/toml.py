@@ -1,0 +1,199 @@
+"""User hand models from TOML.
+
+```toml
+name = "two-joint-finger"
+joints = ["mcp", "pip"]
+tendons = ["flexor", "extensor", "pip_flexor"]
+coupling = [[0.008, 0.006], [-0.008, -0.006], [0.0, 0.005]]   # m x n, metres (tau = P^T f)
+f_min = 5.0                  # N, one number or one per tendon
+f_max = [100.0, 100.0, 80.0]
+q_nominal = [0.0, 0.0]       # optional
+
+[springs.default]            # used by every tendon without its own entry
+law = "quadratic"            # f(h) = k0 h + c h^2
+k0 = 1000.0
+c = 4.0e6
+
+[springs.pip_flexor]
+law = "table"                # calibration points (h in m, f in N), both increasing
+file = "pip_flexor.csv"      # two columns h,f (a header line is allowed), relative to this file
+# or: points = [[0.0, 0.0], [0.001, 5.0], ...]
+# or: law = "polynomial", coefficients = [a0, a1, ...] of f(h), h_max = 0.01
+```
+Every problem is reported as a :class:`~forcedist.errors.FieldError` naming the field.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from forcedist.errors import FieldError
+from forcedist.model import ConstantCoupling, HandModel
+from forcedist.springs import PiecewiseSpring, QuadraticSpring, SpringLaw
+
+_TOP_LEVEL = {"name", "joints", "tendons", "coupling", "f_min", "f_max", "q_nominal", "springs"}
+
+
+def load_toml(path: Path) -> HandModel:
+    """Load and validate a user model file."""
+    src = str(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as e:
+        raise FieldError("file", f"cannot read ({e.strerror})", src) from e
+    except tomllib.TOMLDecodeError as e:
+        raise FieldError("file", f"not valid TOML ({e})", src) from e
+    return model_from_dict(data, src, path.parent)
+
+
+def model_from_dict(data: dict[str, Any], src: str = "<dict>", base: Path = Path()) -> HandModel:
+    """Build a model from the parsed TOML table (see the module docstring)."""
+    unknown = sorted(set(data) - _TOP_LEVEL)
+    if unknown:
+        raise FieldError(unknown[0], f"unknown field (known: {', '.join(sorted(_TOP_LEVEL))})", src)
+    joints = _names(data, "joints", src)
+    tendons = _names(data, "tendons", src)
+    n, m = len(joints), len(tendons)
+    P = _matrix(_require(data, "coupling", src), (m, n), "coupling", src)
+    if np.linalg.matrix_rank(P) < n:
+        raise FieldError(
+            "coupling",
+            f"rank {np.linalg.matrix_rank(P)} < {n} joints: some joint torque cannot be produced",
+            src,
+        )
+    f_min = _per_tendon(_require(data, "f_min", src), m, "f_min", src)
+    f_max = _per_tendon(_require(data, "f_max", src), m, "f_max", src)
+    if np.any(f_min >= f_max):
+        raise FieldError("f_max", "must be greater than f_min for every tendon", src)
+    q_nominal = np.zeros(n)
+    if "q_nominal" in data:
+        q_nominal = _per_tendon(data["q_nominal"], n, "q_nominal", src, scalar=False)
+    springs = _springs(data.get("springs"), tendons, src, base)
+    return HandModel(
+        name=str(data.get("name", Path(src).stem)),
+        joints=joints,
+        tendons=tendons,
+        f_min=f_min,
+        f_max=f_max,
+        springs=springs,
+        coupling=ConstantCoupling(P),
+        q_nominal=q_nominal,
+        description=f"user model from {src}",
+        source=src,
+    )
+
+
+def _require(data: dict[str, Any], key: str, src: str) -> Any:
+    if key not in data:
+        raise FieldError(key, "missing", src)
+    return data[key]
+
+
+def _names(data: dict[str, Any], key: str, src: str) -> tuple[str, ...]:
+    value = _require(data, key, src)
+    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+        raise FieldError(key, "must be a non-empty list of names", src)
+    if len(set(value)) != len(value):
+        raise FieldError(key, "names must be unique", src)
+    return tuple(value)
+
+
+def _numbers(value: Any, field: str, src: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise FieldError(field, "must contain only numbers", src) from e
+    if not np.all(np.isfinite(arr)):
+        raise FieldError(field, "must be finite", src)
+    return arr
+
+
+def _matrix(value: Any, shape: tuple[int, int], field: str, src: str) -> np.ndarray:
+    if not isinstance(value, list) or not all(isinstance(r, list) for r in value):
+        raise FieldError(field, f"must be a {shape[0]} x {shape[1]} list of rows", src)
+    if len(value) != shape[0] or any(len(r) != shape[1] for r in value):
+        raise FieldError(field, f"must be {shape[0]} x {shape[1]} (tendons x joints)", src)
+    return _numbers(value, field, src)
+
+
+def _per_tendon(value: Any, m: int, field: str, src: str, scalar: bool = True) -> np.ndarray:
+    if scalar and isinstance(value, int | float) and not isinstance(value, bool):
+        return np.full(m, float(value))
+    if not isinstance(value, list) or len(value) != m:
+        raise FieldError(field, f"must be {'a number or ' if scalar else ''}a list of {m}", src)
+    return _numbers(value, field, src)
+
+
+def _springs(table: Any, tendons: tuple[str, ...], src: str, base: Path) -> tuple[SpringLaw, ...]:
+    if not isinstance(table, dict) or not table:
+        raise FieldError("springs", "missing: give [springs.default] or one entry per tendon", src)
+    unknown = sorted(set(table) - {"default", *tendons})
+    if unknown:
+        raise FieldError(f"springs.{unknown[0]}", "is neither 'default' nor a tendon name", src)
+    laws = {key: _law(spec, f"springs.{key}", src, base) for key, spec in table.items()}
+    missing = [t for t in tendons if t not in laws and "default" not in laws]
+    if missing:
+        raise FieldError(f"springs.{missing[0]}", "no law for this tendon and no default", src)
+    return tuple(laws.get(t, laws.get("default")) for t in tendons)
+
+
+def _law(spec: Any, field: str, src: str, base: Path) -> SpringLaw:
+    if not isinstance(spec, dict):
+        raise FieldError(field, "must be a table", src)
+    law = spec.get("law")
+    try:
+        if law == "quadratic":
+            return QuadraticSpring(
+                k0=float(_require(spec, "k0", src)), c=float(_require(spec, "c", src))
+            )
+        if law == "polynomial":
+            coefficients = _numbers(
+                _require(spec, "coefficients", src), f"{field}.coefficients", src
+            )
+            return PiecewiseSpring.from_polynomial(
+                list(coefficients), float(_require(spec, "h_max", src))
+            )
+        if law == "table":
+            points = _table_points(spec, field, src, base)
+            return PiecewiseSpring.from_table(points[:, 0], points[:, 1], source=field)
+    except FieldError:
+        raise
+    except (ValueError, TypeError) as e:
+        raise FieldError(field, str(e), src) from e
+    raise FieldError(
+        f"{field}.law", f"{law!r} is not one of 'quadratic', 'polynomial', 'table'", src
+    )
+
+
+def _table_points(spec: dict[str, Any], field: str, src: str, base: Path) -> np.ndarray:
+    if "points" in spec:
+        pts = _numbers(spec["points"], f"{field}.points", src)
+    elif "file" in spec:
+        path = base / str(spec["file"])
+        try:
+            text = path.read_text()
+        except OSError as e:
+            raise FieldError(f"{field}.file", f"cannot read {path} ({e.strerror})", src) from e
+        rows = [[c.strip() for c in r.split(",")] for r in text.splitlines() if r.strip()]
+        if rows and not _is_number(rows[0][0]):
+            rows = rows[1:]  # header line
+        if not rows or not all(len(r) == 2 and all(map(_is_number, r)) for r in rows):
+            raise FieldError(f"{field}.file", "every row must be two numbers h,f", src)
+        pts = _numbers([[float(c) for c in r] for r in rows], f"{field}.file", src)
+    else:
+        raise FieldError(field, "a table law needs 'points' or 'file'", src)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise FieldError(field, "points must be (h, f) pairs", src)
+    return pts
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True

@@ -1,0 +1,119 @@
+"""Tendon stiffness laws k_t(f) = df/dh as functions of the tendon force.
+
+Every law is finite, positive and at least C1 on the whole real line (errata 9: barrier and
+soft-bound methods leave [f_min, f_max], so the law must be defined there too). Below the
+calibrated range a law continues as ``k(f_lo) exp(s (f - f_lo) / k(f_lo))`` with ``s = k'(f_lo)``
+(value and slope match; it tends to 0+ for f -> -inf); above it, linearly with the end slope
+(or the same exponential form when the end slope is negative).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline, PchipInterpolator, PPoly
+
+from forcedist.backend import Expr, Ops
+
+
+class SpringLaw(Protocol):
+    """A tendon stiffness law: ``stiffness(ops, f)`` maps forces (N) to k_t (N/m) elementwise."""
+
+    def stiffness(self, ops: Ops, f: Expr) -> Expr: ...
+
+
+def _exp_continuation(ops: Ops, f: Expr, f0: float, k0: float, s0: float) -> Expr:
+    return k0 * ops.exp(s0 * (f - f0) / k0)
+
+
+@dataclass(frozen=True)
+class QuadraticSpring:
+    """The analytic progressive spring f(h) = k0 h + c h^2 (h >= 0), hence
+    k_t(f) = sqrt(k0^2 + 4 c f) for f >= 0; for f < 0 the C1 continuation
+    k0 exp(2 c f / k0^2) (value k0 and slope 2 c / k0 at f = 0, as the square root has)."""
+
+    k0: float
+    c: float
+
+    def __post_init__(self) -> None:
+        if not (self.k0 > 0 and self.c >= 0 and np.isfinite(self.k0) and np.isfinite(self.c)):
+            raise ValueError("QuadraticSpring needs k0 > 0 and c >= 0, both finite")
+
+    def stiffness(self, ops: Ops, f: Expr) -> Expr:
+        inside = ops.sqrt(self.k0**2 + 4.0 * self.c * ops.maximum(f, 0.0))
+        below = _exp_continuation(ops, ops.minimum(f, 0.0), 0.0, self.k0, 2.0 * self.c / self.k0)
+        return ops.where(f >= 0.0, inside, below)
+
+    def force(self, h: np.ndarray) -> np.ndarray:
+        """Force at elongation h >= 0 (for plant models and tests)."""
+        return self.k0 * h + self.c * h**2
+
+    def elongation(self, f: np.ndarray) -> np.ndarray:
+        """Elongation at force f >= 0, the inverse of :meth:`force`."""
+        if self.c == 0:
+            return f / self.k0
+        return (np.sqrt(self.k0**2 + 4.0 * self.c * f) - self.k0) / (2.0 * self.c)
+
+
+@dataclass(frozen=True, eq=False)
+class PiecewiseSpring:
+    """k_t(f) as a C1 piecewise cubic in f over the calibrated force range [f_lo, f_hi], with the
+    continuations described in the module docstring. Built from a polynomial force-elongation law
+    (:meth:`from_polynomial`) or from calibration points (:meth:`from_table`)."""
+
+    breaks: np.ndarray
+    coeffs: np.ndarray  # scipy PPoly layout (4, len(breaks) - 1)
+    source: str = field(default="")
+
+    @classmethod
+    def from_ppoly(cls, pp: PPoly, source: str) -> PiecewiseSpring:
+        k = pp(pp.x)
+        if not np.all(np.isfinite(k)) or np.any(k <= 0):
+            raise ValueError("the stiffness must be positive over the calibrated range")
+        return cls(breaks=np.asarray(pp.x, float), coeffs=np.asarray(pp.c, float), source=source)
+
+    @classmethod
+    def from_polynomial(
+        cls, coefficients: list[float], h_max: float, knots: int = 33
+    ) -> PiecewiseSpring:
+        """f(h) = sum_k a_k h^k on [0, h_max] (``coefficients`` = [a_0, a_1, ...]); it must be
+        strictly increasing there. Knot values and slopes are exact: k = f'(h),
+        dk/df = f''(h) / f'(h)."""
+        poly = np.polynomial.Polynomial(np.asarray(coefficients, float))
+        h = np.linspace(0.0, h_max, knots)
+        k = poly.deriv(1)(h)
+        if np.any(k <= 0):
+            raise ValueError("the polynomial f(h) must be strictly increasing on [0, h_max]")
+        spline = CubicHermiteSpline(poly(h), k, poly.deriv(2)(h) / k)
+        return cls.from_ppoly(spline, f"polynomial {list(coefficients)} on [0, {h_max}] m")
+
+    @classmethod
+    def from_table(cls, h: np.ndarray, f: np.ndarray, source: str = "table") -> PiecewiseSpring:
+        """Calibration points (h_j, f_j), both strictly increasing. f(h) is interpolated by a
+        monotone PCHIP; its slopes k_j at the points are then interpolated in f by a second PCHIP,
+        so k_t(f) is C1 and stays between neighbouring calibrated stiffnesses."""
+        h = np.asarray(h, float)
+        f = np.asarray(f, float)
+        if h.ndim != 1 or h.shape != f.shape or len(h) < 3:
+            raise ValueError("a table needs at least 3 (h, f) points")
+        if np.any(np.diff(h) <= 0) or np.any(np.diff(f) <= 0):
+            raise ValueError("h and f must both be strictly increasing")
+        k = PchipInterpolator(h, f).derivative()(h)
+        return cls.from_ppoly(PchipInterpolator(f, k), source)
+
+    def stiffness(self, ops: Ops, f: Expr) -> Expr:
+        lo, hi = float(self.breaks[0]), float(self.breaks[-1])
+        inside = ops.piecewise_cubic(ops.minimum(ops.maximum(f, lo), hi), self.breaks, self.coeffs)
+        k_lo, s_lo = float(self.coeffs[3, 0]), float(self.coeffs[2, 0])
+        dx = hi - float(self.breaks[-2])
+        c = self.coeffs[:, -1]
+        k_hi = float(((c[0] * dx + c[1]) * dx + c[2]) * dx + c[3])
+        s_hi = float((3 * c[0] * dx + 2 * c[1]) * dx + c[2])
+        below = _exp_continuation(ops, ops.minimum(f, lo), lo, k_lo, s_lo)
+        if s_hi >= 0:
+            above = k_hi + s_hi * (ops.maximum(f, hi) - hi)
+        else:
+            above = _exp_continuation(ops, ops.maximum(f, hi), hi, k_hi, s_hi)
+        return ops.where(f < lo, below, ops.where(f > hi, above, inside))
