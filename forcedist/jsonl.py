@@ -20,14 +20,10 @@ from forcedist.problem import Request, Result
 _FIELDS = {"id", "tau", "K_des", "q"}
 
 
-def _reject_constant(name: str) -> float:
-    raise FieldError("line", f"{name} is not a number JSON allows")
-
-
 def parse_request(line: str, n: int, default_id: str) -> Request:
     """One request line, validated for n joints; a :class:`FieldError` names the bad field."""
     try:
-        data = json.loads(line, parse_constant=_reject_constant)
+        data = json.loads(line)  # NaN/Infinity parse; validation names their field
     except json.JSONDecodeError as e:
         raise FieldError("line", f"not valid JSON ({e.msg} at column {e.colno})") from e
     if not isinstance(data, dict):

@@ -59,7 +59,12 @@ class BoundSolver:
             if warm_start.shape != (self.model.m,) or not np.all(np.isfinite(warm_start)):
                 warm_start = None
         t0 = time.perf_counter_ns()
-        out = self.impl.solve(req, warm_start)
+        try:
+            out = self.impl.solve(req, warm_start)
+        except (ArithmeticError, RuntimeError, np.linalg.LinAlgError) as e:
+            # a backend failing on one request is data about that request, not a crash
+            return Result(f=np.full(self.model.m, np.nan), status=Status.NUMERICAL_FAILURE,
+                          error=f"{type(e).__name__}: {e}")
         solve_time_us = (time.perf_counter_ns() - t0) / 1e3
         result = Result(
             f=np.asarray(out.f, float),

@@ -42,8 +42,10 @@ class QuadraticSpring:
             raise ValueError("QuadraticSpring needs k0 > 0 and c >= 0, both finite")
 
     def stiffness(self, ops: Ops, f: Expr) -> Expr:
-        inside = ops.sqrt(self.k0**2 + 4.0 * self.c * ops.maximum(f, 0.0))
-        below = _exp_continuation(ops, ops.minimum(f, 0.0), 0.0, self.k0, 2.0 * self.c / self.k0)
+        # each branch gets an argument it is defined at, so derivatives are exact at f = 0
+        inside = ops.sqrt(self.k0**2 + 4.0 * self.c * ops.where(f >= 0.0, f, 0.0))
+        below = _exp_continuation(ops, ops.where(f < 0.0, f, 0.0), 0.0, self.k0,
+                                  2.0 * self.c / self.k0)
         return ops.where(f >= 0.0, inside, below)
 
     def force(self, h: np.ndarray) -> np.ndarray:
@@ -76,7 +78,7 @@ class PiecewiseSpring:
 
     @classmethod
     def from_polynomial(
-        cls, coefficients: list[float], h_max: float, knots: int = 33
+        cls, coefficients: list[float], h_max: float, knots: int = 129
     ) -> PiecewiseSpring:
         """f(h) = sum_k a_k h^k on [0, h_max] (``coefficients`` = [a_0, a_1, ...]); it must be
         strictly increasing there. Knot values and slopes are exact: k = f'(h),
@@ -105,15 +107,17 @@ class PiecewiseSpring:
 
     def stiffness(self, ops: Ops, f: Expr) -> Expr:
         lo, hi = float(self.breaks[0]), float(self.breaks[-1])
-        inside = ops.piecewise_cubic(ops.minimum(ops.maximum(f, lo), hi), self.breaks, self.coeffs)
+        clamped = ops.where(f < lo, lo, ops.where(f > hi, hi, f))
+        inside = ops.piecewise_cubic(clamped, self.breaks, self.coeffs)
         k_lo, s_lo = float(self.coeffs[3, 0]), float(self.coeffs[2, 0])
         dx = hi - float(self.breaks[-2])
         c = self.coeffs[:, -1]
         k_hi = float(((c[0] * dx + c[1]) * dx + c[2]) * dx + c[3])
         s_hi = float((3 * c[0] * dx + 2 * c[1]) * dx + c[2])
-        below = _exp_continuation(ops, ops.minimum(f, lo), lo, k_lo, s_lo)
+        below = _exp_continuation(ops, ops.where(f < lo, f, lo), lo, k_lo, s_lo)
+        f_above = ops.where(f > hi, f, hi)
         if s_hi >= 0:
-            above = k_hi + s_hi * (ops.maximum(f, hi) - hi)
+            above = k_hi + s_hi * (f_above - hi)
         else:
-            above = _exp_continuation(ops, ops.maximum(f, hi), hi, k_hi, s_hi)
+            above = _exp_continuation(ops, f_above, hi, k_hi, s_hi)
         return ops.where(f < lo, below, ops.where(f > hi, above, inside))

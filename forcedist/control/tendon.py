@@ -39,23 +39,24 @@ class TendonPlant:
     )
     torque_limit: float = 0.7  # N m, motor saturation at the pulley
 
-    def force(self, theta: ArrayLike) -> FloatArray:
-        """Tendon force f_t(theta) (N)."""
-        return self.spring.force(self.pulley_radius * np.asarray(theta, dtype=float))
+    def force(self, theta: ArrayLike, path: ArrayLike = 0.0) -> FloatArray:
+        """Tendon force f_t (N) at motor angle ``theta``; ``path`` (m) is the length the joints
+        take up (P q in a finger), so the elongation is r theta - path."""
+        return self.spring.force(self.pulley_radius * np.asarray(theta, dtype=float) - path)
 
-    def angle(self, f: ArrayLike) -> FloatArray:
+    def angle(self, f: ArrayLike, path: ArrayLike = 0.0) -> FloatArray:
         """Motor angle at which the tendon carries force ``f`` (the equilibrium theta_eq)."""
-        return self.spring.elongation(f) / self.pulley_radius
+        return (self.spring.elongation(f) + path) / self.pulley_radius
 
     def alpha(self, f: ArrayLike) -> FloatArray:
         """alpha = df_t/dtheta = r k_t(f) (N/rad), the scheduling variable of (10.6)."""
         return self.pulley_radius * self.spring.stiffness(f)
 
     def step(
-        self, theta: FloatArray, v: FloatArray, tau_m: FloatArray, dt: float
+        self, theta: FloatArray, v: FloatArray, tau_m: FloatArray, dt: float, path: ArrayLike = 0.0
     ) -> tuple[FloatArray, FloatArray]:
         """Advance (10.1) by ``dt`` (semi-implicit Euler, friction implicit)."""
-        tau = tau_m - self.pulley_radius * self.force(theta)
+        tau = tau_m - self.pulley_radius * self.force(theta, path)
         v_new, _ = self.friction.step(v, tau, dt, self.inertia)
         return theta + dt * v_new, v_new
 
@@ -143,7 +144,7 @@ class StepTestParams:
 
     large_steps: tuple[tuple[float, float], ...] = ((10, 20), (20, 30), (30, 40), (40, 50))
     small_step: float = 5.0  # N, Figure 10.3
-    small_step_starts: tuple[float, ...] = (5.0, 10.0, 20.0, 30.0, 40.0, 50.0)
+    small_step_starts: tuple[float, ...] = (5.0, 10.0, 20.0, 30.0, 40.0, 50.0, 80.0, 110.0)
     control_period: float = 1.0e-3  # s, 1 kHz controller
     substeps: int = 10  # plant steps per control period
     hold_before: float = 0.02  # s at the initial force
@@ -203,17 +204,18 @@ def step_metrics(
 ) -> dict[str, float]:
     """Overshoot (% of the step), 10-90% rise time, settling time into +-band, steady-state error.
 
-    The steady-state error is the mean of f1 - f over the last fifth of the run (N). Times are
-    measured from the step and are NaN when the response never meets the criterion.
+    The steady-state error is the mean of f1 - f over the last fifth of the run (N). Times (ms)
+    are measured from the step and are NaN when the response never meets the criterion.
     """
     after = t >= t_step
     ta, fa = t[after] - t_step, f[after]
     size = f1 - f0
     progress = (fa - f0) / size
     outside = np.abs(fa - f1) > band * abs(size)
-    settle = ta[np.nonzero(outside)[0][-1] + 1] if outside[-1] == 0 and outside.any() else 0.0
     if outside[-1]:
         settle = np.nan
+    else:
+        settle = ta[np.nonzero(outside)[0][-1] + 1] if outside.any() else 0.0
 
     def first_time(level: float) -> float:
         hit = np.nonzero(progress >= level)[0]
@@ -221,8 +223,8 @@ def step_metrics(
 
     return {
         "overshoot_pct": float(max(0.0, 100.0 * (progress.max() - 1.0))),
-        "rise_time_s": float(first_time(0.9) - first_time(0.1)),
-        "settling_time_s": float(settle),
+        "rise_time_ms": 1e3 * float(first_time(0.9) - first_time(0.1)),
+        "settling_time_ms": 1e3 * float(settle),
         "steady_state_error_N": float(np.mean(f1 - fa[-max(1, len(fa) // 5) :])),
     }
 
@@ -271,13 +273,18 @@ def tendon_study(params: StepTestParams | None = None) -> TendonStudy:
 
 
 def _plot_steps(ax: plt.Axes, study: TendonStudy, name: str, indices: list[int]) -> None:
-    run, t0 = study.runs[name], study.params.hold_before
+    """Normalised responses (f - f0) / (f1 - f0), so that overshoot and the band are visible."""
+    run, p = study.runs[name], study.params
     for j in indices:
-        (line,) = ax.plot(1e3 * (run.t - t0), run.f[:, j], lw=1.2)
-        ax.plot(1e3 * (run.t - t0), run.f_des[:, j], ":", color=line.get_color(), lw=1)
+        f0, f1 = study.steps[j]
+        ax.plot(1e3 * (run.t - p.hold_before), (run.f[:, j] - f0) / (f1 - f0), lw=1.2,
+                label=f"{f0:g}->{f1:g} N")  # fmt: skip
+    for level in (1 - p.settling_band, 1 + p.settling_band):
+        ax.axhline(level, color="k", ls=":", lw=0.8)
     ax.set_title(f"{name} gains")
     ax.set_xlabel("time after the step (ms)")
     ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="lower right")
 
 
 def tendon_figures(study: TendonStudy) -> dict[str, plt.Figure]:
@@ -289,7 +296,8 @@ def tendon_figures(study: TendonStudy) -> dict[str, plt.Figure]:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     for ax, name in zip(axes, ("fixed", "scheduled"), strict=True):
         _plot_steps(ax, study, name, large)
-    axes[0].set_ylabel("tendon force (N)")
+    axes[0].set_ylabel("(f - f0) / (f1 - f0)")
+    axes[0].set_xlim(-5, 80)
     fig.suptitle(
         f"10 N steps, fixed gains tuned for critical damping at {p.controller.tuning_force:g} N"
     )
@@ -301,17 +309,15 @@ def tendon_figures(study: TendonStudy) -> dict[str, plt.Figure]:
         _plot_steps(axes[0, col], study, name, small)
         run = study.runs[name]
         for j in small:
-            axes[1, col].plot(1e3 * (run.t - p.hold_before), run.tau_m[:, j], lw=1,
-                              label=f"{steps[j][0]:g} N")  # fmt: skip
+            axes[1, col].plot(1e3 * (run.t - p.hold_before), run.tau_m[:, j], lw=1)
         for sign in (-1, 1):
             axes[1, col].axhline(sign * p.plant.torque_limit, color="k", ls="--", lw=0.8)
         axes[1, col].set_xlabel("time after the step (ms)")
         axes[1, col].grid(alpha=0.3)
-    axes[0, 0].set_ylabel("tendon force (N)")
+    axes[0, 0].set_ylabel("(f - f0) / (f1 - f0)")
     axes[1, 0].set_ylabel("motor torque (N m)")
-    axes[1, 1].legend(fontsize=7, ncol=2)
     axes[0, 0].set_xlim(-5, 60)
-    fig.suptitle(f"{p.small_step:g} N steps from several forces (dashed: torque limit)")
+    fig.suptitle(f"{p.small_step:g} N steps from several forces (dotted: 2% band, dashed: torque limit)")
     fig.tight_layout()
     figures["steps_5N"] = fig
 
@@ -336,10 +342,10 @@ def tendon_summary(study: TendonStudy) -> dict[str, float]:
     summary: dict[str, float] = {}
     for name in ("fixed", "scheduled"):
         os = [study.metric(name, s, "overshoot_pct") for s in study.steps]
-        ts = [study.metric(name, s, "settling_time_s") for s in study.steps]
+        ts = [study.metric(name, s, "settling_time_ms") for s in study.steps]
         summary[f"{name}: max overshoot (%)"] = max(os)
         summary[f"{name}: settling time min..max (ms)"] = (
-            f"{1e3 * min(ts):.1f}..{1e3 * max(ts):.1f}"
+            f"{min(ts):.1f}..{max(ts):.1f}"
         )
     ff = study.params.feedforward_step
     summary["steady-state error without feedforward (N)"] = study.metric(

@@ -1,0 +1,5 @@
+import sys
+
+from forcedist.cli import main
+
+sys.exit(main())

@@ -1,0 +1,199 @@
+"""The benchmark configuration: ``benchmarks/suites.toml`` read into typed values.
+
+Configuration is data (qpbenchmark): suites, budgets, the timing shift, per-solver request
+caps and settings profiles live in the TOML file; this module only reads and checks it. A
+missing or mistyped field is a :class:`~forcedist.errors.FieldError` naming it.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from forcedist.errors import FieldError, UsageError
+
+#: the repository's benchmarks/ folder (suite definitions and cached reference optima)
+BENCHMARKS_DIR = Path(__file__).resolve().parents[2] / "benchmarks"
+DEFAULT_CONFIG = BENCHMARKS_DIR / "suites.toml"
+REFERENCE_DIR = BENCHMARKS_DIR / "reference"
+
+
+@dataclass(frozen=True)
+class Profile:
+    """One configuration of a solver: a label for the tables and the options it runs with."""
+
+    label: str
+    solver: str
+    formulation: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def key(self) -> str:
+        return f"{self.label}:{self.formulation}"
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    source: str
+    default_suites: tuple[str, ...]
+    default_model: str
+    seed: int
+    warmup: int
+    shift_us: float
+    failure_time_us: float
+    budgets_us: dict[str, float]
+    tau_tol: float
+    bound_tol: float
+    subopt_floor: float
+    subopt_tol: float
+    reference_starts: int
+    reference_max_iter: int
+    recommend_budget: str
+    recommend_quantile: float
+    recommend_suite: str
+    suites: dict[str, dict[str, Any]]
+    extra_solvers: tuple[str, ...]
+    exclude: tuple[str, ...]
+    limits: dict[str, dict[str, int]]
+    profiles: tuple[Profile, ...]
+    compiled: dict[str, Any]
+    plots: dict[str, Any]
+    quick: dict[str, Any]
+    #: --quick: at most this many requests per solver and suite (None: the limits above)
+    limit_all: int | None = None
+
+    def suite(self, name: str) -> dict[str, Any]:
+        """The parameters of one suite."""
+        if name not in self.suites:
+            raise UsageError(f"unknown suite {name!r}; known: {', '.join(sorted(self.suites))}")
+        return self.suites[name]
+
+    def limit(self, profile: Profile, suite: str) -> int | None:
+        """At most this many requests of ``suite`` for ``profile`` (None: all)."""
+        caps = []
+        for key in (profile.key, profile.label, f"{profile.solver}:{profile.formulation}"):
+            if key in self.limits and suite in self.limits[key]:
+                caps.append(self.limits[key][suite])
+                break
+        if self.limit_all is not None:
+            caps.append(self.limit_all)
+        return min(caps) if caps else None
+
+    def budget_us(self, name: str) -> float:
+        if name not in self.budgets_us:
+            raise FieldError(
+                "recommend.budget", f"{name!r} is not one of {', '.join(self.budgets_us)}"
+            )
+        return self.budgets_us[name]
+
+    def quick_run(self) -> BenchConfig:
+        """The small run of ``--quick``: few requests, few starts, one warm-up."""
+        q = self.quick
+        suites = {
+            name: {**params, "n": _get(q, name, int, "quick")}
+            for name, params in self.suites.items()
+        }
+        plots = {
+            **self.plots,
+            "convergence_requests": _get(q, "convergence_requests", int, "quick"),
+            "convergence_iterations": _get(q, "convergence_iterations", int, "quick"),
+        }
+        starts = _get(q, "reference_starts", int, "quick")
+        for params in suites.values():
+            params["reference_starts"] = min(starts, params.get("reference_starts", starts))
+        return replace(
+            self,
+            warmup=_get(q, "warmup", int, "quick"),
+            suites=suites,
+            plots=plots,
+            limit_all=_get(q, "limit", int, "quick"),
+        )
+
+
+def _get(table: dict[str, Any], key: str, kind: type, where: str) -> Any:
+    """``table[key]`` of type ``kind``, or a FieldError naming ``where.key``."""
+    name = f"{where}.{key}" if where else key
+    if key not in table:
+        raise FieldError(name, "missing")
+    value = table[key]
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+        raise FieldError(name, f"must be a {kind.__name__}, got {value!r}")
+    return value
+
+
+def _strings(table: dict[str, Any], key: str, where: str) -> tuple[str, ...]:
+    values = _get(table, key, list, where)
+    if not all(isinstance(v, str) for v in values):
+        raise FieldError(f"{where}.{key}", "must be a list of strings")
+    return tuple(values)
+
+
+def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
+    """Read and check a benchmark configuration file."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as e:
+        raise UsageError(f"cannot read benchmark configuration {path}: {e.strerror}") from e
+    except tomllib.TOMLDecodeError as e:
+        raise UsageError(f"{path}: invalid TOML: {e}") from e
+    timing = _get(data, "timing", dict, "")
+    success = _get(data, "success", dict, "")
+    reference = _get(data, "reference", dict, "")
+    recommend = _get(data, "recommend", dict, "")
+    solvers = _get(data, "solvers", dict, "")
+    budgets = _get(timing, "budgets_us", dict, "timing")
+    limits: dict[str, dict[str, int]] = {}
+    for key, caps in _get(solvers, "limits", dict, "solvers").items():
+        if not isinstance(caps, dict):
+            raise FieldError(f"solvers.limits.{key}", "must be a table suite = count")
+        limits[key] = {s: _get(caps, s, int, f"solvers.limits.{key}") for s in caps}
+    profiles = []
+    for i, p in enumerate(solvers.get("profiles", [])):
+        where = f"solvers.profiles[{i}]"
+        profiles.append(
+            Profile(
+                label=_get(p, "label", str, where),
+                solver=_get(p, "solver", str, where),
+                formulation=_get(p, "formulation", str, where),
+                options=dict(p.get("options", {})),
+            )
+        )
+    suites = _get(data, "suites", dict, "")
+    for name, params in suites.items():
+        _get(params, "n" if name != "trajectory" else "duration_s", int | float, f"suites.{name}")
+    config = BenchConfig(
+        source=str(path),
+        default_suites=_strings(data, "default_suites", ""),
+        default_model=_get(data, "default_model", str, ""),
+        seed=_get(data, "seed", int, ""),
+        warmup=_get(timing, "warmup", int, "timing"),
+        shift_us=_get(timing, "shift_us", float, "timing"),
+        failure_time_us=_get(timing, "failure_time_us", float, "timing"),
+        budgets_us={k: _get(budgets, k, float, "timing.budgets_us") for k in budgets},
+        tau_tol=_get(success, "tau_tol", float, "success"),
+        bound_tol=_get(success, "bound_tol", float, "success"),
+        subopt_floor=_get(success, "subopt_floor", float, "success"),
+        subopt_tol=_get(success, "subopt_tol", float, "success"),
+        reference_starts=_get(reference, "starts", int, "reference"),
+        reference_max_iter=_get(reference, "max_iter", int, "reference"),
+        recommend_budget=_get(recommend, "budget", str, "recommend"),
+        recommend_quantile=_get(recommend, "quantile", float, "recommend"),
+        recommend_suite=_get(recommend, "suite", str, "recommend"),
+        suites=suites,
+        extra_solvers=_strings(solvers, "extra", "solvers"),
+        exclude=_strings(solvers, "exclude", "solvers"),
+        limits=limits,
+        profiles=tuple(profiles),
+        compiled=_get(data, "compiled", dict, ""),
+        plots=_get(data, "plots", dict, ""),
+        quick=_get(data, "quick", dict, ""),
+    )
+    config.budget_us(config.recommend_budget)
+    for name in config.default_suites:
+        config.suite(name)
+    return config

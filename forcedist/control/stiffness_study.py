@@ -1,0 +1,160 @@
+"""Chapter 8 simulation (Figure 8.3a): one joint under an external disturbance, with and without
+the K_imp correction, and the guard on the 4-joint finger's stiffness."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from forcedist.control.loop import Disturbance, Finger, LoopParams, LoopRun, simulate_loop
+from forcedist.control.plant import TendonSpring
+from forcedist.control.report import Row, plt, write_report
+from forcedist.control.stiffness import AntagonisticPair, ImpedanceGuard, impedance_gain
+
+
+@dataclass(frozen=True)
+class StiffnessStudyParams:
+    """One antagonistically driven joint (radius 6 mm, as the abduction joint of ``awiwi-index``)
+    under a slow sinusoidal disturbance large enough to drive a tendon to f_min, so that the
+    achieved K_mech leaves K_mech,des as in Figure 8.3; targets 1 and 0.7 N m/rad (Section 8.4)."""
+
+    targets: tuple[float, ...] = (1.0, 0.7)  # K_eff,des, N m/rad
+    radius: float = 0.006  # m
+    link_inertia: float = 5.0e-4  # kg m^2
+    link_damping: float = 0.05  # N m s/rad
+    disturbance: Disturbance = field(default_factory=lambda: Disturbance(amplitude=(0.45,)))
+    loop: LoopParams = field(
+        default_factory=lambda: LoopParams(K_eff_des=((1.0,),), disturbance=Disturbance((0.0,)))
+    )  # template: K_eff_des and the disturbance are set per run
+    guard_targets: tuple[float, ...] = (0.1, 0.3, 1.0)  # kappa of K_eff,des = kappa I (4x4)
+    guard_forces: tuple[float, ...] = (5.0, 20.0, 60.0)  # N, all finger tendons at one force
+
+
+@dataclass
+class StiffnessStudy:
+    params: StiffnessStudyParams
+    runs: dict[tuple[float, bool], LoopRun]  # (K_eff,des, correction) -> run
+    rows: list[Row]
+    guard_rows: list[Row]
+
+
+def _run_metrics(run: LoopRun, target: float, correction: bool, amplitude: float) -> Row:
+    dev = run.stiffness_deviation(np.array([[target]]))
+    peaks = np.abs(run.tau_ext[:, 0]) >= 0.995 * amplitude
+    secant = run.tau_ext[peaks, 0] / run.q[peaks, 0]
+    return {
+        "K_eff_des": target,
+        "correction": "on" if correction else "off",
+        "K_eff_min": float(run.K_eff[:, 0, 0].min()),
+        "K_eff_max": float(run.K_eff[:, 0, 0].max()),
+        "max_dev_pct": 100 * float(dev.max()),
+        "rms_dev_pct": 100 * float(np.sqrt(np.mean(dev**2))),
+        "K_mech_min": float(run.K_mech[:, 0, 0].min()),
+        "K_mech_max": float(run.K_mech[:, 0, 0].max()),
+        "K_imp_min": float(run.K_imp[:, 0, 0].min()),
+        "K_imp_max": float(run.K_imp[:, 0, 0].max()),
+        # deflection-based check of (8.1): tau_ext / q at the disturbance peaks (q_dot ~ 0)
+        "secant_at_peaks": float(np.mean(secant)),
+        "f_min_seen_N": float(run.f.min()),
+    }
+
+
+def guard_table(params: StiffnessStudyParams, guard: ImpedanceGuard) -> list[Row]:
+    """The guard on ``awiwi-index``: K_mech with every tendon at one force against K_eff,des =
+    kappa I. Where K_mech - K_eff,des is indefinite the exact K_imp would not be positive definite."""
+    from forcedist import get_model  # the distribution library; only its model data is used
+
+    model = get_model("awiwi-index")
+    P = model.P()
+    spring = model.springs[0]
+    rows = []
+    for force, kappa in itertools.product(params.guard_forces, params.guard_targets):
+        k_t = TendonSpring(spring.k0, spring.c).stiffness(np.full(model.m, force))
+        K_mech = P.T @ (k_t[:, None] * P)
+        K_eff_des = kappa * np.eye(model.n)
+        gain = impedance_gain(K_eff_des, K_mech, guard)
+        rows.append({
+            "tendon_force_N": force,
+            "K_eff_des": f"{kappa:g} I",
+            "min eig(K_mech - K_eff_des)": float(np.linalg.eigvalsh(K_mech - K_eff_des).min()),
+            "projected": gain.projected,
+            "min eig(K_imp)": float(np.linalg.eigvalsh(gain.K_imp).min()),
+            "max eig(K_imp)": float(np.linalg.eigvalsh(gain.K_imp).max()),
+            "K_eff_error_pct": 100 * gain.error,
+        })  # fmt: skip
+    return rows
+
+
+def stiffness_study(params: StiffnessStudyParams | None = None) -> StiffnessStudy:
+    """All runs of Figure 8.3a (with and without correction) and the guard table."""
+    params = params or StiffnessStudyParams()
+    finger = Finger(
+        coupling=((params.radius,), (-params.radius,)),
+        link_inertia=(params.link_inertia,),
+        link_damping=(params.link_damping,),
+    )
+    distribute = AntagonisticPair(params.radius, finger.tendon.spring)
+    runs, rows = {}, []
+    for target in params.targets:
+        for correction in (True, False):
+            loop = replace(params.loop, K_eff_des=((target,),), disturbance=params.disturbance,
+                           correction=correction)  # fmt: skip
+            run = simulate_loop(finger, loop, distribute)
+            runs[target, correction] = run
+            rows.append(_run_metrics(run, target, correction, params.disturbance.amplitude[0]))
+    return StiffnessStudy(params, runs, rows, guard_table(params, params.loop.guard))
+
+
+def stiffness_figures(study: StiffnessStudy) -> dict[str, plt.Figure]:
+    """Figure 8.3a per target: K_imp, K_mech, K_eff over time, and the uncorrected K_eff."""
+    targets = study.params.targets
+    fig, axes = plt.subplots(2, len(targets), figsize=(5 * len(targets), 6.5), sharex=True,
+                             squeeze=False)  # fmt: skip
+    for col, target in enumerate(targets):
+        run, off = study.runs[target, True], study.runs[target, False]
+        ax = axes[0, col]
+        ax.plot(run.t, run.K_imp[:, 0, 0], "r-", label="K_imp (corrected)")
+        ax.plot(run.t, run.K_mech_des[:, 0, 0], "b:", label="K_mech (desired forces)")
+        ax.plot(run.t, run.K_eff[:, 0, 0], "g-.", label="K_eff (8.1)")
+        ax.plot(off.t, off.K_eff[:, 0, 0], color="0.5", lw=1, label="K_eff, K_imp frozen")
+        ax.axhline(target, color="k", lw=0.6)
+        ax.set(title=f"K_eff,des = {target:g} N m/rad", ylabel="stiffness (N m/rad)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        ax = axes[1, col]
+        ax.plot(run.t, run.tau_ext[:, 0], "k", label="disturbance (N m)")
+        ax.plot(run.t, run.q[:, 0], "m", label="joint deflection (rad)")
+        ax.plot(run.t, run.f[:, 0] / 100, "c", lw=0.8, label="f1 / 100 N")
+        ax.plot(run.t, run.f[:, 1] / 100, "y", lw=0.8, label="f2 / 100 N")
+        ax.set_xlabel("time (s)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("Stiffness correction on one joint (Figure 8.3a)")
+    fig.tight_layout()
+    return {"effective_stiffness": fig}
+
+
+def _summary(study: StiffnessStudy) -> dict[str, float]:
+    summary: dict[str, float] = {}
+    for row in study.rows:
+        key = f"K_eff,des={row['K_eff_des']:g}, correction {row['correction']}: max |dev| (%)"
+        summary[key] = row["max_dev_pct"]
+    return summary
+
+
+def run_stiffness_simulation(out_dir: Path, params: StiffnessStudyParams | None = None) -> list[Path]:
+    """Run the chapter 8 study and write its metrics and figures to ``out_dir``."""
+    study = stiffness_study(params)
+    tables = {
+        "One joint under a disturbance": study.rows,
+        "Guard on awiwi-index (all tendons at the same force)": study.guard_rows,
+    }
+    return write_report(
+        out_dir, "stiffness", "Stiffness correction (chapter 8)", study.params, tables,
+        _summary(study), stiffness_figures(study),
+    )  # fmt: skip
+
+

@@ -1,0 +1,55 @@
+"""Seeded random requests, the one generator that tests, scripts and benchmarks share.
+
+A feasible request draws forces f uniformly in ``force_range`` (default [15, 100] N, inside the
+limits), sets tau_des = P(q)^T f, and a desired stiffness of one of three kinds:
+
+- ``diag``:   a diagonal K_des with entries uniform in the diagonal range K_q can reach at q;
+- ``full``:   a random symmetric positive definite K_des of the same scale;
+- ``scaled``: eps K_q(f) with eps = 1.5 as in the experiments of chapter 8 (8.2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from forcedist.model import HandModel
+from forcedist.problem import Request
+
+KINDS = ("diag", "full", "scaled")
+
+
+def random_requests(
+    model: HandModel,
+    count: int,
+    seed: int = 0,
+    kinds: Sequence[str] = KINDS,
+    force_range: tuple[float, float] = (15.0, 100.0),
+    q_range: float = 0.0,
+    eps: float = 1.5,
+) -> list[Request]:
+    """``count`` feasible requests cycling through ``kinds``; joint positions uniform in
+    q_nominal +- ``q_range`` (rad) for position-dependent couplings."""
+    rng = np.random.default_rng(seed)
+    k_at_limits = [np.diag(model.evaluate(f, model.q_nominal)[2]) for f in (model.f_min, model.f_max)]
+    lo_k, hi_k = np.minimum(*k_at_limits), np.maximum(*k_at_limits)
+    requests = []
+    for i in range(count):
+        q = model.q_nominal + rng.uniform(-q_range, q_range, model.n)
+        f = rng.uniform(*force_range, model.m)
+        _, tau, K = model.evaluate(f, q)
+        kind = kinds[i % len(kinds)]
+        if kind == "diag":
+            K_des = np.diag(rng.uniform(lo_k, hi_k))
+        elif kind == "full":
+            A = rng.normal(size=(model.n, model.n))
+            scale = np.sqrt(rng.uniform(lo_k, hi_k))
+            K_des = np.outer(scale, scale) * (A @ A.T / model.n + 0.5 * np.eye(model.n)) / 1.5
+        elif kind == "scaled":
+            K_des = eps * K
+        else:
+            raise ValueError(f"unknown stiffness kind {kind!r}; known: {', '.join(KINDS)}")
+        requests.append(Request(tau_des=tau, K_des=K_des, q=q if q_range else None,
+                                id=f"{kind}-{seed}-{i}"))
+    return requests
