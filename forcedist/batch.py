@@ -79,7 +79,7 @@ class BatchSolver:
             return F, statuses
         if self.batched:
             Fv, sv = self.solver.impl.solve_batch(valid)
-            Fv, sv = np.asarray(Fv, float), list(sv)
+            Fv, sv = np.array(Fv, float), list(sv)
         else:
             outs = [self.solver.impl.solve(r, None) for r in valid]
             Fv = np.array([np.asarray(o.f, float) for o in outs])

@@ -32,7 +32,9 @@ def random_requests(
     """``count`` feasible requests cycling through ``kinds``; joint positions uniform in
     q_nominal +- ``q_range`` (rad) for position-dependent couplings."""
     rng = np.random.default_rng(seed)
-    k_at_limits = [np.diag(model.evaluate(f, model.q_nominal)[2]) for f in (model.f_min, model.f_max)]
+    k_at_limits = [
+        np.diag(model.evaluate(f, model.q_nominal)[2]) for f in (model.f_min, model.f_max)
+    ]
     lo_k, hi_k = np.minimum(*k_at_limits), np.maximum(*k_at_limits)
     requests = []
     for i in range(count):
@@ -50,6 +52,7 @@ def random_requests(
             K_des = eps * K
         else:
             raise ValueError(f"unknown stiffness kind {kind!r}; known: {', '.join(KINDS)}")
-        requests.append(Request(tau_des=tau, K_des=K_des, q=q if q_range else None,
-                                id=f"{kind}-{seed}-{i}"))
+        requests.append(
+            Request(tau_des=tau, K_des=K_des, q=q if q_range else None, id=f"{kind}-{seed}-{i}")
+        )
     return requests

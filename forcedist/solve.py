@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import time
@@ -63,8 +64,11 @@ class BoundSolver:
             out = self.impl.solve(req, warm_start)
         except (ArithmeticError, RuntimeError, np.linalg.LinAlgError) as e:
             # a backend failing on one request is data about that request, not a crash
-            return Result(f=np.full(self.model.m, np.nan), status=Status.NUMERICAL_FAILURE,
-                          error=f"{type(e).__name__}: {e}")
+            return Result(
+                f=np.full(self.model.m, np.nan),
+                status=Status.NUMERICAL_FAILURE,
+                error=f"{type(e).__name__}: {e}",
+            )
         solve_time_us = (time.perf_counter_ns() - t0) / 1e3
         result = Result(
             f=np.asarray(out.f, float),
@@ -143,10 +147,8 @@ def _coerce(key: str, value: Any, owner: type) -> Any:
     """Turn a CLI string into the option's type (int, float, bool, literal string, matrix)."""
     kind = typing.get_type_hints(owner)[key]
     if isinstance(value, str):
-        try:
+        with contextlib.suppress(json.JSONDecodeError):
             value = json.loads(value)
-        except json.JSONDecodeError:
-            pass
     choices = typing.get_args(kind) if typing.get_origin(kind) is typing.Literal else ()
     if choices:
         if value not in choices:

@@ -44,8 +44,9 @@ class QuadraticSpring:
     def stiffness(self, ops: Ops, f: Expr) -> Expr:
         # each branch gets an argument it is defined at, so derivatives are exact at f = 0
         inside = ops.sqrt(self.k0**2 + 4.0 * self.c * ops.where(f >= 0.0, f, 0.0))
-        below = _exp_continuation(ops, ops.where(f < 0.0, f, 0.0), 0.0, self.k0,
-                                  2.0 * self.c / self.k0)
+        below = _exp_continuation(
+            ops, ops.where(f < 0.0, f, 0.0), 0.0, self.k0, 2.0 * self.c / self.k0
+        )
         return ops.where(f >= 0.0, inside, below)
 
     def force(self, h: np.ndarray) -> np.ndarray:

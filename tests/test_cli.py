@@ -13,8 +13,13 @@ EYE = [[1.0 if i == j else 0.0 for j in range(4)] for i in range(4)]
 
 
 def forcedist(*args, stdin=None):
-    return subprocess.run([sys.executable, "-m", "forcedist", *args], input=stdin,
-                          capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "forcedist", *args],
+        input=stdin,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -24,13 +29,14 @@ def request_file(tmp_path_factory, index):
         for r in random_requests(index, 2, seed=3)
     ]
     bad = [
-        '{"id": "short", "tau": [1, 2, 3], "K_des": %s}' % json.dumps(EYE),
-        '{"id": "text", "tau": "1 2 3 4", "K_des": %s}' % json.dumps(EYE),
-        '{"id": "nan", "tau": [0, 0, NaN, 0], "K_des": %s}' % json.dumps(EYE),
-        '{"id": "asym", "tau": [0, 0, 0, 0], "K_des": [[1, 2, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}',
+        f'{{"id": "short", "tau": [1, 2, 3], "K_des": {json.dumps(EYE)}}}',
+        f'{{"id": "text", "tau": "1 2 3 4", "K_des": {json.dumps(EYE)}}}',
+        f'{{"id": "nan", "tau": [0, 0, NaN, 0], "K_des": {json.dumps(EYE)}}}',
+        '{"id": "asym", "tau": [0, 0, 0, 0], "K_des": '
+        "[[1, 2, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}",
         '{"id": "rows", "tau": [0, 0, 0, 0], "K_des": [1, 2, 3]}',
         "{this is not json",
-        '{"id": "huge", "tau": [9, 0, 0, 0], "K_des": %s}' % json.dumps(EYE),
+        f'{{"id": "huge", "tau": [9, 0, 0, 0], "K_des": {json.dumps(EYE)}}}',
     ]
     path = tmp_path_factory.mktemp("cli") / "requests.jsonl"
     path.write_text("\n".join([good[0], *bad, "", good[1]]) + "\n")
@@ -39,8 +45,19 @@ def request_file(tmp_path_factory, index):
 
 def test_solve_every_line_and_name_bad_fields(request_file, tmp_path):
     out = tmp_path / "results.jsonl"
-    proc = forcedist("solve", "--model", "awiwi-index", "--formulation", "7.6", "--solver",
-                     "ipopt", "--input", str(request_file), "--output", str(out))
+    proc = forcedist(
+        "solve",
+        "--model",
+        "awiwi-index",
+        "--formulation",
+        "7.6",
+        "--solver",
+        "ipopt",
+        "--input",
+        str(request_file),
+        "--output",
+        str(out),
+    )
     assert proc.returncode == 0, proc.stderr
     rows = [json.loads(line) for line in out.read_text().splitlines()]
     by_id = {r["id"]: r for r in rows}
@@ -50,8 +67,14 @@ def test_solve_every_line_and_name_bad_fields(request_file, tmp_path):
         assert r["status"] == "solved"
         assert r["tau_error"] <= 1e-9 and r["bound_violation"] <= 1e-9
         assert len(r["f"]) == 8 and r["solve_time_us"] > 0
-    expected = {"short": "tau:", "text": "tau:", "nan": "tau: must be finite", "asym": "K_des: must be symmetric",
-                "rows": "K_des:", "7": "line: not valid JSON"}
+    expected = {
+        "short": "tau:",
+        "text": "tau:",
+        "nan": "tau: must be finite",
+        "asym": "K_des: must be symmetric",
+        "rows": "K_des:",
+        "7": "line: not valid JSON",
+    }
     for rid, prefix in expected.items():
         assert by_id[rid]["status"] == "invalid_input"
         assert by_id[rid]["error"].startswith(prefix), by_id[rid]["error"]
@@ -63,10 +86,22 @@ def test_solve_every_line_and_name_bad_fields(request_file, tmp_path):
 
 def test_warm_started_trajectory_on_stdin(index):
     reqs = random_requests(index, 3, seed=8, kinds=("scaled",))
-    text = "\n".join(json.dumps({"tau": r.tau_des.tolist(), "K_des": r.K_des.tolist()})
-                     for r in reqs)
-    proc = forcedist("solve", "--solver", "gradient-jax", "-f", "7.7", "-o", "iterations=50",
-                     "--warm-start", "--input", "-", stdin=text)
+    text = "\n".join(
+        json.dumps({"tau": r.tau_des.tolist(), "K_des": r.K_des.tolist()}) for r in reqs
+    )
+    proc = forcedist(
+        "solve",
+        "--solver",
+        "gradient-jax",
+        "-f",
+        "7.7",
+        "-o",
+        "iterations=50",
+        "--warm-start",
+        "--input",
+        "-",
+        stdin=text,
+    )
     assert proc.returncode == 0, proc.stderr
     rows = [json.loads(line) for line in proc.stdout.splitlines()]
     assert [r["id"] for r in rows] == ["1", "2", "3"]
@@ -109,5 +144,6 @@ def test_result_rows_are_strict_json(request_file):
     proc = forcedist("solve", "--input", str(request_file))
     for line in proc.stdout.splitlines():
         json.loads(line, parse_constant=lambda c: pytest.fail(f"non-strict JSON {c}"))
-    assert np.isfinite([x for r in map(json.loads, proc.stdout.splitlines()) for x in r["f"]
-                        if x is not None]).all()
+    assert np.isfinite(
+        [x for r in map(json.loads, proc.stdout.splitlines()) for x in r["f"] if x is not None]
+    ).all()

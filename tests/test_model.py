@@ -1,5 +1,6 @@
 """Models, the stiffness map (7.1) and the spring laws."""
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -7,15 +8,13 @@ from forcedist.backend import CASADI
 from forcedist.models.awiwi import AWIWI_SPRING, INDEX_COUPLING, thumb_lengths
 from forcedist.springs import PiecewiseSpring, QuadraticSpring
 
-import casadi as ca
-
 
 def test_index_is_the_reference_model(index):
     assert index.joints == ("abd", "mcp", "pip", "dip")
     assert index.m == 8 and index.n == 4 and index.kernel_dim == 4
     np.testing.assert_array_equal(index.P(), INDEX_COUPLING)
     f = np.full(8, 50.0)
-    P, tau, K = index.evaluate(f)
+    _P, tau, K = index.evaluate(f)
     k = np.sqrt(1000.0**2 + 4 * 4.0e6 * 50.0)
     np.testing.assert_allclose(K, k * INDEX_COUPLING.T @ INDEX_COUPLING, rtol=1e-14, atol=1e-14)
     np.testing.assert_allclose(tau, INDEX_COUPLING.T @ f, atol=1e-15)

@@ -1,5 +1,7 @@
 """IPOPT and Algorithm 2: answers judged from the forces, statuses, both backends."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -95,7 +97,10 @@ def search_requests(index):
 @pytest.mark.parametrize("variant", ["printed", "corrected"])
 def test_numpy_and_jax_searches_agree(index, search_requests, variant):
     opts = {"variant": variant, "iterations": 300}
-    a, b = make_solver("gradient", index, "7.7", opts), make_solver("gradient-jax", index, "7.7", opts)
+    a, b = (
+        make_solver("gradient", index, "7.7", opts),
+        make_solver("gradient-jax", index, "7.7", opts),
+    )
     for req in search_requests:
         ra, rb = a.run(req), b.run(req)
         np.testing.assert_allclose(ra.f, rb.f, atol=1e-9)
@@ -119,12 +124,13 @@ def test_printed_variant_keeps_the_rejected_gradient(index, search_requests):
     """Errata 7: as printed, a rejected trial still overwrites g; corrected keeps it."""
     req = search_requests[0]
     hist = {
-        v: make_solver("gradient", index, "7.7",
-                       {"variant": v, "iterations": 60, "record": True}).run(req).info["history"]
+        v: make_solver("gradient", index, "7.7", {"variant": v, "iterations": 60, "record": True})
+        .run(req)
+        .info["history"]
         for v in ("printed", "corrected")
     }
     for h in hist.values():
-        assert all(b <= a for a, b in zip(h, h[1:], strict=False))  # C_best never increases
+        assert all(b <= a for a, b in itertools.pairwise(h))  # C_best never increases
     assert hist["corrected"][-1] < hist["printed"][-1]
 
 

@@ -62,16 +62,25 @@ def test_loads_all_three_laws_and_solves(tmp_path):
 @pytest.mark.parametrize(
     ("change", "field"),
     [
-        (("coupling = [[0.008, 0.006], [-0.008, -0.006], [0.0, 0.005]]", "coupling = [[1, 2]]"),
-         "coupling"),
-        (("coupling = [[0.008, 0.006], [-0.008, -0.006], [0.0, 0.005]]",
-          'coupling = [[0.008, "x"], [-0.008, -0.006], [0.0, 0.005]]'), "coupling"),
+        (
+            ("coupling = [[0.008, 0.006], [-0.008, -0.006], [0.0, 0.005]]", "coupling = [[1, 2]]"),
+            "coupling",
+        ),
+        (
+            (
+                "coupling = [[0.008, 0.006], [-0.008, -0.006], [0.0, 0.005]]",
+                'coupling = [[0.008, "x"], [-0.008, -0.006], [0.0, 0.005]]',
+            ),
+            "coupling",
+        ),
         (("f_min = 5.0", "f_min = 500.0"), "f_max"),
         (("f_min = 5.0", "f_min = [1, 2]"), "f_min"),
         (('joints = ["mcp", "pip"]', 'joints = ["mcp", "mcp"]'), "joints"),
         (('law = "polynomial"', 'law = "cubic"'), "springs.extensor.law"),
-        (("coefficients = [0.0, 1500.0, 3.0e6]", "coefficients = [0.0, -1500.0, 3.0e6]"),
-         "springs.extensor"),
+        (
+            ("coefficients = [0.0, 1500.0, 3.0e6]", "coefficients = [0.0, -1500.0, 3.0e6]"),
+            "springs.extensor",
+        ),
         (('file = "pip.csv"', 'file = "missing.csv"'), "springs.pip_flexor.file"),
         (("[springs.extensor]", "[springs.nonexistent]"), "springs.nonexistent"),
         (('name = "two-joint"', 'name = "two-joint"\ncolour = "red"'), "colour"),
@@ -87,7 +96,7 @@ def test_bad_files_name_the_field(tmp_path, change, field):
 
 
 def test_bad_table_rows_and_bad_toml(tmp_path):
-    with pytest.raises(FieldError, match="springs.pip_flexor.file: every row"):
+    with pytest.raises(FieldError, match=r"springs\.pip_flexor\.file: every row"):
         get_model(_write(tmp_path, GOOD, csv="h,f\n0,0\n0.002\n"))
     with pytest.raises(FieldError, match="h and f must both be strictly increasing"):
         get_model(_write(tmp_path, GOOD, csv="0,0\n0.002,18\n0.004,10\n"))
@@ -96,5 +105,5 @@ def test_bad_table_rows_and_bad_toml(tmp_path):
 
 
 def test_unknown_model_name():
-    with pytest.raises(UsageError, match="unknown model 'nope'.*awiwi-index"):
+    with pytest.raises(UsageError, match=r"unknown model 'nope'.*awiwi-index"):
         get_model("nope")

@@ -164,8 +164,6 @@ def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
             )
         )
     suites = _get(data, "suites", dict, "")
-    for name, params in suites.items():
-        _get(params, "n" if name != "trajectory" else "duration_s", int | float, f"suites.{name}")
     config = BenchConfig(
         source=str(path),
         default_suites=_strings(data, "default_suites", ""),

@@ -59,7 +59,9 @@ class Disturbance:
         phase = np.zeros(len(self.amplitude)) if self.phase is None else np.asarray(self.phase)
         if t < self.start:
             return np.zeros(len(self.amplitude))
-        return np.asarray(self.amplitude) * np.sin(2 * np.pi * self.frequency * (t - self.start) + phase)
+        return np.asarray(self.amplitude) * np.sin(
+            2 * np.pi * self.frequency * (t - self.start) + phase
+        )
 
 
 @dataclass(frozen=True)

@@ -83,7 +83,9 @@ class FrictionObserver:
 
     def update(self, u: FloatArray, tau: FloatArray, tau_fric_hat: FloatArray) -> None:
         """Integrate the model velocity over one period with the applied u and measured tau."""
-        self.velocity_hat = self.velocity_hat + self.period * (u - tau - tau_fric_hat) / self.inertia
+        self.velocity_hat = (
+            self.velocity_hat + self.period * (u - tau - tau_fric_hat) / self.inertia
+        )
 
 
 def simulate_observer(params: ObserverParams) -> ObserverRun:

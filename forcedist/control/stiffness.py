@@ -19,7 +19,10 @@ def _matrix(K: ArrayLike) -> FloatArray:
 
 
 def serial_interconnection(
-    *, K_eff: ArrayLike | None = None, K_imp: ArrayLike | None = None, K_mech: ArrayLike | None = None
+    *,
+    K_eff: ArrayLike | None = None,
+    K_imp: ArrayLike | None = None,
+    K_mech: ArrayLike | None = None,
 ) -> FloatArray:
     """The one of (K_eff, K_imp, K_mech) left out, from the other two, by (8.1):
     K_eff^-1 = K_imp^-1 + K_mech^-1.
@@ -121,7 +124,9 @@ class AntagonisticPair:
             return self.radius**2 * float(self.spring.stiffness([f2 + diff, f2]).sum()) - target
 
         if low > high:
-            raise ValueError(f"|tau_des| = {abs(diff) * self.radius:.3g} N m exceeds the force range")
+            raise ValueError(
+                f"|tau_des| = {abs(diff) * self.radius:.3g} N m exceeds the force range"
+            )
         if excess(low) >= 0.0:
             f2 = low
         elif excess(high) <= 0.0:

@@ -145,7 +145,9 @@ def _summary(study: StiffnessStudy) -> dict[str, float]:
     return summary
 
 
-def run_stiffness_simulation(out_dir: Path, params: StiffnessStudyParams | None = None) -> list[Path]:
+def run_stiffness_simulation(
+    out_dir: Path, params: StiffnessStudyParams | None = None
+) -> list[Path]:
     """Run the chapter 8 study and write its metrics and figures to ``out_dir``."""
     study = stiffness_study(params)
     tables = {
@@ -156,5 +158,3 @@ def run_stiffness_simulation(out_dir: Path, params: StiffnessStudyParams | None 
         out_dir, "stiffness", "Stiffness correction (chapter 8)", study.params, tables,
         _summary(study), stiffness_figures(study),
     )  # fmt: skip
-
-

@@ -317,7 +317,9 @@ def tendon_figures(study: TendonStudy) -> dict[str, plt.Figure]:
     axes[0, 0].set_ylabel("(f - f0) / (f1 - f0)")
     axes[1, 0].set_ylabel("motor torque (N m)")
     axes[0, 0].set_xlim(-5, 60)
-    fig.suptitle(f"{p.small_step:g} N steps from several forces (dotted: 2% band, dashed: torque limit)")
+    fig.suptitle(
+        f"{p.small_step:g} N steps from several forces (dotted: 2% band, dashed: torque limit)"
+    )
     fig.tight_layout()
     figures["steps_5N"] = fig
 
@@ -344,9 +346,7 @@ def tendon_summary(study: TendonStudy) -> dict[str, float]:
         os = [study.metric(name, s, "overshoot_pct") for s in study.steps]
         ts = [study.metric(name, s, "settling_time_ms") for s in study.steps]
         summary[f"{name}: max overshoot (%)"] = max(os)
-        summary[f"{name}: settling time min..max (ms)"] = (
-            f"{min(ts):.1f}..{max(ts):.1f}"
-        )
+        summary[f"{name}: settling time min..max (ms)"] = f"{min(ts):.1f}..{max(ts):.1f}"
     ff = study.params.feedforward_step
     summary["steady-state error without feedforward (N)"] = study.metric(
         "scheduled, no feedforward", ff, "steady_state_error_N"

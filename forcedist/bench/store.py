@@ -1,0 +1,148 @@
+"""The long-format CSV: rows written as they finish, read back to resume.
+
+Resume: a row already in the CSV (same model, suite, request index, solver and formulation,
+and the same request hash) is not run again. A row cut short by an interruption (its last
+column, the JSON force list, does not parse) is dropped and rerun. A row whose request hash
+differs from the current suite's request is a :class:`UsageError`: the CSV was made with other
+suite parameters, and mixing them would compare different requests (use ``--fresh`` or another
+``--out``).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from forcedist.bench.metrics import COLUMNS
+from forcedist.bench.suites import Case
+from forcedist.errors import UsageError
+
+_INT = {"index", "iterations"}
+_TEXT = {
+    "suite",
+    "model",
+    "request",
+    "kind",
+    "expected",
+    "solver",
+    "formulation",
+    "status",
+    "request_hash",
+}
+
+
+def format_row(row: dict[str, Any]) -> dict[str, str]:
+    """CSV text of a row: floats to 6 significant digits, forces to 9 (for resumed warm
+    starts and force steps), booleans as true/false, unknown as empty."""
+    out = {}
+    for key in COLUMNS:
+        v = row[key]
+        if key == "f":
+            out[key] = json.dumps([float(f"{x:.9g}") if math.isfinite(x) else None for x in v])
+        elif v is None:
+            out[key] = ""
+        elif isinstance(v, bool):
+            out[key] = "true" if v else "false"
+        elif isinstance(v, float):
+            out[key] = f"{v:.6g}"
+        else:
+            out[key] = str(v)
+    return out
+
+
+def parse_row(text: dict[str, str]) -> dict[str, Any] | None:
+    """A row read back, or None when it is incomplete (cut by an interruption)."""
+    if any(text.get(k) is None for k in COLUMNS):
+        return None
+    try:
+        f = json.loads(text["f"])
+    except json.JSONDecodeError:
+        return None
+    row: dict[str, Any] = {}
+    for key in COLUMNS:
+        v = text[key]
+        if key == "f":
+            row[key] = [math.nan if x is None else float(x) for x in f]
+        elif key in _TEXT:
+            row[key] = v
+        elif key in ("success", "achievable"):
+            row[key] = None if v == "" else v == "true"
+        elif key in _INT:
+            row[key] = int(v)
+        else:
+            row[key] = float(v) if v != "" else math.nan
+    return row
+
+
+class Store:
+    """The CSV of one suite folder."""
+
+    def __init__(self, path: Path, fresh: bool = False) -> None:
+        self.path = path
+        self.rows: list[dict[str, Any]] = []
+        if path.is_file() and not fresh:
+            self.rows = self._read()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self._rewrite(self.rows)  # drops cut rows; a fresh header when new
+        self._file = path.open("a", newline="")
+        self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)
+
+    def _read(self) -> list[dict[str, Any]]:
+        with self.path.open(newline="") as fh:
+            reader = csv.DictReader(fh)
+            if tuple(reader.fieldnames or ()) != COLUMNS:
+                raise UsageError(
+                    f"{self.path} has other columns than this version writes; "
+                    "rerun with --fresh (it replaces that file) or choose another --out"
+                )
+            rows = [parse_row(t) for t in reader]
+        return [r for r in rows if r is not None]
+
+    def _rewrite(self, rows: Iterable[dict[str, Any]]) -> None:
+        tmp = self.path.with_suffix(".csv.tmp")
+        with tmp.open("w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=COLUMNS)
+            writer.writeheader()
+            writer.writerows(format_row(r) for r in rows)
+        os.replace(tmp, self.path)
+
+    def check(self, model: str, suite: str, cases: list[Case]) -> None:
+        """Refuse to mix rows made from other requests with the current suite."""
+        hashes = {c.index: c.fingerprint for c in cases}
+        for r in self.rows:
+            if r["model"] == model and r["suite"] == suite and r["index"] in hashes:
+                if r["request_hash"] != hashes[r["index"]]:
+                    raise UsageError(
+                        f"{self.path} holds results for other {suite} requests (request "
+                        f"{r['request']} differs: other seed or suite parameters); rerun with "
+                        "--fresh (it replaces that file) or choose another --out"
+                    )
+
+    def done(self, model: str, suite: str, solver: str, formulation: str) -> dict[int, dict]:
+        """The finished rows of one configuration, by request index."""
+        return {
+            r["index"]: r
+            for r in self.rows
+            if (r["model"], r["suite"], r["solver"], r["formulation"])
+            == (model, suite, solver, formulation)
+        }
+
+    def append(self, row: dict[str, Any]) -> None:
+        """Write a finished row now (so an interruption loses at most the current solve);
+        the row is kept as read back from its CSV text, like a resumed one."""
+        text = format_row(row)
+        self._writer.writerow(text)
+        self._file.flush()
+        self.rows.append(parse_row(text))
+
+    def close(self) -> None:
+        """Close, and rewrite the CSV sorted (model, solver, formulation, request) so that
+        reruns diff cleanly."""
+        self._file.close()
+        self.rows.sort(key=lambda r: (r["model"], r["solver"], r["formulation"], r["index"]))
+        self._rewrite(self.rows)

@@ -1,0 +1,195 @@
+"""The whole chain on the 4-joint finger at 1 kHz: user K_eff,des -> (8.2) K_mech,des -> force
+distribution (a registered solver of the library) -> eight tendon force controllers (10.2) ->
+tendons and links under an external torque, with the K_imp correction of (8.1)."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from forcedist.control.loop import Disturbance, Finger, LoopParams, LoopRun, simulate_loop
+from forcedist.control.plant import FloatArray, TendonSpring
+from forcedist.control.report import Row, plt, write_report
+from forcedist.control.stiffness import ImpedanceGuard
+from forcedist.control.tendon import TendonPlant
+from forcedist.errors import UsageError
+
+
+@dataclass(frozen=True)
+class CascadeParams:
+    """The cascade runs. ``solvers`` is a preference list: the first registered one is used (the
+    real-time solver once it exists, IPOPT before). Targets: a soft one that the finger's
+    tendons can carry in series (K_mech - K_eff,des stays positive definite) and a stiffer one
+    that they cannot at low force, where the guard must act."""
+
+    model: str = "awiwi-index"
+    solvers: tuple[str, ...] = ("realtime", "ipopt")
+    formulation: str = "7.6"
+    targets: dict[str, tuple[float, ...]] = field(
+        default_factory=lambda: {"soft": (0.3, 0.6, 0.3, 0.1), "stiff": (0.5, 1.0, 0.5, 0.15)}
+    )  # diagonal K_eff,des per target, N m/rad
+    link_inertia: tuple[float, ...] = (5.0e-4, 5.0e-4, 3.0e-4, 2.0e-4)  # kg m^2
+    link_damping: tuple[float, ...] = (0.05, 0.05, 0.03, 0.02)  # N m s/rad
+    disturbance: Disturbance = field(
+        default_factory=lambda: Disturbance(
+            amplitude=(0.06, 0.12, 0.06, 0.02),
+            frequency=1.0,
+            phase=(0.0, np.pi / 2, np.pi, 3 * np.pi / 2),
+            start=0.1,
+        )  # fmt: skip
+    )
+    loop: LoopParams = field(
+        default_factory=lambda: LoopParams(
+            K_eff_des=((0.0,),), disturbance=Disturbance((0.0,)), duration=1.6
+        )  # fmt: skip
+    )  # template: K_eff_des, disturbance and correction are set per run
+
+
+class SolverDistribution:
+    """The library's solver as the loop's distribution; it keeps each request's outcome.
+
+    A result whose forces are not finite is not applied: the previous forces are kept (and
+    counted), so one numerical failure does not end the run.
+    """
+
+    def __init__(self, solver) -> None:  # a forcedist.solve.BoundSolver
+        self.solver = solver
+        self.statuses: Counter[str] = Counter()
+        self.kept_previous = 0
+
+    def __call__(
+        self, tau_des: FloatArray, K_des: FloatArray, warm: FloatArray | None
+    ) -> FloatArray:
+        from forcedist import Request
+
+        result = self.solver.run(Request(tau_des=tau_des, K_des=K_des), warm_start=warm)
+        self.statuses[str(result.status)] += 1
+        if not np.all(np.isfinite(result.f)):
+            if warm is None:
+                raise RuntimeError(f"the distribution failed on the first request: {result.error}")
+            self.kept_previous += 1
+            return warm
+        return result.f
+
+
+def choose_solver(params: CascadeParams):
+    """The first of ``params.solvers`` that is registered, built for the model."""
+    from forcedist import get_model, make_solver
+    from forcedist.solvers import available
+
+    known = available()
+    for name in params.solvers:
+        if name in known:
+            return make_solver(name, get_model(params.model), formulation=params.formulation)
+    raise UsageError(f"none of the solvers {list(params.solvers)} is registered; known: {known}")
+
+
+def finger_of(params: CascadeParams) -> Finger:
+    """The plant of ``params.model``: its coupling and spring, the chapter 10 tendon drives."""
+    from forcedist import get_model
+
+    model = get_model(params.model)
+    spring = model.springs[0]
+    if any(s != spring for s in model.springs) or not hasattr(spring, "c"):
+        raise UsageError(
+            f"the cascade plant needs one quadratic spring for every tendon of {model.name}"
+        )
+    return Finger(
+        coupling=tuple(map(tuple, model.P())),
+        link_inertia=params.link_inertia,
+        link_damping=params.link_damping,
+        tendon=TendonPlant(spring=TendonSpring(spring.k0, spring.c)),
+    )
+
+
+@dataclass
+class CascadeStudy:
+    params: CascadeParams
+    solver: str
+    runs: dict[str, LoopRun]
+    rows: list[Row]
+
+
+def _metrics(name: str, run: LoopRun, target: FloatArray, dist: SolverDistribution,
+             correction: bool) -> Row:  # fmt: skip
+    dev = run.stiffness_deviation(target)
+    err = run.tau_des - run.tau
+    k_imp_eigs = np.linalg.eigvalsh(run.K_imp)
+    return {
+        "run": name,
+        "correction": "on" if correction else "off",
+        "torque_error_rms_Nm": float(np.sqrt(np.mean(err**2))),
+        "torque_error_max_Nm": float(np.abs(err).max()),
+        "K_eff_dev_max_pct": 100 * float(dev.max()),
+        "K_eff_dev_rms_pct": 100 * float(np.sqrt(np.mean(dev**2))),
+        "guard_active_pct": 100 * float(run.projected.mean()),
+        "K_imp_eig_min": float(k_imp_eigs.min()),
+        "K_imp_eig_max": float(k_imp_eigs.max()),
+        "f_min_N": float(run.f.min()),
+        "f_max_N": float(run.f.max()),
+        "solver_statuses": ", ".join(f"{k}: {v}" for k, v in sorted(dist.statuses.items())),
+        "kept_previous": dist.kept_previous,
+    }
+
+
+def cascade_study(params: CascadeParams | None = None) -> CascadeStudy:
+    """The soft target with and without the correction, and the stiff target with it."""
+    params = params or CascadeParams()
+    finger = finger_of(params)
+    cases = [("soft", True), ("soft", False), ("stiff", True)]
+    runs, rows, solver_name = {}, [], ""
+    for target_name, correction in cases:
+        solver = choose_solver(params)  # a fresh solver per run: no state carried across runs
+        solver_name = solver.name
+        dist = SolverDistribution(solver)
+        target = np.diag(params.targets[target_name])
+        loop = replace(params.loop, K_eff_des=tuple(map(tuple, target)),
+                       disturbance=params.disturbance, correction=correction)  # fmt: skip
+        name = f"{target_name}, correction {'on' if correction else 'off'}"
+        runs[name] = simulate_loop(finger, loop, dist)
+        rows.append(_metrics(name, runs[name], target, dist, correction))
+    return CascadeStudy(params, solver_name, runs, rows)
+
+
+def cascade_figures(study: CascadeStudy) -> dict[str, plt.Figure]:
+    """Joint torque error, tendon forces and effective stiffness over time."""
+    main = study.runs["soft, correction on"]
+    fig, axes = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
+    err = main.tau_des - main.tau
+    for j in range(err.shape[1]):
+        axes[0].plot(main.t, 1e3 * err[:, j], lw=0.8, label=f"joint {j + 1}")
+    axes[0].set(ylabel="tau_des - P^T f (mN m)", title="Joint torque error (soft target)")
+    axes[0].legend(fontsize=7, ncol=4)
+    for i in range(main.f.shape[1]):
+        (line,) = axes[1].plot(main.t, main.f[:, i], lw=0.8)
+        axes[1].plot(main.t, main.f_des[:, i], ":", color=line.get_color(), lw=0.8)
+    axes[1].set(ylabel="tendon force (N)", title="Tendon forces (dotted: distribution output)")
+    target = np.diag(study.params.targets["soft"])
+    for j in range(target.shape[0]):
+        (line,) = axes[2].plot(main.t, main.K_eff[:, j, j], lw=1, label=f"K_eff[{j + 1},{j + 1}]")
+        axes[2].axhline(target[j, j], color=line.get_color(), ls=":", lw=0.8)
+    axes[2].set(ylabel="N m/rad", title="Effective stiffness (8.1), diagonal (dotted: target)")
+    axes[2].legend(fontsize=7, ncol=4)
+    for name, run in study.runs.items():
+        K_des = np.diag(study.params.targets[name.split(",")[0]])
+        axes[3].plot(run.t, 100 * run.stiffness_deviation(K_des), lw=1, label=name)
+    axes[3].set(ylabel="||K_eff - K_eff,des||_F / ||K_eff,des||_F (%)", xlabel="time (s)",
+                title=f"Deviation of K_eff from its target (distribution: {study.solver})")  # fmt: skip
+    axes[3].legend(fontsize=7)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return {"cascade": fig}
+
+
+def run_cascade_simulation(out_dir: Path, params: CascadeParams | None = None) -> list[Path]:
+    """Run the cascade and write its metrics and figures to ``out_dir``."""
+    study = cascade_study(params)
+    summary = {"distribution solver": study.solver, "formulation": study.params.formulation}
+    return write_report(
+        out_dir, "cascade", "The cascade around the distribution (chapters 8-10)", study.params,
+        {"Runs": study.rows}, summary, cascade_figures(study),
+    )  # fmt: skip
