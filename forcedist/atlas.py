@@ -32,7 +32,8 @@ Over a torque grid the atlas also reports
   j can be set at that torque, and its smallest value over the joints.
 
 These are the torque/stiffness workspace quantities of tendon mechanisms with bounded forces.
-:func:`label_achievable` says whether a request's K_des is reachable at its torque (see there).
+:func:`label_achievable` says whether a request's K_des is reachable at its torque (see there);
+:func:`diagonal_in_range` is the necessary condition that its diagonal lies in these ranges.
 Vertex enumeration visits C(m, r) 2^r bound patterns, r = m - n (1120 for 8 tendons, 4 joints);
 P(q) must have full column rank n.
 """
@@ -419,6 +420,32 @@ def label_achievable(
     return labels
 
 
+def diagonal_in_range(model: HandModel, requests: list[Request], tol: float = 1e-9) -> list[bool]:
+    """A necessary condition for reachability, cheaper to read than :func:`label_achievable`:
+    the torque is feasible and every K_des[j, j] lies in the range of K_q[j, j] at that torque
+    (to ``tol`` relative). Exact where the ranges are (``vertices`` / ``convex``); False for an
+    invalid request."""
+    labels = []
+    for req in requests:
+        try:
+            r = req.validated(model.n)
+        except FieldError:
+            labels.append(False)
+            continue
+        t = _Torque(model, r.tau_des, r.q)
+        if not t.feasible:
+            labels.append(False)
+            continue
+        ranges = [t.entry_range((j, j)) for j in range(model.n)]
+        labels.append(
+            all(
+                e.low * (1 - tol) <= r.K_des[j, j] <= e.high * (1 + tol)
+                for j, e in enumerate(ranges)
+            )
+        )
+    return labels
+
+
 # -- the atlas files -------------------------------------------------------------------------
 
 
@@ -462,7 +489,7 @@ def write_atlas(
     ax.set_title(f"{model.name}: diagonal stiffness ranges at tau = {np.round(tau, 3).tolist()}")
     fig.tight_layout()
     paths = [out / "ranges.png"]
-    fig.savefig(paths[-1], dpi=120)
+    fig.savefig(paths[-1], dpi=120, metadata={"Software": None})
     plt.close(fig)
 
     _, KS = achievable_samples(model, tau, q, samples)
@@ -478,7 +505,7 @@ def write_atlas(
     fig.suptitle(f"{model.name}: achievable stiffness (samples; dashed: exact ranges)")
     fig.tight_layout()
     paths.append(out / "pairs.png")
-    fig.savefig(paths[-1], dpi=120)
+    fig.savefig(paths[-1], dpi=120, metadata={"Software": None})
     plt.close(fig)
 
     ta = np.array([r["tau"][joints[0]] for r in grid]).reshape(points, points)
@@ -497,7 +524,7 @@ def write_atlas(
     fig.suptitle(f"{model.name}: torque grid (other torques 0; blank = infeasible)")
     fig.tight_layout()
     paths.append(out / "grid.png")
-    fig.savefig(paths[-1], dpi=120)
+    fig.savefig(paths[-1], dpi=120, metadata={"Software": None})
     plt.close(fig)
 
     data = {
@@ -545,7 +572,8 @@ def _markdown(d: dict[str, Any]) -> str:
     lines = [
         f"# Stiffness atlas: {d['model']}",
         "",
-        f"q = {d['q']} rad, tau = {[round(x, 6) for x in d['tau']]} Nm.",
+        f"q = {[round(x, 6) + 0.0 for x in d['q']]} rad, "
+        f"tau = {[round(x, 6) + 0.0 for x in d['tau']]} Nm.",
         "",
         "## Diagonal stiffness ranges at tau",
         "",

@@ -28,7 +28,16 @@ def closest_torque_forces(
     A = np.block([[P.T, -ones], [-P.T, -ones]])
     b = np.concatenate([tau_des, -tau_des])
     bounds = [*zip(model.f_min, model.f_max, strict=True), (0.0, None)]
-    res = linprog(c, A_ub=A, b_ub=b, bounds=bounds, method="highs")
+    # HiGHS's default primal feasibility tolerance (1e-7) leaves torque errors ~1e-7 Nm, far
+    # above TORQUE_TOL: feasible torques near zero were flagged infeasible
+    res = linprog(
+        c,
+        A_ub=A,
+        b_ub=b,
+        bounds=bounds,
+        method="highs",
+        options={"primal_feasibility_tolerance": 1e-10},
+    )
     if res.status != 0:
         raise RuntimeError(f"torque feasibility LP failed: {res.message}")
     f = np.clip(res.x[:m], model.f_min, model.f_max)

@@ -59,6 +59,7 @@ class BenchConfig:
     limits: dict[str, dict[str, int]]
     profiles: tuple[Profile, ...]
     compiled: dict[str, Any]
+    batch: dict[str, Any]
     plots: dict[str, Any]
     quick: dict[str, Any]
     #: --quick: at most this many requests per solver and suite (None: the limits above)
@@ -188,6 +189,7 @@ def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
         limits=limits,
         profiles=tuple(profiles),
         compiled=_get(data, "compiled", dict, ""),
+        batch=_get(data, "batch", dict, ""),
         plots=_get(data, "plots", dict, ""),
         quick=_get(data, "quick", dict, ""),
     )

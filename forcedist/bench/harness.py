@@ -45,12 +45,14 @@ def profiles(
             continue
         found += [Profile(name, name, form) for form in spec.formulations]
     for name in cfg.extra_solvers:
+        # a compiled "c:<name>" solves what <name> solves; make_solver builds it (or says why
+        # it cannot, noted when it is built)
         try:
-            spec = get_solver(name)
+            spec = get_solver(name.removeprefix("c:"))
         except UnknownNameError:
             notes.append(f"`{name}` is not available in this build (no such solver yet)")
             continue
-        if spec.name not in REGISTRY or not any(p.solver == spec.name for p in found):
+        if not any(p.label == name for p in found):
             found += [Profile(name, name, form) for form in spec.formulations]
     for p in cfg.profiles:
         if any(q.solver == p.solver for q in found):

@@ -24,7 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from forcedist.bench.config import BenchConfig
+from forcedist.bench.config import BenchConfig, Profile
+from forcedist.bench.suites import Case
+from forcedist.problem import Result
 
 #: the long-format table, one row per request x solver x formulation (CSV column order)
 COLUMNS = (
@@ -217,3 +219,48 @@ def _key(s: dict[str, Any]) -> tuple[str, str, str]:
 
 def _or(value: float, default: float) -> float:
     return value if math.isfinite(value) else default
+
+
+def make_row(
+    suite: str,
+    model: str,
+    case: Case,
+    profile: Profile,
+    result: Result,
+    best: float,
+    build_time_us: float,
+    achievable: bool | None,
+    cfg: BenchConfig,
+) -> dict[str, Any]:
+    """The long-format row of one solve (``result`` from :meth:`BoundSolver.run`)."""
+    m = result.metrics
+    status = str(result.status)
+    tau_error = m.tau_error if m else math.inf
+    bound_violation = m.bound_violation if m else math.inf
+    objective = m.objective if m else math.inf
+    return {
+        "suite": suite,
+        "model": model,
+        "index": case.index,
+        "request": case.request.id,
+        "kind": case.kind,
+        "expected": str(case.expected),
+        "achievable": achievable,
+        "solver": profile.label,
+        "formulation": profile.formulation,
+        "status": status,
+        "success": is_success(status, tau_error, bound_violation, cfg),
+        "tau_error": tau_error,
+        "bound_violation": bound_violation,
+        "stiffness_error": m.stiffness_error if m else math.inf,
+        "stiffness_error_max": m.stiffness_error_max if m else math.inf,
+        "stiffness_error_rel": m.stiffness_error_rel if m else math.inf,
+        "objective": objective,
+        "best_objective": best,
+        "suboptimality": suboptimality(objective, best, cfg.subopt_floor),
+        "iterations": int(result.iterations),
+        "solve_time_us": float(result.solve_time_us),
+        "build_time_us": float(build_time_us),
+        "request_hash": case.fingerprint,
+        "f": [float(x) for x in result.f],
+    }

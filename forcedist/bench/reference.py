@@ -3,8 +3,8 @@
 For each feasible request, IPOPT on (7.6) (exact torque, hard bounds, unit weight W) runs from
 the mid-range torque-exact start and from ``starts - 1`` uniform in-bounds starts; the best
 objective among the judged-successful runs is the best-known optimum J*. ``agree`` counts the
-starts that reached J* (to 1e-9 relative), the evidence that J* is the global optimum (the
-problem looked unimodal in trials, see the measurements note).
+starts that reached J* (to 1e-9 relative or 1e-12 absolute), the evidence that J* is the
+global optimum (the problem looked unimodal in trials, see the measurements note).
 
 The cache file ``<model>-<suite>.json`` maps request ids to ``{hash, objective, f, starts,
 agree}``; an entry is used only when its hash matches the request (so a changed suite is never
@@ -24,8 +24,10 @@ from forcedist.bench.suites import Case
 from forcedist.model import HandModel
 from forcedist.solve import make_solver
 
-#: starts within this relative distance of the best objective "agree" with it
+#: starts within this relative distance of the best objective "agree" with it, or within this
+#: absolute one ((Nm/rad)^2) where J* is about zero (an achievable K_des)
 AGREE_RTOL = 1e-9
+AGREE_ATOL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -62,7 +64,7 @@ def multistart(model: HandModel, case: Case, starts: int, max_iter: int, seed: i
         return Optimum(float("nan"), (), starts, 0)
     best = int(np.argmin(objectives))
     J = objectives[best]
-    agree = sum(abs(o - J) <= AGREE_RTOL * max(abs(J), 1e-300) for o in objectives)
+    agree = sum(abs(o - J) <= max(AGREE_RTOL * abs(J), AGREE_ATOL) for o in objectives)
     return Optimum(J, tuple(float(x) for x in forces[best]), starts, agree)
 
 
@@ -79,16 +81,17 @@ def best_known(
     progress=None,
 ) -> dict[int, Optimum]:
     """J* for every feasible case (by index), from the cache where its hash matches, else
-    computed; ``write`` stores the cache for these cases (``--make-reference``)."""
+    computed; ``write`` recomputes these cases and stores them in the cache
+    (``--make-reference``; entries of other cases are kept)."""
     path = cache_path(directory, model, suite)
-    cached = {} if write else load_cache(path)
+    cached = load_cache(path)
     out: dict[int, Optimum] = {}
-    entries: dict[str, dict] = {}
+    entries: dict[str, dict] = dict(cached)  # --make-reference recomputes these cases only
     for case in cases:
         if not case.feasible:
             continue
         entry = cached.get(case.request.id)
-        if entry is not None and entry["hash"] == case.fingerprint:
+        if not write and entry is not None and entry["hash"] == case.fingerprint:
             opt = Optimum(
                 objective=float("nan") if entry["objective"] is None else entry["objective"],
                 f=tuple(entry["f"]),

@@ -12,7 +12,6 @@ import importlib.metadata
 import math
 import os
 import platform
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -198,7 +197,12 @@ def metric_tables(aggregates: list[dict[str, Any]], cfg: BenchConfig, model: str
             f"Suboptimality against the best-known (7.6) optimum ({model})",
             [*head, "median", "p95", "max"],
             [
-                [*_cfg_cells(s), _sci(s["subopt_median"]), _sci(s["subopt_p95"]), _sci(s["subopt_max"])]
+                [
+                    *_cfg_cells(s),
+                    _sci(s["subopt_median"]),
+                    _sci(s["subopt_p95"]),
+                    _sci(s["subopt_max"]),
+                ]
                 for s in aggs
             ],
             f"(J - J*) / max(J*, {cfg.subopt_floor:g}), J = 0.5 ||K_q(f) - K_des||_F^2; negative: "
@@ -286,7 +290,15 @@ def compiled_table(
     ]
     text = table(
         f"Compiled C latency ({model})",
-        ["solver", "median us", "p99 us", "max us", "instructions max", "instructions worst case", "cpu"],
+        [
+            "solver",
+            "median us",
+            "p99 us",
+            "max us",
+            "instructions max",
+            "instructions worst case",
+            "cpu",
+        ],
         rows,
         "Measured in C (clock_gettime) by the generated package's timing program: no "
         "interpreter overhead. These are the real-time figures.",
@@ -296,13 +308,14 @@ def compiled_table(
         return text
     aggs = [s for s in aggregates if s["model"] == model]
     ipopt = [s for s in aggs if s["solver"] == "ipopt" and s["formulation"] == "7.6"]
-    qps = [
-        s for s in aggs if any(s["solver"].startswith(p) for p in cfg.compiled["qp_prefixes"])
-    ]
+    qps = [s for s in aggs if any(s["solver"].startswith(p) for p in cfg.compiled["qp_prefixes"])]
     lines = []
     if ipopt:
         ratio = ipopt[0]["median_us"] / exact["median_us"]
-        lines.append(f"- IPOPT (7.6), Python call, median / compiled `{cfg.compiled['exact']}` median: {ratio:.0f}x")
+        lines.append(
+            f"- IPOPT (7.6), Python call, median / compiled `{cfg.compiled['exact']}` "
+            f"median: {ratio:.0f}x"
+        )
     if qps:
         best = min(qps, key=lambda s: s["median_us"])
         ratio = best["median_us"] / exact["median_us"]
@@ -386,8 +399,3 @@ def header(suite: str, env: dict[str, Any], command: str, suite_params: dict[str
 
 def write_report(path: Path, parts: list[str]) -> None:
     path.write_text("\n".join(p.rstrip() + "\n" for p in parts))
-
-
-def command_line() -> str:
-    args = [Path(sys.argv[0]).name, *sys.argv[1:]] if sys.argv else ["forcedist"]
-    return " ".join(args) if args[0] == "forcedist" else "forcedist bench"

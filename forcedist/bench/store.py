@@ -115,13 +115,13 @@ class Store:
         """Refuse to mix rows made from other requests with the current suite."""
         hashes = {c.index: c.fingerprint for c in cases}
         for r in self.rows:
-            if r["model"] == model and r["suite"] == suite and r["index"] in hashes:
-                if r["request_hash"] != hashes[r["index"]]:
-                    raise UsageError(
-                        f"{self.path} holds results for other {suite} requests (request "
-                        f"{r['request']} differs: other seed or suite parameters); rerun with "
-                        "--fresh (it replaces that file) or choose another --out"
-                    )
+            mine = r["model"] == model and r["suite"] == suite and r["index"] in hashes
+            if mine and r["request_hash"] != hashes[r["index"]]:
+                raise UsageError(
+                    f"{self.path} holds results for other {suite} requests (request "
+                    f"{r['request']} differs: other seed or suite parameters); rerun with "
+                    "--fresh (it replaces that file) or choose another --out"
+                )
 
     def done(self, model: str, suite: str, solver: str, formulation: str) -> dict[int, dict]:
         """The finished rows of one configuration, by request index."""

@@ -5,17 +5,19 @@ tendons and links under an external torque, with the K_imp correction of (8.1)."
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from forcedist.control.loop import Disturbance, Finger, LoopParams, LoopRun, simulate_loop
+from forcedist import BoundSolver, Request, get_model, make_solver
+from forcedist.control.loop import Disturbance, Finger, LoopRun, LoopSettings, simulate_loop
 from forcedist.control.plant import FloatArray, TendonSpring
 from forcedist.control.report import Row, plt, write_report
 from forcedist.control.stiffness import ImpedanceGuard
 from forcedist.control.tendon import TendonPlant
-from forcedist.errors import UsageError
+from forcedist.errors import UnknownNameError, UsageError
+from forcedist.solvers import available
 
 
 @dataclass(frozen=True)
@@ -39,13 +41,15 @@ class CascadeParams:
             frequency=1.0,
             phase=(0.0, np.pi / 2, np.pi, 3 * np.pi / 2),
             start=0.1,
-        )  # fmt: skip
+        )
     )
-    loop: LoopParams = field(
-        default_factory=lambda: LoopParams(
-            K_eff_des=((0.0,),), disturbance=Disturbance((0.0,)), duration=1.6
-        )  # fmt: skip
-    )  # template: K_eff_des, disturbance and correction are set per run
+    # k_max is a stability bound here too: the loop tau_des -> forces -> elongation -> q_m has
+    # gain K_imp / K_mech, and with k_max = 5 N m/rad the stiff run already oscillates
+    loop: LoopSettings = field(
+        default_factory=lambda: LoopSettings(
+            duration=1.6, guard=ImpedanceGuard(k_min=0.05, k_max=2.0)
+        )
+    )
 
 
 class SolverDistribution:
@@ -55,7 +59,7 @@ class SolverDistribution:
     counted), so one numerical failure does not end the run.
     """
 
-    def __init__(self, solver) -> None:  # a forcedist.solve.BoundSolver
+    def __init__(self, solver: BoundSolver) -> None:
         self.solver = solver
         self.statuses: Counter[str] = Counter()
         self.kept_previous = 0
@@ -63,8 +67,6 @@ class SolverDistribution:
     def __call__(
         self, tau_des: FloatArray, K_des: FloatArray, warm: FloatArray | None
     ) -> FloatArray:
-        from forcedist import Request
-
         result = self.solver.run(Request(tau_des=tau_des, K_des=K_des), warm_start=warm)
         self.statuses[str(result.status)] += 1
         if not np.all(np.isfinite(result.f)):
@@ -75,22 +77,20 @@ class SolverDistribution:
         return result.f
 
 
-def choose_solver(params: CascadeParams):
-    """The first of ``params.solvers`` that is registered, built for the model."""
-    from forcedist import get_model, make_solver
-    from forcedist.solvers import available
-
-    known = available()
+def choose_solver(params: CascadeParams) -> BoundSolver:
+    """The first of ``params.solvers`` registered (by name or alias), built for the model."""
     for name in params.solvers:
-        if name in known:
+        try:
             return make_solver(name, get_model(params.model), formulation=params.formulation)
-    raise UsageError(f"none of the solvers {list(params.solvers)} is registered; known: {known}")
+        except UnknownNameError:
+            continue
+    raise UsageError(
+        f"none of the solvers {list(params.solvers)} is registered; known: {available()}"
+    )
 
 
 def finger_of(params: CascadeParams) -> Finger:
     """The plant of ``params.model``: its coupling and spring, the chapter 10 tendon drives."""
-    from forcedist import get_model
-
     model = get_model(params.model)
     spring = model.springs[0]
     if any(s != spring for s in model.springs) or not hasattr(spring, "c"):
@@ -113,8 +113,9 @@ class CascadeStudy:
     rows: list[Row]
 
 
-def _metrics(name: str, run: LoopRun, target: FloatArray, dist: SolverDistribution,
-             correction: bool) -> Row:  # fmt: skip
+def _metrics(
+    name: str, run: LoopRun, target: FloatArray, dist: SolverDistribution, correction: bool
+) -> Row:
     dev = run.stiffness_deviation(target)
     err = run.tau_des - run.tau
     k_imp_eigs = np.linalg.eigvalsh(run.K_imp)
@@ -146,10 +147,10 @@ def cascade_study(params: CascadeParams | None = None) -> CascadeStudy:
         solver_name = solver.name
         dist = SolverDistribution(solver)
         target = np.diag(params.targets[target_name])
-        loop = replace(params.loop, K_eff_des=tuple(map(tuple, target)),
-                       disturbance=params.disturbance, correction=correction)  # fmt: skip
         name = f"{target_name}, correction {'on' if correction else 'off'}"
-        runs[name] = simulate_loop(finger, loop, dist)
+        runs[name] = simulate_loop(
+            finger, params.loop, dist, target, params.disturbance, correction
+        )
         rows.append(_metrics(name, runs[name], target, dist, correction))
     return CascadeStudy(params, solver_name, runs, rows)
 
@@ -176,8 +177,11 @@ def cascade_figures(study: CascadeStudy) -> dict[str, plt.Figure]:
     for name, run in study.runs.items():
         K_des = np.diag(study.params.targets[name.split(",")[0]])
         axes[3].plot(run.t, 100 * run.stiffness_deviation(K_des), lw=1, label=name)
-    axes[3].set(ylabel="||K_eff - K_eff,des||_F / ||K_eff,des||_F (%)", xlabel="time (s)",
-                title=f"Deviation of K_eff from its target (distribution: {study.solver})")  # fmt: skip
+    axes[3].set(
+        ylabel="||K_eff - K_eff,des||_F / ||K_eff,des||_F (%)",
+        xlabel="time (s)",
+        title=f"Deviation of K_eff from its target (distribution: {study.solver})",
+    )
     axes[3].legend(fontsize=7)
     for ax in axes:
         ax.grid(alpha=0.3)
@@ -190,6 +194,11 @@ def run_cascade_simulation(out_dir: Path, params: CascadeParams | None = None) -
     study = cascade_study(params)
     summary = {"distribution solver": study.solver, "formulation": study.params.formulation}
     return write_report(
-        out_dir, "cascade", "The cascade around the distribution (chapters 8-10)", study.params,
-        {"Runs": study.rows}, summary, cascade_figures(study),
-    )  # fmt: skip
+        out_dir,
+        "cascade",
+        "The cascade around the distribution (chapters 8-10)",
+        study.params,
+        {"Runs": study.rows},
+        summary,
+        cascade_figures(study),
+    )

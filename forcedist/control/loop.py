@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from forcedist.control.plant import FloatArray
 from forcedist.control.stiffness import (
@@ -65,14 +66,11 @@ class Disturbance:
 
 
 @dataclass(frozen=True)
-class LoopParams:
-    """One closed-loop run. ``correction=False`` freezes K_imp at its initial value."""
+class LoopSettings:
+    """What every run of the loop shares; the target, disturbance and correction are per run."""
 
-    K_eff_des: tuple[tuple[float, ...], ...]  # N m/rad
-    disturbance: Disturbance
     eps: float = 1.5  # (8.2), errata 10
     guard: ImpedanceGuard = field(default_factory=ImpedanceGuard)
-    correction: bool = True
     duration: float = 4.0  # s
     control_period: float = 1.0e-3  # s, 1 kHz for every loop
     substeps: int = 10
@@ -83,7 +81,10 @@ class LoopParams:
 
 @dataclass
 class LoopRun:
-    """Trajectories at the control rate: t (N,), joints (N, n), tendons (N, m), matrices (N, n, n)."""
+    """Trajectories at the control rate.
+
+    Shapes: t (N,), joint quantities (N, n), tendon quantities (N, m), matrices (N, n, n).
+    """
 
     t: FloatArray
     q: FloatArray
@@ -93,25 +94,36 @@ class LoopRun:
     f_des: FloatArray
     f: FloatArray
     K_imp: FloatArray
-    K_mech_des: FloatArray  # from the desired forces: what the correction uses (Section 8.4)
+    K_mech_est: FloatArray  # from the desired forces: what the correction uses (Section 8.4)
     K_mech: FloatArray  # from the true forces
-    K_eff_est: FloatArray  # (8.1) with K_mech_des
+    K_eff_est: FloatArray  # (8.1) with K_mech_est
     K_eff: FloatArray  # (8.1) with K_mech
     projected: FloatArray  # 1 where the guard acted
 
-    def stiffness_deviation(self, K_eff_des: FloatArray, use_true: bool = True) -> FloatArray:
-        """||K_eff(t) - K_eff,des||_F / ||K_eff,des||_F at every sample."""
-        K = self.K_eff if use_true else self.K_eff_est
-        return np.linalg.norm(K - K_eff_des, axis=(1, 2)) / np.linalg.norm(K_eff_des)
+    def stiffness_deviation(self, K_eff_des: FloatArray) -> FloatArray:
+        """||K_eff(t) - K_eff,des||_F / ||K_eff,des||_F at every sample (true forces)."""
+        return np.linalg.norm(self.K_eff - K_eff_des, axis=(1, 2)) / np.linalg.norm(K_eff_des)
 
 
-def simulate_loop(finger: Finger, params: LoopParams, distribute: Distribution) -> LoopRun:
+def simulate_loop(
+    finger: Finger,
+    params: LoopSettings,
+    distribute: Distribution,
+    K_eff_des: ArrayLike,
+    disturbance: Disturbance,
+    correction: bool = True,
+) -> LoopRun:
     """Fixed-step run of the whole loop: controllers at ``control_period`` (zero-order hold),
-    links and motors at ``control_period / substeps`` (semi-implicit Euler)."""
+    links and motors at ``control_period / substeps`` (semi-implicit Euler). ``K_eff_des`` is
+    the user's target (N m/rad); ``correction=False`` freezes K_imp at its initial value.
+
+    The desired joint position is 0. K_imp is computed from the previous sample's desired forces,
+    since the present ones depend on K_imp through tau_des.
+    """
     P, drive = finger.P, finger.tendon
     P_pinv = np.linalg.pinv(P)
     M, D = np.asarray(finger.link_inertia), np.asarray(finger.link_damping)
-    K_eff_des = np.asarray(params.K_eff_des, dtype=float)
+    K_eff_des = np.atleast_2d(np.asarray(K_eff_des, dtype=float))
     K_mech_target = mechanical_target(K_eff_des, params.eps)
     n_joints, n_tendons = P.shape[1], P.shape[0]
     dt = params.control_period / params.substeps
@@ -123,27 +135,37 @@ def simulate_loop(finger: Finger, params: LoopParams, distribute: Distribution) 
     h0 = drive.pulley_radius * theta - P @ q
     gain = impedance_gain(K_eff_des, finger.joint_stiffness(f_des), params.guard)
 
-    n = int(round(params.duration / params.control_period))
+    n = round(params.duration / params.control_period)
     t = np.arange(n) * params.control_period
     rec: dict[str, list] = {key: [] for key in LoopRun.__dataclass_fields__ if key != "t"}
     for k in range(n):
         f_true = drive.force(theta, P @ q)
         f_meas = params.sensor.measure(f_true, rng)
-        K_mech_des = finger.joint_stiffness(f_des)
-        if params.correction:
-            gain = impedance_gain(K_eff_des, K_mech_des, params.guard)
+        K_mech_est = finger.joint_stiffness(f_des)
+        if correction:
+            gain = impedance_gain(K_eff_des, K_mech_est, params.guard)
         q_m = P_pinv @ (drive.pulley_radius * theta - h0)
         tau_des = gain.K_imp @ (-q_m)  # desired position: q = 0
         f_des = distribute(tau_des, K_mech_target, f_des)
+        # fdot_des = 0 in (10.2): differencing the distribution's output kicks the motors when
+        # its active set switches (tried: the tendon forces then dipped to 2 N)
         tau_m = params.controller.torque(drive, f_meas, v, f_des, np.zeros(n_tendons))
-        tau_ext = params.disturbance(t[k])
+        tau_ext = disturbance(t[k])
         K_mech = finger.joint_stiffness(f_true)
         for key, value in (
-            ("q", q), ("tau_ext", tau_ext), ("tau_des", tau_des), ("tau", P.T @ f_true),
-            ("f_des", f_des), ("f", f_true), ("K_imp", gain.K_imp), ("K_mech_des", K_mech_des),
-            ("K_mech", K_mech), ("K_eff_est", gain.K_eff), ("projected", float(gain.projected)),
+            ("q", q),
+            ("tau_ext", tau_ext),
+            ("tau_des", tau_des),
+            ("tau", P.T @ f_true),
+            ("f_des", f_des),
+            ("f", f_true),
+            ("K_imp", gain.K_imp),
+            ("K_mech_est", K_mech_est),
+            ("K_mech", K_mech),
+            ("K_eff_est", gain.K_eff),
+            ("projected", float(gain.projected)),
             ("K_eff", serial_interconnection(K_imp=gain.K_imp, K_mech=K_mech)),
-        ):  # fmt: skip
+        ):
             rec[key].append(value)
         for _ in range(params.substeps):
             path = P @ q

@@ -93,7 +93,7 @@ def simulate_observer(params: ObserverParams) -> ObserverRun:
     p = params
     compensate = np.array([0.0, 1.0])
     dt = p.control_period / p.substeps
-    n = int(round(p.duration / p.control_period))
+    n = round(p.duration / p.control_period)
     t = np.arange(n) * p.control_period
     w = 2 * np.pi * p.frequency
     rng = np.random.default_rng(p.seed)
@@ -130,17 +130,19 @@ def observer_metrics(run: ObserverRun, params: ObserverParams) -> list[dict[str,
     moving = run.theta_dot != 0.0
     rows = []
     for col, name in enumerate(("without compensation", "with compensation")):
-        rows.append({
-            "case": name,
-            "rms_error_mrad": 1e3 * float(np.sqrt(np.mean(err[:, col] ** 2))),
-            "max_error_mrad": 1e3 * float(np.abs(err[:, col]).max()),
-            "torque_variation_near_reversal_Nm_per_s": float(du[near[1:], col].mean()),
-            "torque_variation_elsewhere_Nm_per_s": float(du[~near[1:], col].mean()),
-            "stick_to_slip_transitions": int(np.sum(moving[1:, col] & ~moving[:-1, col])),
-            "friction_estimate_rms_error_Nm": float(
-                np.sqrt(np.mean((run.tau_fric_hat[:, col] - run.tau_fric[:, col]) ** 2))
-            ),
-        })  # fmt: skip
+        rows.append(
+            {
+                "case": name,
+                "rms_error_mrad": 1e3 * float(np.sqrt(np.mean(err[:, col] ** 2))),
+                "max_error_mrad": 1e3 * float(np.abs(err[:, col]).max()),
+                "torque_variation_near_reversal_Nm_per_s": float(du[near[1:], col].mean()),
+                "torque_variation_elsewhere_Nm_per_s": float(du[~near[1:], col].mean()),
+                "stick_to_slip_transitions": int(np.sum(moving[1:, col] & ~moving[:-1, col])),
+                "friction_estimate_rms_error_Nm": float(
+                    np.sqrt(np.mean((run.tau_fric_hat[:, col] - run.tau_fric[:, col]) ** 2))
+                ),
+            }
+        )
     return rows
 
 
@@ -154,8 +156,13 @@ def observer_figures(run: ObserverRun, params: ObserverParams) -> dict[str, plt.
             sel = (run.t >= lo) & (run.t <= hi)
             ax.plot(run.t[sel], run.q_des[sel], ":", color="tab:blue", label="reference (rad)")
             ax.plot(run.t[sel], run.q[sel, col], "r-", lw=1, label="joint (rad)")
-            ax.plot(run.t[sel], 10 * run.tau_fric_hat[sel, col], "g-.", lw=0.8,
-                    label="friction estimate x 10 (N m)")  # fmt: skip
+            ax.plot(
+                run.t[sel],
+                10 * run.tau_fric_hat[sel, col],
+                "g-.",
+                lw=0.8,
+                label="friction estimate x 10 (N m)",
+            )
             ax.plot(run.t[sel], 10 * run.u[sel, col], color="0.4", lw=0.6, label="u x 10 (N m)")
             ax.grid(alpha=0.3)
             if row == 0:
@@ -180,6 +187,11 @@ def run_observer_simulation(out_dir: Path, params: ObserverParams | None = None)
         ),
     }
     return write_report(
-        out_dir, "observer", "Friction observer and compensation (chapter 9)", params,
-        {"Tracking of a slow sinusoid": rows}, summary, observer_figures(run, params),
-    )  # fmt: skip
+        out_dir,
+        "observer",
+        "Friction observer and compensation (chapter 9)",
+        params,
+        {"Tracking of a slow sinusoid": rows},
+        summary,
+        observer_figures(run, params),
+    )

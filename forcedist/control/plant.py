@@ -68,11 +68,13 @@ class Friction:
         return self.coulomb * np.tanh(v / smoothing_velocity) + self.viscous * v
 
     def scaled(self, factor: float) -> Friction:
-        """The same curve with every torque coefficient times ``factor`` (a mis-identified model)."""
+        """This curve with every torque coefficient times ``factor`` (a mis-identified model)."""
         return Friction(
-            self.coulomb * factor, self.static * factor, self.viscous * factor,
+            self.coulomb * factor,
+            self.static * factor,
+            self.viscous * factor,
             self.stribeck_velocity,
-        )  # fmt: skip
+        )
 
     def step(
         self, v: ArrayLike, tau: ArrayLike, dt: float, inertia: float | ArrayLike

@@ -4,12 +4,13 @@ the K_imp correction, and the guard on the 4-joint finger's stiffness."""
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from forcedist.control.loop import Disturbance, Finger, LoopParams, LoopRun, simulate_loop
+from forcedist import get_model
+from forcedist.control.loop import Disturbance, Finger, LoopRun, LoopSettings, simulate_loop
 from forcedist.control.plant import TendonSpring
 from forcedist.control.report import Row, plt, write_report
 from forcedist.control.stiffness import AntagonisticPair, ImpedanceGuard, impedance_gain
@@ -26,9 +27,7 @@ class StiffnessStudyParams:
     link_inertia: float = 5.0e-4  # kg m^2
     link_damping: float = 0.05  # N m s/rad
     disturbance: Disturbance = field(default_factory=lambda: Disturbance(amplitude=(0.45,)))
-    loop: LoopParams = field(
-        default_factory=lambda: LoopParams(K_eff_des=((1.0,),), disturbance=Disturbance((0.0,)))
-    )  # template: K_eff_des and the disturbance are set per run
+    loop: LoopSettings = field(default_factory=LoopSettings)
     guard_targets: tuple[float, ...] = (0.1, 0.3, 1.0)  # kappa of K_eff,des = kappa I (4x4)
     guard_forces: tuple[float, ...] = (5.0, 20.0, 60.0)  # N, all finger tendons at one force
 
@@ -64,9 +63,7 @@ def _run_metrics(run: LoopRun, target: float, correction: bool, amplitude: float
 
 def guard_table(params: StiffnessStudyParams, guard: ImpedanceGuard) -> list[Row]:
     """The guard on ``awiwi-index``: K_mech with every tendon at one force against K_eff,des =
-    kappa I. Where K_mech - K_eff,des is indefinite the exact K_imp would not be positive definite."""
-    from forcedist import get_model  # the distribution library; only its model data is used
-
+    kappa I. Where K_mech - K_eff,des is indefinite, the exact K_imp is not positive definite."""
     model = get_model("awiwi-index")
     P = model.P()
     spring = model.springs[0]
@@ -76,15 +73,17 @@ def guard_table(params: StiffnessStudyParams, guard: ImpedanceGuard) -> list[Row
         K_mech = P.T @ (k_t[:, None] * P)
         K_eff_des = kappa * np.eye(model.n)
         gain = impedance_gain(K_eff_des, K_mech, guard)
-        rows.append({
-            "tendon_force_N": force,
-            "K_eff_des": f"{kappa:g} I",
-            "min eig(K_mech - K_eff_des)": float(np.linalg.eigvalsh(K_mech - K_eff_des).min()),
-            "projected": gain.projected,
-            "min eig(K_imp)": float(np.linalg.eigvalsh(gain.K_imp).min()),
-            "max eig(K_imp)": float(np.linalg.eigvalsh(gain.K_imp).max()),
-            "K_eff_error_pct": 100 * gain.error,
-        })  # fmt: skip
+        rows.append(
+            {
+                "tendon_force_N": force,
+                "K_eff_des": f"{kappa:g} I",
+                "min eig(K_mech - K_eff_des)": float(np.linalg.eigvalsh(K_mech - K_eff_des).min()),
+                "projected": gain.projected,
+                "min eig(K_imp)": float(np.linalg.eigvalsh(gain.K_imp).min()),
+                "max eig(K_imp)": float(np.linalg.eigvalsh(gain.K_imp).max()),
+                "K_eff_error_pct": 100 * gain.error,
+            }
+        )
     return rows
 
 
@@ -100,9 +99,9 @@ def stiffness_study(params: StiffnessStudyParams | None = None) -> StiffnessStud
     runs, rows = {}, []
     for target in params.targets:
         for correction in (True, False):
-            loop = replace(params.loop, K_eff_des=((target,),), disturbance=params.disturbance,
-                           correction=correction)  # fmt: skip
-            run = simulate_loop(finger, loop, distribute)
+            run = simulate_loop(
+                finger, params.loop, distribute, [[target]], params.disturbance, correction
+            )
             runs[target, correction] = run
             rows.append(_run_metrics(run, target, correction, params.disturbance.amplitude[0]))
     return StiffnessStudy(params, runs, rows, guard_table(params, params.loop.guard))
@@ -111,13 +110,14 @@ def stiffness_study(params: StiffnessStudyParams | None = None) -> StiffnessStud
 def stiffness_figures(study: StiffnessStudy) -> dict[str, plt.Figure]:
     """Figure 8.3a per target: K_imp, K_mech, K_eff over time, and the uncorrected K_eff."""
     targets = study.params.targets
-    fig, axes = plt.subplots(2, len(targets), figsize=(5 * len(targets), 6.5), sharex=True,
-                             squeeze=False)  # fmt: skip
+    fig, axes = plt.subplots(
+        2, len(targets), figsize=(5 * len(targets), 6.5), sharex=True, squeeze=False
+    )
     for col, target in enumerate(targets):
         run, off = study.runs[target, True], study.runs[target, False]
         ax = axes[0, col]
         ax.plot(run.t, run.K_imp[:, 0, 0], "r-", label="K_imp (corrected)")
-        ax.plot(run.t, run.K_mech_des[:, 0, 0], "b:", label="K_mech (desired forces)")
+        ax.plot(run.t, run.K_mech_est[:, 0, 0], "b:", label="K_mech (desired forces)")
         ax.plot(run.t, run.K_eff[:, 0, 0], "g-.", label="K_eff (8.1)")
         ax.plot(off.t, off.K_eff[:, 0, 0], color="0.5", lw=1, label="K_eff, K_imp frozen")
         ax.axhline(target, color="k", lw=0.6)
@@ -155,6 +155,11 @@ def run_stiffness_simulation(
         "Guard on awiwi-index (all tendons at the same force)": study.guard_rows,
     }
     return write_report(
-        out_dir, "stiffness", "Stiffness correction (chapter 8)", study.params, tables,
-        _summary(study), stiffness_figures(study),
-    )  # fmt: skip
+        out_dir,
+        "stiffness",
+        "Stiffness correction (chapter 8)",
+        study.params,
+        tables,
+        _summary(study),
+        stiffness_figures(study),
+    )

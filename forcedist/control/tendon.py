@@ -3,7 +3,8 @@
 Sign convention (errata 16): a positive motor angle theta winds the tendon onto the pulley, so
 the tendon elongates by h = r theta and pulls the motor back with tau_t = -r f_t(theta). The plant
 (10.1) is B theta_dd = tau_fric + tau_m - r f_t, and the torque feedback of (10.2) is +r f_meas,
-which cancels tau_t.
+which cancels tau_t; likewise its friction term is the modelled resisting torque (-tau_fric_hat
+with tau_fric, as in (10.1), the torque friction exerts on the motor).
 """
 
 from __future__ import annotations
@@ -77,6 +78,7 @@ class ForceSensor:
 def pd_gains(alpha: ArrayLike, inertia: float, omega: float, damping: float) -> Gains:
     """Gains placing the poles of the linearised loop (10.9) at (omega, damping).
 
+    errata 14: (10.9) simplifies (10.8), not "(10.12)" as printed.
     errata 13: K_p = omega^2 B / alpha and K_d = 2 xi omega B / gamma; the printed (10.10)/(10.11)
     swap alpha and beta. errata 12: gamma = d(fdot)/d(thetadot) = alpha, so K_d uses alpha too.
     """
@@ -102,6 +104,7 @@ class TendonController:
     damping: float = 1.0
     tuning_force: float = 30.0  # N
     table_forces: tuple[float, ...] = tuple(np.linspace(5.0, 120.0, 24))
+    # 80% of the default plant's friction: the feedforward never knows the friction exactly
     friction_model: Friction = field(default_factory=lambda: TendonPlant().friction.scaled(0.8))
     friction_smoothing: float = 0.05  # rad/s
 
@@ -178,10 +181,10 @@ class TendonRun:
 def simulate_steps(
     params: StepTestParams, controller: TendonController, steps: list[tuple[float, float]]
 ) -> TendonRun:
-    """Run all ``steps`` in parallel (one tendon each) with a zero-order hold at the control rate."""
+    """Run all ``steps`` in parallel (one tendon each), zero-order hold at the control rate."""
     plant, dt = params.plant, params.control_period / params.substeps
     f0, f1 = (np.array(col, dtype=float) for col in zip(*steps, strict=True))
-    n = int(round((params.hold_before + params.duration_after) / params.control_period))
+    n = round((params.hold_before + params.duration_after) / params.control_period)
     rng = np.random.default_rng(params.seed)
     theta, v = plant.angle(f0), np.zeros_like(f0)
     t = np.arange(n) * params.control_period
@@ -191,8 +194,11 @@ def simulate_steps(
         f_meas = params.sensor.measure(plant.force(theta), rng)
         tau_m = controller.torque(plant, f_meas, v, f_des, np.zeros_like(f0))
         rec["f"][k], rec["f_meas"][k], rec["f_des"][k], rec["tau_m"][k] = (
-            plant.force(theta), f_meas, f_des, tau_m,
-        )  # fmt: skip
+            plant.force(theta),
+            f_meas,
+            f_des,
+            tau_m,
+        )
         for _ in range(params.substeps):
             theta, v = plant.step(theta, v, tau_m, dt)
     saturated = np.abs(rec["tau_m"]) >= plant.torque_limit
@@ -212,10 +218,12 @@ def step_metrics(
     size = f1 - f0
     progress = (fa - f0) / size
     outside = np.abs(fa - f1) > band * abs(size)
-    if outside[-1]:
+    if outside[-1]:  # still outside the band at the end of the run
         settle = np.nan
+    elif outside.any():
+        settle = ta[np.nonzero(outside)[0][-1] + 1]
     else:
-        settle = ta[np.nonzero(outside)[0][-1] + 1] if outside.any() else 0.0
+        settle = 0.0
 
     def first_time(level: float) -> float:
         hit = np.nonzero(progress >= level)[0]
@@ -248,7 +256,11 @@ class TendonStudy:
 
 def tendon_study(params: StepTestParams | None = None) -> TendonStudy:
     """Figures 10.1-10.3: every step with fixed and scheduled gains, and one step without
-    feedforward. The same noise sequence is used for every controller."""
+    feedforward. The same noise sequence is used for every controller.
+
+    errata 15: below the tuning force the fixed gains give less damping (overshoot), above it
+    more (a slower, overdamped response), not "underdamped" on both sides.
+    """
     params = params or StepTestParams()
     steps = params.steps()
     controllers = {
@@ -267,8 +279,15 @@ def tendon_study(params: StepTestParams | None = None) -> TendonStudy:
                 run.t, run.f[:, j], params.hold_before, f0, f1, params.settling_band
             )
             saturated_ms = 1e3 * params.control_period * float(run.saturated[:, j].sum())
-            rows.append({"controller": name, "f0_N": f0, "f1_N": f1, **metrics,
-                         "saturated_ms": saturated_ms})  # fmt: skip
+            rows.append(
+                {
+                    "controller": name,
+                    "f0_N": f0,
+                    "f1_N": f1,
+                    **metrics,
+                    "saturated_ms": saturated_ms,
+                }
+            )
     return TendonStudy(params=params, steps=steps, runs=runs, rows=rows)
 
 
@@ -277,8 +296,12 @@ def _plot_steps(ax: plt.Axes, study: TendonStudy, name: str, indices: list[int])
     run, p = study.runs[name], study.params
     for j in indices:
         f0, f1 = study.steps[j]
-        ax.plot(1e3 * (run.t - p.hold_before), (run.f[:, j] - f0) / (f1 - f0), lw=1.2,
-                label=f"{f0:g}->{f1:g} N")  # fmt: skip
+        ax.plot(
+            1e3 * (run.t - p.hold_before),
+            (run.f[:, j] - f0) / (f1 - f0),
+            lw=1.2,
+            label=f"{f0:g}->{f1:g} N",
+        )
     for level in (1 - p.settling_band, 1 + p.settling_band):
         ax.axhline(level, color="k", ls=":", lw=0.8)
     ax.set_title(f"{name} gains")
@@ -293,7 +316,7 @@ def tendon_figures(study: TendonStudy) -> dict[str, plt.Figure]:
     large = list(range(len(p.large_steps)))
     small = list(range(len(p.large_steps), len(steps)))
     figures = {}
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharex=True, sharey=True)
     for ax, name in zip(axes, ("fixed", "scheduled"), strict=True):
         _plot_steps(ax, study, name, large)
     axes[0].set_ylabel("(f - f0) / (f1 - f0)")
@@ -359,7 +382,11 @@ def run_tendon_simulation(out_dir: Path, params: StepTestParams | None = None) -
     """Run the chapter 10 study and write its metrics and figures to ``out_dir``."""
     study = tendon_study(params)
     return write_report(
-        out_dir, "tendon", "Tendon force control: fixed vs scheduled gains (chapter 10)",
-        study.params, {"Step responses": study.rows}, tendon_summary(study),
+        out_dir,
+        "tendon",
+        "Tendon force control: fixed vs scheduled gains (chapter 10)",
+        study.params,
+        {"Step responses": study.rows},
+        tendon_summary(study),
         tendon_figures(study),
-    )  # fmt: skip
+    )

@@ -11,7 +11,6 @@ of the data table :data:`QP_BACKENDS`, and the solvers that use a QP loop over t
 
 from __future__ import annotations
 
-import importlib
 import importlib.util
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -19,6 +18,7 @@ from typing import Any, Literal, Protocol
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sp
 from scipy.optimize import linprog
 
 from forcedist.backend import CASADI
@@ -32,11 +32,13 @@ from formulations.base import Formulation, StiffnessOptions, objective
 
 class StiffnessLinearisation:
     """The weighted stiffness residual e(f) = vec(W o (K_q(f, q) - K_des)) of a formulation, its
-    Jacobian de/df and the formulation's objective, as CasADi functions of (f, request
+    Jacobian J = de/df and the formulation's objective, as CasADi functions of (f, request
     parameters), built once per model from the symbolic definitions (model.joint_stiffness,
-    model.tendon_stiffness through ``formulation.terms``). Around f_k,
+    model.tendon_stiffness through ``formulation.terms``). Around f_k, linearising k_t(f) gives
     e(f) ~ e(f_k) + J (f - f_k): the stiffness error becomes the convex quadratic
-    0.5 ||J f + (e - J f_k)||^2 (Gauss-Newton); exact when e is affine in f."""
+    0.5 ||J f + (e - J f_k)||^2 (Gauss-Newton); exact when e is affine in f. The curvature the
+    linearisation drops, S = sum_j e_j d^2 e_j / df^2 (the objective's Hessian minus J^T J;
+    indefinite in general), comes with it."""
 
     def __init__(self, model: HandModel, formulation: Formulation, fopts: StiffnessOptions) -> None:
         params, p = casadi_params(model)
@@ -44,13 +46,17 @@ class StiffnessLinearisation:
         terms = formulation.terms(CASADI, model, f, params, fopts)
         e = ca.vec(terms.stiffness)
         cost = objective(CASADI, terms, "fro")
-        self._linearise = ca.Function("linearise", [f, p], [cost, e, ca.jacobian(e, f)])
+        J = ca.jacobian(e, f)
+        S = ca.hessian(cost, f)[0] - J.T @ J
+        self._linearise = ca.Function("linearise", [f, p], [cost, e, J, S])
         self._cost = ca.Function("cost", [f, p], [cost])
 
-    def linearise(self, f: np.ndarray, p: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-        """(objective, e, J) at forces f for the packed request parameters p."""
-        cost, e, J = self._linearise(f, p)
-        return float(cost), np.asarray(e).ravel(), np.asarray(J)
+    def linearise(
+        self, f: np.ndarray, p: np.ndarray
+    ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """(objective, e, J, S) at forces f for the packed request parameters p."""
+        cost, e, J, S = self._linearise(f, p)
+        return float(cost), np.asarray(e).ravel(), np.asarray(J), np.asarray(S)
 
     def cost(self, f: np.ndarray, p: np.ndarray) -> float:
         """The formulation's objective at f."""
@@ -84,14 +90,19 @@ class QpShape:
     ub: np.ndarray
 
 
-def _scaled(
+def _conditioned(
     J: np.ndarray, c: np.ndarray, A: np.ndarray, b: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The same QP with J^T J of unit mean diagonal and unit-norm equality rows, so that the
-    backends' absolute tolerances mean the same on every model (moment arms are ~1e-2 m)."""
+    """The same QP, better posed for the backends: J^T J scaled to unit mean diagonal and the
+    equality rows to unit norm (so that absolute tolerances mean the same on every model:
+    moment arms are ~1e-2 m), and the residual A x - b appended to the least squares. That term
+    is zero on the feasible set, so the minimiser is unchanged, but it makes the Hessian definite
+    off the torque kernel: antagonistic tendons with parallel moment-arm rows leave J^T J
+    singular there (dual active-set methods such as DAQP fail on it)."""
     s = np.sqrt(J.shape[1] / max(float(np.sum(J * J)), np.finfo(float).tiny))
     d = 1.0 / np.linalg.norm(A, axis=1)
-    return s * J, s * c, d[:, None] * A, d * b
+    A, b = d[:, None] * A, d * b
+    return np.vstack([s * J, A]), np.concatenate([s * c, -b]), A, b
 
 
 class _HessianQp:
@@ -100,7 +111,7 @@ class _HessianQp:
     def solve(
         self, J: np.ndarray, c: np.ndarray, A: np.ndarray, b: np.ndarray, x0: np.ndarray
     ) -> np.ndarray | None:
-        J, c, A, b = _scaled(J, c, A, b)
+        J, c, A, b = _conditioned(J, c, A, b)
         return self.solve_qp(J.T @ J, J.T @ c, A, b, x0)
 
     def solve_qp(
@@ -146,9 +157,8 @@ class ClarabelQp(_HessianQp):
 
     def __init__(self, shape: QpShape) -> None:
         import clarabel
-        import scipy.sparse as sp
 
-        self._clarabel, self._sp = clarabel, sp
+        self._clarabel = clarabel
         m, k = shape.m, shape.n_eq
         self.rows, self.cols = np.triu_indices(m)
         order = np.lexsort((self.rows, self.cols))  # CSC: column-major
@@ -169,7 +179,7 @@ class ClarabelQp(_HessianQp):
     def solve_qp(
         self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray, x0: np.ndarray
     ) -> np.ndarray | None:
-        sh, sp = self.shape, self._sp
+        sh = self.shape
         m, k = sh.m, sh.n_eq
         Hc = sp.csc_matrix((H[self.rows, self.cols], self.rows, self.h_indptr), shape=(m, m))
         data = np.concatenate([np.r_[A[:, j], 1.0, -1.0] for j in range(m)])
@@ -195,14 +205,13 @@ class QpsolversQp(_HessianQp):
         self._solve_qp = qpsolvers.solve_qp
         self.name, self.settings, self.warm = name, settings, warm
         self.sparse = name not in qpsolvers.dense_solvers
-        self._csc = importlib.import_module("scipy.sparse").csc_matrix
         self.lb, self.ub = shape.lb, shape.ub
 
     def solve_qp(
         self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray, x0: np.ndarray
     ) -> np.ndarray | None:
         if self.sparse:
-            H, A = self._csc(H), self._csc(A)
+            H, A = sp.csc_matrix(H), sp.csc_matrix(A)
         x = self._solve_qp(
             H,
             g,
@@ -227,8 +236,9 @@ class CvxpyQp:
 
         self._cp = cp
         x = cp.Variable(shape.m)
-        self.J = cp.Parameter((shape.rows, shape.m))
-        self.c = cp.Parameter(shape.rows)
+        rows = shape.rows + shape.n_eq  # with the torque rows of _conditioned
+        self.J = cp.Parameter((rows, shape.m))
+        self.c = cp.Parameter(rows)
         self.A = cp.Parameter((shape.n_eq, shape.m))
         self.b = cp.Parameter(shape.n_eq)
         self.x = x
@@ -243,7 +253,7 @@ class CvxpyQp:
     def solve(
         self, J: np.ndarray, c: np.ndarray, A: np.ndarray, b: np.ndarray, x0: np.ndarray
     ) -> np.ndarray | None:
-        J, c, A, b = _scaled(J, c, A, b)
+        J, c, A, b = _conditioned(J, c, A, b)
         self.J.value, self.c.value, self.A.value, self.b.value = J, c, A, b
         try:
             self.problem.solve(
@@ -262,6 +272,10 @@ class QpBackend:
     summary: str
     requires: tuple[str, ...]  #: modules it imports
     build: Callable[[QpShape], LeastSquaresQp]
+
+    @property
+    def installed(self) -> bool:
+        return all(importlib.util.find_spec(mod) is not None for mod in self.requires)
 
     def check_installed(self) -> None:
         missing = [mod for mod in self.requires if importlib.util.find_spec(mod) is None]
@@ -284,7 +298,13 @@ _TIGHT = 1e-11
 _QPSOLVERS: tuple[tuple[str, str, str, bool, dict[str, Any]], ...] = (
     ("daqp", "daqp", "daqp", False, {}),
     ("quadprog", "quadprog", "quadprog", False, {}),
-    ("osqp", "osqp", "osqp", True, {"eps_abs": _TIGHT, "eps_rel": _TIGHT, "max_iter": 100_000}),
+    (
+        "osqp",
+        "osqp",
+        "osqp",
+        True,
+        {"eps_abs": _TIGHT, "eps_rel": _TIGHT, "max_iter": 100_000, "raise_error": False},
+    ),
     ("piqp", "piqp", "piqp", False, {"eps_abs": _TIGHT, "eps_rel": _TIGHT}),
     ("proxqp", "qpsolvers-proxqp", "proxsuite", True, {"eps_abs": _TIGHT, "eps_rel": 0.0}),
     (
@@ -333,6 +353,9 @@ QP_BACKENDS: dict[str, QpBackend] = {
         ),
     )
 }
+
+#: the ``backend`` option of the solvers that take one
+QpBackendKey = Literal[tuple(QP_BACKENDS)]  # type: ignore[valid-type]
 
 
 def build_qp(key: str, shape: QpShape) -> LeastSquaresQp:
@@ -432,7 +455,10 @@ def exactly_feasible(model: HandModel, P: np.ndarray, tau: np.ndarray, f: np.nda
 def checked_status(
     model: HandModel, P: np.ndarray, tau: np.ndarray, f: np.ndarray, claimed: Status
 ) -> Status:
-    """The status the returned forces allow: ``claimed`` if they are exactly feasible, else
-    ``numerical_failure`` (never a violating answer marked solved; :class:`BoundSolver` then
-    turns it into ``infeasible_torque`` when the torque is infeasible)."""
-    return claimed if exactly_feasible(model, P, tau, f) else Status.NUMERICAL_FAILURE
+    """The status the returned forces allow: a claimed ``solved`` stands only if they are
+    exactly feasible, else it becomes ``numerical_failure`` (never a violating answer marked
+    solved; :class:`BoundSolver` then reports ``infeasible_torque`` when the torque is
+    infeasible). Any other claim is a failure already and stands."""
+    if claimed == Status.SOLVED and not exactly_feasible(model, P, tau, f):
+        return Status.NUMERICAL_FAILURE
+    return claimed

@@ -63,14 +63,14 @@ SOLVED, INFEASIBLE, ITERATION_LIMIT, NUMERICAL_FAILURE, INVALID_INPUT = range(5)
 INPUT_LIMIT = 1.0e12
 #: primal tolerance (N): the final clip to the bounds moves a force by at most this
 PRIMAL_TOL = 1.0e-9
-#: fraction to the boundary
-TAU = 0.995
+#: fraction to the boundary: max(TAU_MIN, 1 - mu), mu = s^T z / 2m (as IPOPT's tau)
+TAU_MIN = 0.99
 #: trial steps of the backtracking line search
 LINE_SEARCH = 5
 #: cold start: slack margin (N) and initial complementarity s_i z_i
-COLD_MARGIN, COLD_MU = 1.0, 1.0e-2
+COLD_MARGIN, COLD_MU = 1.0, 1.0
 #: warm start from the previous tick's forces
-WARM_MARGIN, WARM_MU = 1.0e-3, 1.0e-6
+WARM_MARGIN, WARM_MU = 0.1, 1.0e-3
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,7 @@ class RealtimeOptions:
     max_iter: int = 30  #: cap on interior-point iterations: the bounded worst case
     #: converged when s^T z <= tol (1 + phi) and |dual residual| <= tol_dual (1 + |J^T r|)
     tol: float = 1.0e-10
-    tol_dual: float = 1.0e-8
+    tol_dual: float = 1.0e-6
     fallback_iter: int = 30  #: fixed iteration count of the closest-torque QP
 
 
@@ -114,6 +114,12 @@ def kernel_basis(P: ca.SX, blocks: tuple) -> tuple[ca.SX, ca.SX]:
     return pinv, ca.horzcat(*cols)
 
 
+def _function(name: str, inputs: list, outputs: list, *names: list[str]) -> ca.Function:
+    """A CasADi Function with common subexpressions merged (the model's P(q) and its derivative
+    term are rebuilt by every residual evaluation; ``cse`` shares them)."""
+    return ca.Function(name, inputs, outputs, *names, {"cse": True})
+
+
 def _cholesky(M: ca.SX) -> list[list[ca.SX]]:
     r = M.shape[0]
     L = [[ca.SX(0)] * r for _ in range(r)]
@@ -138,12 +144,52 @@ def _cholesky_solve(L: list[list[ca.SX]], b: ca.SX) -> ca.SX:
 
 def _max_step(x: ca.SX, dx: ca.SX, frac: float) -> ca.SX:
     """Largest step in (0, 1] keeping x + t dx >= (1 - frac) x (x > 0); no division by dx >= 0."""
-    return ca.fmin(1.0, ca.mmin(frac * x / ca.fmax(-dx, 1e-300)))
+    return _vmin(ca.vertcat(1.0, frac * x / _max(-dx, 1e-300)))
+
+
+# min and max as comparisons (inlined in C, unlike libm's fmin/fmax); where NaN matters the
+# callers test finiteness separately
+def _min(a, b):
+    a, b = _broadcast(a, b)
+    return ca.if_else(a < b, a, b)
+
+
+def _max(a, b):
+    a, b = _broadcast(a, b)
+    return ca.if_else(a > b, a, b)
+
+
+def _broadcast(a, b) -> tuple[ca.SX, ca.SX]:
+    a, b = ca.SX(a), ca.SX(b)
+    size = max(a.numel(), b.numel())
+    return (ca.repmat(a, size // a.numel(), 1), ca.repmat(b, size // b.numel(), 1))
+
+
+def _vmin(x: ca.SX) -> ca.SX:
+    out = x[0]
+    for i in range(1, x.numel()):
+        out = _min(x[i], out)
+    return out
+
+
+def _vmax(x: ca.SX) -> ca.SX:
+    return -_vmin(-x)
+
+
+def _all(conditions: ca.SX) -> ca.SX:
+    return _product(conditions)
+
+
+def _product(x: ca.SX) -> ca.SX:
+    out = x[0]
+    for i in range(1, x.numel()):
+        out = out * x[i]
+    return out
 
 
 def _within(x: ca.SX, limit: float) -> ca.SX:
     """1 when every |entry| <= limit; 0 for NaN (NaN compares false; no fmax, which drops NaN)."""
-    return ca.mmin(ca.fabs(x) <= limit)
+    return _all(ca.fabs(x) <= limit)
 
 
 def _finite(x: ca.SX) -> ca.SX:
@@ -151,7 +197,7 @@ def _finite(x: ca.SX) -> ca.SX:
 
 
 def _in_box(f: ca.SX, lo: ca.DM, hi: ca.DM, tol: float) -> ca.SX:
-    return ca.mmin(f >= lo - tol) * ca.mmin(f <= hi + tol)
+    return _all(f >= lo - tol) * _all(f <= hi + tol)
 
 
 class _BoxIP:
@@ -174,38 +220,53 @@ class _BoxIP:
         )
 
     def initial(self, x0: ca.SX, c0: ca.SX, margin: ca.SX, mu0: ca.SX) -> ca.SX:
-        s0 = ca.fmax(c0, margin)
+        s0 = _max(c0, margin)
         return ca.vertcat(x0, s0, mu0 / s0, 0, 0)
 
-    def _backtrack(self, x, s, dx, ds, t_max, phi, grad, mu, residual) -> ca.SX:
-        """Armijo backtracking on the barrier merit phi(x) - mu sum log s along (dx, ds): the
-        first of t_max 2^-k (k < LINE_SEARCH) with sufficient decrease, else the last. Guards
-        the Gauss-Newton step where J^T J is nearly singular (the thumb's base)."""
+    def _backtrack(self, g, s, dg, ds, t_max, phi, slope_phi, mu, infeas, nu, residual):
+        """Armijo backtracking on the merit phi - mu sum log s + nu ||c - s||_1 along (dg, ds)
+        (the primal residual c - s shrinks to (1 - t) of itself on a step t, so the l1 term
+        lets steps that restore feasibility pass): the first of t_max 2^-k (k < LINE_SEARCH)
+        with sufficient decrease, else the last."""
 
-        def merit(t: ca.SX) -> ca.SX:
-            r = residual(x + t * dx)
-            return 0.5 * ca.dot(r, r) - mu * ca.sum1(ca.log(s + t * ds))
+        ratio = ds / s
 
-        psi0 = phi - mu * ca.sum1(ca.log(s))
-        slope = ca.fmin(ca.dot(grad, dx) - mu * ca.sum1(ds / s), 0.0)
+        def merit_change(t: ca.SX) -> ca.SX:
+            # sum log(s + t ds) - sum log s as one log of a product of factors in (0.005, inf)
+            r = residual(g + t * dg)
+            barrier = mu * ca.log(_product(1 + t * ratio))
+            return 0.5 * ca.dot(r, r) - phi - barrier - nu * t * infeas
+
+        slope = _min(slope_phi - mu * ca.sum1(ratio) - nu * infeas, 0.0)
         t = t_max * 0.5 ** (LINE_SEARCH - 1)
         for k in reversed(range(LINE_SEARCH - 1)):
             trial = t_max * 0.5**k
-            t = ca.if_else(merit(trial) <= psi0 + 1e-4 * trial * slope, trial, t)
+            t = ca.if_else(merit_change(trial) <= 1e-4 * trial * slope, trial, t)
         return t
 
     def step(self, state: ca.SX, g0: ca.SX, G: ca.SX, lo, hi, residual) -> ca.SX:
+        """``residual(g)`` is the residual as a function of the constrained quantity g (the
+        forces). The Hessian model is J^T J + G^T diag(c) G with c the positive part of the
+        diagonal of sum_i r_i d^2 r_i / dg^2: exact Newton where that curvature is >= 0 (the
+        concave spring law under too little stiffness, where plain Gauss-Newton overshoots), and
+        Gauss-Newton where it is not. For K_q of (7.1) that second-order term is diagonal in f
+        (k_t acts per tendon, the derivative term is linear in f)."""
         x, s, z, flag, it = self.split(state)
         m = self.m
         g = g0 + G @ x
-        r = residual(x)
+        gs = ca.SX.sym("g", m)
+        r_g = residual(gs)
+        rr = ca.SX.sym("r", r_g.numel())
+        curv_g = ca.diag(ca.hessian(ca.dot(rr, r_g), gs)[0])
+        r = ca.substitute(r_g, gs, g)
+        curv = _max(ca.substitute(ca.substitute(curv_g, rr, r_g), gs, g), 0.0)
         J = ca.jacobian(r, x)
         phi = 0.5 * ca.dot(r, r)
         grad = J.T @ r
         rp = ca.vertcat(g - lo, hi - g) - s
         rd = grad - G.T @ (z[:m] - z[m:])
         sig = z / s
-        L = _cholesky(J.T @ J + G.T @ ca.diag(sig[:m] + sig[m:]) @ G)
+        L = _cholesky(J.T @ J + G.T @ ca.diag(curv + sig[:m] + sig[m:]) @ G)
 
         def direction(rc: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
             v = rc / s - sig * rp
@@ -219,24 +280,49 @@ class _BoxIP:
         _, ds_a, dz_a = direction(-s * z)
         sa = s + _max_step(s, ds_a, 1.0) * ds_a
         za = z + _max_step(z, dz_a, 1.0) * dz_a
-        sigma = ca.fmin(1.0, (ca.dot(sa, za) / (2 * m) / mu) ** 3)
-        dx, ds, dz = direction(sigma * mu - s * z - ds_a * dz_a)
-        tp, td = _max_step(s, ds, TAU), _max_step(z, dz, TAU)
-        tp = self._backtrack(x, s, dx, ds, tp, phi, grad, sigma * mu, residual)
+        sigma = _min(1.0, (ca.dot(sa, za) / (2 * m) / mu) ** 3)
+        # the centring target stays above a tenth of the gap tolerance: driving s_i z_i far
+        # below it (Mehrotra's sigma -> 0) only makes the system ill-conditioned while the
+        # Gauss-Newton stationarity is still converging
+        target = _max(sigma * mu, 0.1 * self.opts.tol * (1 + phi) / (2 * m))
+        dx, ds, dz = direction(target - s * z - ds_a * dz_a)
+        frac = _max(TAU_MIN, 1 - mu)
+        tp, td = _max_step(s, ds, frac), _max_step(z, dz, frac)
+        tp = self._backtrack(
+            g,
+            s,
+            G @ dx,
+            ds,
+            tp,
+            phi,
+            ca.dot(grad, dx),
+            target,
+            ca.sum1(ca.fabs(rp)),
+            2 * _vmax(z) + 1e-6,
+            lambda gt: ca.substitute(r_g, gs, gt),
+        )
         new = ca.vertcat(x + tp * dx, s + tp * ds, z + td * dz)
+        measures = ca.vertcat(
+            phi,
+            _vmax(ca.fabs(rp)),
+            _vmax(ca.fabs(rd)) / (1 + _vmax(ca.fabs(grad))),
+            gap / (1 + phi),
+        )
         converged = (
-            (ca.mmax(ca.fabs(rp)) <= PRIMAL_TOL)
-            * (gap <= self.opts.tol * (1 + phi))
-            * (ca.mmax(ca.fabs(rd)) <= self.opts.tol_dual * (1 + ca.mmax(ca.fabs(grad))))
+            (measures[1] <= PRIMAL_TOL)
+            * (measures[2] <= self.opts.tol_dual)
+            * (measures[3] <= self.opts.tol)
+            * _finite(ca.vertcat(phi, rp, rd))
         )
         running = flag == 0
         new_flag = ca.if_else(converged, 1, ca.if_else(_finite(new), 0, 2))
         advance = running * (new_flag == 0)
-        return ca.vertcat(
+        nxt = ca.vertcat(
             ca.if_else(advance, new, state[:-2]),
             ca.if_else(running, new_flag, flag),
             it + advance,
         )
+        return nxt, measures
 
 
 class RealtimeFunctions:
@@ -274,7 +360,7 @@ class RealtimeFunctions:
         tau, K, q = ca.SX.sym("tau", n), ca.SX.sym("K_des", n * n), ca.SX.sym("q", n)
         f_prev, have_prev = ca.SX.sym("f_prev", m), ca.SX.sym("have_prev")
         Km = ca.reshape(K, n, n)
-        sym_ok = ca.mmin(ca.fabs(Km - Km.T) <= 1e-12 + 1e-9 * ca.fabs(Km.T))
+        sym_ok = _all(ca.vec(ca.fabs(Km - Km.T) <= 1e-12 + 1e-9 * ca.fabs(Km.T)))
         valid = _within(ca.vertcat(tau, K, q), INPUT_LIMIT) * sym_ok
         prev_ok = have_prev * _in_box(f_prev, lo, hi, 0.0)
         f_safe = ca.if_else(prev_ok, f_prev, f_mid)
@@ -288,7 +374,7 @@ class RealtimeFunctions:
             data_parts = [tau, ca.vec(0.5 * (Km + Km.T)), q, pinv_s @ tau, ca.vec(W_s)]
         data = ca.vertcat(*data_parts)
         self.data_size = data.numel()
-        self.setup = ca.Function(
+        self.setup = _function(
             "fd_setup",
             [tau, K, q, f_prev, have_prev],
             [data, valid, f_safe],
@@ -308,10 +394,21 @@ class RealtimeFunctions:
             basis=basis,
         )
 
-        # (7.6) in kernel coordinates
-        def stiffness(alpha: ca.SX) -> ca.SX:
-            f = params.f0 + params.basis @ alpha
-            return ca.vec(formulation.terms(CASADI, model, f, params, fopts).stiffness)
+        # (7.6) in kernel coordinates; with a symmetric weight the residual is the n (n + 1) / 2
+        # unique entries of W o (K_q - K_des), off-diagonal ones times sqrt 2 (same objective)
+        weight = fopts.weight_matrix(n)
+        rows, cols = np.triu_indices(n) if np.allclose(weight, weight.T) else np.indices((n, n))
+        rows, cols = rows.ravel().tolist(), cols.ravel().tolist()
+        factor = ca.DM(
+            [
+                np.sqrt(2.0) if i != j and np.allclose(weight, weight.T) else 1.0
+                for i, j in zip(rows, cols, strict=True)
+            ]
+        )
+
+        def stiffness(f: ca.SX) -> ca.SX:
+            E = formulation.terms(CASADI, model, f, params, fopts).stiffness
+            return factor * ca.vertcat(*[E[i, j] for i, j in zip(rows, cols, strict=True)])
 
         f_s = ca.if_else(prev_ok, f_prev, f_mid)
         a0 = params.basis.T @ (f_s - params.f0)
@@ -322,7 +419,7 @@ class RealtimeFunctions:
             ca.if_else(prev_ok, WARM_MARGIN, COLD_MARGIN),
             ca.if_else(prev_ok, WARM_MU, COLD_MU),
         )
-        self.start = ca.Function(
+        self.start = _function(
             "fd_start",
             [d, f_prev, have_prev],
             [state0],
@@ -330,12 +427,12 @@ class RealtimeFunctions:
             ["state"],
         )
         state = ca.SX.sym("state", self.ip.size)
-        self.step = ca.Function(
+        self.step = _function(
             "fd_step",
             [state, d],
-            [self.ip.step(state, params.f0, params.basis, lo, hi, stiffness)],
+            list(self.ip.step(state, params.f0, params.basis, lo, hi, stiffness)),
             ["state", "data"],
-            ["next"],
+            ["next", "measures"],
         )
         alpha, _, _, flag, it = self.ip.split(state)
         f_raw = params.f0 + params.basis @ alpha
@@ -344,8 +441,8 @@ class RealtimeFunctions:
             flag == 1, SOLVED, ca.if_else(flag == 2, NUMERICAL_FAILURE, ITERATION_LIMIT)
         )
         need_fallback = 1 - in_bounds
-        f_out = ca.fmin(ca.fmax(f_raw, lo), hi)
-        self.finish = ca.Function(
+        f_out = _min(_max(f_raw, lo), hi)
+        self.finish = _function(
             "fd_finish",
             [state, d],
             [f_out, code, need_fallback, it],
@@ -357,7 +454,7 @@ class RealtimeFunctions:
         P = model.coupling_matrix(CASADI, params.q)
         scale = 1.0 / ca.mmax(ca.fabs(P))
         fstate = ca.SX.sym("fstate", self.fb.size)
-        fb_step = ca.Function(
+        fb_step = _function(
             "fd_fallback_step",
             [fstate, d],
             [
@@ -368,7 +465,7 @@ class RealtimeFunctions:
                     lo,
                     hi,
                     lambda f: scale * (P.T @ f - params.tau_des),
-                )
+                )[0]
             ],
         )
         fs0 = self.fb.initial(f_mid, ca.vertcat(f_mid - lo, hi - f_mid), 0.0, COLD_MU)
@@ -376,17 +473,17 @@ class RealtimeFunctions:
         f_ls = fs[:m, -1]
         f_proj = params.f0 + params.basis @ (params.basis.T @ (f_ls - params.f0))
         proj_ok = _in_box(f_proj, lo, hi, PRIMAL_TOL)
-        f_fb = ca.fmin(ca.fmax(ca.if_else(proj_ok, f_proj, f_ls), lo), hi)
+        f_fb = _min(_max(ca.if_else(proj_ok, f_proj, f_ls), lo), hi)
         f_fb = ca.if_else(_finite(f_fb), f_fb, f_mid)
         infeasible = ca.mmax(ca.fabs(P.T @ f_fb - params.tau_des)) > TORQUE_TOL
-        self.fallback = ca.Function(
+        self.fallback = _function(
             "fd_fallback", [d], [f_fb, infeasible], ["data"], ["f", "infeasible"]
         )
 
         # the whole solve without early exit (identical: converged states are fixed points)
         steps = self.step.mapaccum(options.max_iter)
-        state_n = steps(state, ca.repmat(d, 1, options.max_iter))[:, -1]
-        self.solve_fixed = ca.Function(
+        state_n = steps(state, ca.repmat(d, 1, options.max_iter))[0][:, -1]
+        self.solve_fixed = _function(
             "fd_solve_fixed",
             [d, state],
             list(self.finish(state_n, d)),
@@ -406,7 +503,7 @@ class RealtimeFunctions:
         state = self.start(data, f_prev, have)
         flag = self.ip.nx + 4 * self.model.m
         for _ in range(self.options.max_iter):
-            state = self.step(state, data)
+            state, measures = self.step(state, data)
             if float(state[flag]) != 0:
                 break
         f, code, need_fallback, iterations = self.finish(state, data)

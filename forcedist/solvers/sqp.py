@@ -1,36 +1,35 @@
-"""Sequential QP (Gauss-Newton) for (7.6), one solver per QP backend: ``sqp-<backend>``.
+"""Sequential QP for (7.6), one solver per row of the QP backend table: ``sqp-<backend>``.
 
-Method: around the current forces f_k the tendon stiffness is linearised,
-k_t(f) ~ k_t(f_k) + k_t'(f_k)(f - f_k), so the weighted stiffness error of (7.6) (Frobenius,
-(7.9)) becomes affine in f and its square the convex quadratic 0.5 ||e_k + J_k (f - f_k)||^2,
-J_k = de/df from the symbolic definition (CasADi, built once per model). Each iteration solves
-that QP with the torque equality P(q)^T f = tau_des (errata 1) and the force bounds as hard
-constraints, plus a Levenberg-Marquardt term 0.5 mu ||f - f_k||^2 (mu = ``damping`` times the
-mean diagonal of J^T J) that makes the QP strictly convex without moving its fixed points; the QP
-answer is repaired to exact feasibility (clipped, torque restored on the free tendons); from the
-second iterate on, a backtracking (Armijo) line search along f_QP - f_k on the true nonlinear
-objective of (7.6) keeps every iterate feasible and the objective decreasing. It stops when the
-QP's predicted decrease falls below ``tol`` relative to the objective. The first QP is linearised
-at the warm start (or the mid-range torque-exact forces) and taken whole, since that start need
-not be feasible. The QP object of each backend is built once in ``__init__`` and reused across
-iterations and requests (proxsuite: updated in place and warm-started; Clarabel: data updated
-in place; cvxpy: DPP parameters, compiled once; qpsolvers: rebuilt by qpsolvers on each call,
-warm-started where the backend accepts ``initvals``).
-
-Guarantees: a ``solved`` answer has the torque to 1e-9 Nm and every force in [f_min, f_max]
-exactly (checked on the returned forces), and is a stationary point of (7.6): a fixed point of
-the Gauss-Newton QP is a KKT point of (7.6). Not guaranteed: the global optimum (the text does
-not prove (7.6) convex; it looks unimodal on awiwi-index); the rate is linear, slower when the
-stiffness residual at the optimum is large; the norm (7.10) (``norm=max`` is refused; see
-``lp-maxnorm``); accuracy beyond what the backend's tolerance allows. Known limitations,
-measured on 500 seeded random awiwi-index requests (see the report of issue 3): none of the
-backends fell short of the 1e-4 relative target there unless noted here.
+Linearising k_t(f) around the current forces f_k makes the weighted stiffness error of (7.6)
+((7.9), W element-wise: errata 6) affine in f, so each iteration solves the convex QP
+min 0.5 ||e_k + J_k (f - f_k)||^2 (J_k = de/df from the symbolic definition, CasADi, built once
+per model) with the exact torque P(q)^T f = tau_des (errata 1) and the force bounds; by default
+(``hessian=convexified``) the QP adds the positive semidefinite part of the curvature the
+linearisation drops (S = sum_j e_j d^2e_j/df^2, from k_t''), without which (``gauss-newton``)
+steps overshoot where J^T J is nearly singular (the thumb's base tendons) and convergence
+crawls; a tiny Levenberg-Marquardt term (``damping``) keeps it strictly convex. The QP answer is
+repaired to exact feasibility, the first step (from the warm start or the mid-range forces,
+which need not be feasible) is taken whole, and later steps are cut by an Armijo line search on
+the true (7.6) objective until the QP predicts a relative decrease below ``tol``. Each backend's
+QP object is built in ``__init__`` and reused across iterations and requests (proxsuite updated
+in place and warm-started, Clarabel updated in place, cvxpy DPP-compiled once; qpsolvers
+rebuilds inside each call, warm-started where the backend takes ``initvals``). Guaranteed: a
+``solved`` answer has the torque to 1e-9 Nm and the forces in bounds exactly (checked on the
+returned forces) and is a KKT point of (7.6) to ``tol`` (a fixed point of the QP is one). Not
+guaranteed: the global optimum ((7.6) is not convex; it looks unimodal on awiwi-index), a
+bounded number of operations (``max_iter``, then ``iteration_limit``), the max-norm (7.10)
+(refused; see ``lp-maxnorm``). Measured on 500 seeded random awiwi-index requests: every backend
+reached IPOPT's objective within 1e-4 relative, or 1e-9 absolute where the optimum is 0, on all
+500. Known limitations: ``sqp-quadprog`` fails ("QP failed") on QPs with degenerate active
+constraints: of 20 torques at the corners of the force box, 10 on awiwi-index and 4 on
+awiwi-thumb, which the other backends solved; ``sqp-highs`` prints HiGHS's banner once per
+process; the first-order backends (osqp, scs) need tolerances near 1e-11 and are the slowest.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -51,9 +50,14 @@ from forcedist.solvers.registry import Output, register
 from forcedist.symbolic import pack_params
 from formulations.base import Formulation, StiffnessOptions, numeric_params
 
+Hessian = Literal["convexified", "gauss-newton"]
+
 
 @dataclass(frozen=True)
 class SqpOptions:
+    #: ``gauss-newton``: the QP's curvature is J^T J alone (k_t linearised); ``convexified``:
+    #: plus the positive semidefinite part of the curvature S that the linearisation drops
+    hessian: Hessian = "convexified"
     max_iter: int = 50
     #: converged when the QP's predicted decrease is below tol * (objective + 1e-12)
     tol: float = 1e-10
@@ -70,7 +74,7 @@ class SqpOptions:
 
 
 class SequentialQp:
-    """Gauss-Newton SQP on (7.6) with the QP backend named by ``backend`` (set per subclass)."""
+    """Sequential QP on (7.6) with the QP backend named by ``backend`` (set per subclass)."""
 
     backend: str
 
@@ -85,7 +89,15 @@ class SequentialQp:
         self.model, self.options = model, options
         self.lin = StiffnessLinearisation(model, formulation, fopts)
         self.qp = build_qp(self.backend, model_qp_shape(model, model.n * model.n + model.m))
-        self.eye = np.eye(model.m)
+
+    def proximal_factor(self, J: np.ndarray, S: np.ndarray) -> np.ndarray:
+        """L with L^T L = S_+ + mu I: the QP's curvature beyond J^T J (S_+ only when
+        ``convexified``), as least-squares rows L (x - f_k)."""
+        mu = self.options.damping * np.sum(J * J) / self.model.m
+        if self.options.hessian == "gauss-newton":
+            return np.sqrt(mu) * np.eye(self.model.m)
+        w, V = np.linalg.eigh(S)
+        return np.sqrt(np.maximum(w, 0.0) + mu)[:, None] * V.T
 
     def solve(self, request: Request, warm_start: np.ndarray | None) -> Output:
         model, opts = self.model, self.options
@@ -98,17 +110,12 @@ class SequentialQp:
         f = np.clip(f, model.f_min, model.f_max)
         feasible = exactly_feasible(model, P, tau, f)
         info: dict[str, Any] = {"backend": self.backend, "backtracks": 0}
-        status = Status.ITERATION_LIMIT
-        for k in range(1, opts.max_iter + 1):
-            cost, e, J = self.lin.linearise(f, p)
-            root_mu = np.sqrt(opts.damping * np.sum(J * J) / model.m)
-            x = self.qp.solve(
-                np.vstack([J, root_mu * self.eye]),
-                np.concatenate([e - J @ f, -root_mu * f]),
-                A,
-                tau,
-                f,
-            )
+        status, k = Status.ITERATION_LIMIT, 0
+        while k < opts.max_iter:
+            k += 1
+            cost, e, J, S = self.lin.linearise(f, p)
+            L = self.proximal_factor(J, S)
+            x = self.qp.solve(np.vstack([J, L]), np.concatenate([e - J @ f, -L @ f]), A, tau, f)
             x = None if x is None else repair(model, P, tau, x, pinv)
             if x is None:
                 info["reason"] = "QP failed" if feasible else "QP failed from the start point"
@@ -118,8 +125,8 @@ class SequentialQp:
             if not feasible:  # the first step, from a start that need not be feasible
                 f, feasible = x, True
                 continue
-            model_e = e + J @ d
-            predicted = 0.5 * (e @ e - model_e @ model_e)
+            model_e, Ld = e + J @ d, L @ d
+            predicted = 0.5 * (e @ e - model_e @ model_e - Ld @ Ld)
             if predicted <= opts.tol * (cost + 1e-12):
                 status = Status.SOLVED
                 break
@@ -145,6 +152,6 @@ for _backend in QP_BACKENDS.values():
         f"sqp-{_backend.key}",
         formulations=("7.6",),
         options=SqpOptions,
-        summary=f"sequential (Gauss-Newton) QP on (7.6), {_backend.summary}",
+        summary=f"sequential QP on (7.6) (k_t linearised, line search), {_backend.summary}",
         requires=_backend.requires,
     )(type(f"SequentialQp_{_backend.key}", (SequentialQp,), {"backend": _backend.key}))

@@ -1,0 +1,133 @@
+"""The report's figures (matplotlib, Agg backend; PNG without a timestamp)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+_META = {"Software": None}
+
+
+def _label(solver: str, form: str) -> str:
+    return f"{solver} ({form})"
+
+
+def latency(
+    rows: list[dict[str, Any]], budgets_us: dict[str, float], title: str, path: Path
+) -> None:
+    """Latency distribution per configuration (box: quartiles, whiskers: 1st-99th
+    percentile, dots: beyond), with the budget lines."""
+    groups: dict[tuple[str, str], list[float]] = {}
+    for r in rows:
+        groups.setdefault((r["solver"], r["formulation"]), []).append(r["solve_time_us"])
+    keys = sorted(groups, key=lambda k: np.median(groups[k]), reverse=True)
+    fig, ax = plt.subplots(figsize=(8, 0.35 * len(keys) + 1.6))
+    ax.boxplot(
+        [groups[k] for k in keys],
+        orientation="horizontal",
+        whis=(1, 99),
+        flierprops={"markersize": 2},
+        tick_labels=[_label(*k) for k in keys],
+    )
+    for (name, budget), style in zip(budgets_us.items(), ("--", ":", "-."), strict=False):
+        ax.axvline(budget, color="crimson", linestyle=style, label=f"{name} budget ({budget:g} us)")
+    ax.set_xscale("log")
+    ax.set_xlabel("solve latency per Python call (us, log)")
+    ax.set_title(title)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, metadata=_META)
+    plt.close(fig)
+
+
+def tradeoff(aggregates: list[dict[str, Any]], title: str, path: Path) -> None:
+    """The trade-off, one point per configuration: median latency against the median excess
+    of the (7.6) objective over the best-known optimum (suboptimality, floored at 1e-12 for the
+    log scale); colour: success rate; a cross: success below 99% (the answer leaves the
+    torque or the bounds, or the solver gave up). Points are numbered, the key is at the side."""
+    pts = sorted(
+        (s for s in aggregates if np.isfinite(s["subopt_median"])), key=lambda s: s["median_us"]
+    )
+    fig, ax = plt.subplots(figsize=(10, 5.5))
+    handles = []
+    for i, s in enumerate(pts, start=1):
+        ok = s["success_rate"] >= 0.99
+        y = max(s["subopt_median"], 1e-12)
+        colour = plt.cm.viridis(s["success_rate"] if np.isfinite(s["success_rate"]) else 0.0)
+        ax.scatter([s["median_us"]], [y], color=colour, marker="o" if ok else "x", s=40)
+        ax.annotate(
+            str(i), (s["median_us"], y), fontsize=7, xytext=(3, 3), textcoords="offset points"
+        )
+        handles.append(
+            plt.Line2D([], [], linestyle="", label=f"{i}  {_label(s['solver'], s['formulation'])}")
+        )
+    sm = plt.cm.ScalarMappable(cmap="viridis", norm=plt.Normalize(0.0, 1.0))
+    fig.colorbar(sm, ax=ax, label="success rate", pad=0.01)
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.12, 1.0),
+        fontsize=7,
+        handlelength=0,
+        frameon=False,
+    )
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("median solve latency per Python call (us, log)")
+    ax.set_ylabel("median suboptimality (J - J*) / J*, (7.6)")
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, metadata=_META)
+    plt.close(fig)
+
+
+def convergence(conv: dict[str, Any], title: str, path: Path) -> None:
+    """Algorithm 2: relative gap to the (7.7) optimum against iterations, printed vs
+    corrected (one thin line per request, the median thick)."""
+    fig, ax = plt.subplots(figsize=(8, 5))
+    k = np.arange(1, conv["iterations"] + 1)
+    for (variant, gaps), color in zip(sorted(conv["gaps"].items()), ("C0", "C1"), strict=False):
+        G = np.maximum(np.asarray(gaps, float), 1e-16)
+        for g in G:
+            ax.plot(k, g, color=color, alpha=0.25, linewidth=0.8)
+        ax.plot(k, np.median(G, axis=0), color=color, linewidth=2, label=f"{variant} (median)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("(C_best - C*) / |C*|  (7.7)")
+    ax.set_title(title)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, metadata=_META)
+    plt.close(fig)
+
+
+def forces(
+    series: dict[str, list[dict[str, Any]]],
+    rate_hz: float,
+    f_min: np.ndarray,
+    f_max: np.ndarray,
+    title: str,
+    path: Path,
+) -> None:
+    """Tendon forces over time, one panel per configuration, with the force limits."""
+    fig, axes = plt.subplots(len(series), 1, figsize=(8, 2.6 * len(series) + 0.6), squeeze=False)
+    for ax, (label, rows) in zip(axes[:, 0], series.items(), strict=True):
+        t = np.array([r["index"] for r in rows]) / rate_hz
+        F = np.array([r["f"] for r in rows])
+        ax.plot(t, F, linewidth=1)
+        ax.axhline(float(np.min(f_min)), color="k", linestyle=":", linewidth=0.8)
+        ax.axhline(float(np.max(f_max)), color="k", linestyle=":", linewidth=0.8)
+        ax.set_ylabel("f (N)")
+        ax.set_title(label, fontsize=9)
+    axes[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, metadata=_META)
+    plt.close(fig)

@@ -1,0 +1,421 @@
+"""``run_bench``: one suite folder per suite: requests, reference optima, the timed runs
+(resumable), aggregation, the optional sections, plots, report and summary."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from forcedist.bench import extras, harness, plots, report
+from forcedist.bench.config import REFERENCE_DIR, BenchConfig, Profile
+from forcedist.bench.metrics import aggregate, make_row, recommend
+from forcedist.bench.reference import best_known, cache_path
+from forcedist.bench.store import Store
+from forcedist.bench.suites import Case, Suite, make_suite
+from forcedist.errors import UsageError
+from forcedist.model import HandModel
+
+#: show a progress bar only when a run lasts longer than this (s)
+PROGRESS_DELAY_S = 2.0
+
+
+@dataclass
+class SuiteRun:
+    """What one suite's run produced."""
+
+    suite: str
+    folder: Path
+    aggregates: list[dict[str, Any]]
+    recommendation: dict[str, Any] | None = None
+    ranking: list[dict[str, Any]] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+def _plan(
+    suite: Suite, store: Store, model: HandModel, profile: Profile, cfg: BenchConfig
+) -> tuple[list[Case], np.ndarray | None]:
+    """The cases of ``profile`` still to run, and the warm start of the first one (the
+    previous tick's stored forces, for a resumed trajectory)."""
+    done = store.done(model.name, suite.name, profile.label, profile.formulation)
+    limit = cfg.limit(profile, suite.name)
+    todo = [c for c in suite.cases[:limit] if c.index not in done]
+    warm = None
+    if suite.chained and todo and todo[0].index - 1 in done:
+        f = np.asarray(done[todo[0].index - 1]["f"], float)
+        warm = f if np.all(np.isfinite(f)) else None
+    return todo, warm
+
+
+def run_suite(
+    name: str,
+    model: HandModel,
+    cfg: BenchConfig,
+    *,
+    out: Path,
+    command: str,
+    solvers: list[str] | None = None,
+    formulations: list[str] | None = None,
+    n: int | None = None,
+    seed: int | None = None,
+    fresh: bool = False,
+    reference_dir: Path = REFERENCE_DIR,
+    progress: bool = True,
+) -> SuiteRun:
+    """Run one suite into ``out/<name>/`` (resuming its CSV unless ``fresh``)."""
+    chosen, skipped = harness.profiles(cfg, solvers, formulations)
+    params, seed, suite = _suite(name, model, cfg, n, seed)
+    folder = out / name
+    run = SuiteRun(name, folder, [])
+    run.notes += [f"skipped: {s}" for s in skipped]
+    labels, why = extras.achievable(model, [c.request for c in suite.cases])
+    if why:
+        run.notes.append(f"achievable column empty: {why}")
+
+    store = Store(folder / "results.csv", fresh=fresh)
+    try:
+        store.check(model.name, name, suite.cases)
+        plan = {p.key: _plan(suite, store, model, p, cfg) for p in chosen}
+        best = _reference(suite, model, cfg, params, seed, reference_dir, progress, write=False)
+        run.notes.append(_agreement(best))
+        total = sum(len(todo) for todo, _ in plan.values())
+        with tqdm(
+            total=total,
+            desc=f"{name} on {model.name}",
+            unit="solve",
+            delay=PROGRESS_DELAY_S,
+            disable=not progress,
+        ) as bar:
+            for profile in chosen:
+                todo, warm = plan[profile.key]
+                if not todo:
+                    continue
+                bar.set_postfix_str(profile.key)
+                try:
+                    solver = harness.build(model, profile)
+                except UsageError as e:
+                    run.notes.append(f"skipped: `{profile.key}`: {e}")
+                    bar.update(len(todo))
+                    continue
+
+                def record(case: Case, result: Any, p: Profile = profile, s=solver) -> None:
+                    opt = best.get(case.index)
+                    store.append(
+                        make_row(
+                            name,
+                            model.name,
+                            case,
+                            p,
+                            result,
+                            opt.objective if opt else math.nan,
+                            s.build_time_us,
+                            labels[case.index],
+                            cfg,
+                        )
+                    )
+                    bar.update(1)
+
+                harness.run_cases(
+                    solver,
+                    todo,
+                    chained=suite.chained,
+                    warmup=cfg.warmup,
+                    warm_start=warm,
+                    on_result=record,
+                )
+    finally:
+        store.close()
+
+    rows = store.rows
+    run.aggregates = aggregate(rows, cfg, chained=suite.chained)
+    previous = _previous_summary(folder / "summary.json")
+    sections: dict[str, dict[str, Any]] = {}
+    for m in sorted({r["model"] for r in rows}):
+        sections[m] = previous.get(m, {}) if m != model.name else {}
+    sections[model.name] = _optional_sections(model, suite, cfg, params, run.notes)
+    known = {p.key: p for p in harness.profiles(cfg)[0]}
+    for m, sec in sections.items():
+        if name == cfg.recommend_suite:
+            rec, sec["ranking"] = recommend(rows, cfg, m)
+            if rec is not None:  # what to build it with: the registry name and options
+                p = known.get(f"{rec['solver']}:{rec['formulation']}")
+                rec["registry_solver"] = p.solver if p else rec["solver"]
+                rec["options"] = p.options if p else {}
+            sec["recommendation"] = rec
+        if m == model.name:
+            run.recommendation = sec.get("recommendation")
+            run.ranking = sec.get("ranking", [])
+    _plots(folder, rows, run.aggregates, sections, suite, model, cfg)
+    env = report.environment()
+    _write_report(folder, name, command, env, params, run, sections, cfg, suite.chained)
+    summary = {
+        "suite": name,
+        "command": command,
+        "environment": env,
+        "suite_parameters": params,
+        "timing": {
+            "shift_us": cfg.shift_us,
+            "failure_time_us": cfg.failure_time_us,
+            "budgets_us": cfg.budgets_us,
+            "warmup": cfg.warmup,
+        },
+        "models": {
+            m: {"configs": [a for a in run.aggregates if a["model"] == m], **sec}
+            for m, sec in sections.items()
+        },
+        "notes": run.notes,
+    }
+    (folder / "summary.json").write_text(
+        json.dumps(_jsonable(summary), indent=1, sort_keys=True, allow_nan=False) + "\n"
+    )
+    return run
+
+
+def _suite(
+    name: str, model: HandModel, cfg: BenchConfig, n: int | None, seed: int | None
+) -> tuple[dict[str, Any], int, Suite]:
+    params = dict(cfg.suite(name))
+    if n is not None:
+        if n < 1:
+            raise UsageError("--n must be at least 1")
+        params["n"] = n
+    seed = cfg.seed if seed is None else seed
+    return params, seed, make_suite(name, model, params, seed)
+
+
+def _reference(
+    suite: Suite,
+    model: HandModel,
+    cfg: BenchConfig,
+    params: dict[str, Any],
+    seed: int,
+    directory: Path,
+    progress: bool,
+    *,
+    write: bool,
+) -> dict[int, Any]:
+    cases = suite.cases
+    with tqdm(
+        total=sum(c.feasible for c in cases),
+        desc=f"{suite.name}: best-known optima",
+        unit="request",
+        delay=PROGRESS_DELAY_S,
+        disable=not progress,
+    ) as bar:
+        return best_known(
+            model,
+            suite.name,
+            cases,
+            starts=int(params.get("reference_starts", cfg.reference_starts)),
+            max_iter=cfg.reference_max_iter,
+            seed=seed,
+            directory=directory,
+            write=write,
+            progress=bar,
+        )
+
+
+def _agreement(best: dict[int, Any]) -> str:
+    found = [o for o in best.values() if math.isfinite(o.objective)]
+    agreed = sum(o.agree == o.starts for o in found)
+    starts = sorted({o.starts for o in found})
+    return (
+        f"best-known optima: multi-start IPOPT on (7.6) ({'/'.join(map(str, starts))} starts): "
+        f"found for {len(found)} of {len(best)} feasible requests; every start agreed on "
+        f"{agreed} of them"
+    )
+
+
+def make_reference(
+    model: HandModel,
+    suites: list[str],
+    cfg: BenchConfig,
+    *,
+    n: int | None = None,
+    seed: int | None = None,
+    directory: Path = REFERENCE_DIR,
+    progress: bool = True,
+) -> list[Path]:
+    """Recompute the best-known (7.6) optima of ``suites`` and store them in ``directory``."""
+    paths = []
+    for name in suites:
+        params, seed_, suite = _suite(name, model, cfg, n, seed)
+        _reference(suite, model, cfg, params, seed_, directory, progress, write=True)
+        paths.append(cache_path(directory, model, name))
+    return paths
+
+
+def _previous_summary(path: Path) -> dict[str, dict[str, Any]]:
+    """The optional sections of other models from the folder's previous summary (they are
+    measured only when that model runs)."""
+    if not path.is_file():
+        return {}
+    models = json.loads(path.read_text()).get("models", {})
+    keep = ("compiled", "throughput", "convergence")
+    return {m: {k: v[k] for k in keep if k in v} for m, v in models.items()}
+
+
+def _optional_sections(
+    model: HandModel, suite: Suite, cfg: BenchConfig, params: dict[str, Any], notes: list[str]
+) -> dict[str, Any]:
+    sec: dict[str, Any] = {}
+    requests = [c.request for c in suite.cases if c.feasible]
+    if suite.name in cfg.compiled["suites"]:
+        compiled, why = extras.compiled_timing(
+            model, list(cfg.compiled["solvers"]), requests, int(cfg.compiled["repeats"])
+        )
+        notes += [f"compiled C latency: {w}" for w in why]
+        if compiled:
+            sec["compiled"] = compiled
+    if suite.name in cfg.batch["suites"]:
+        throughput, why = extras.batch_throughput(model, requests[: int(cfg.batch["requests"])])
+        if why:
+            notes.append(f"batched throughput: {why}")
+        else:
+            sec["throughput"] = throughput
+    if suite.name in cfg.plots["convergence_suites"]:
+        first = [c for c in suite.cases if c.feasible][: int(cfg.plots["convergence_requests"])]
+        conv = harness.algorithm2_histories(model, first, int(cfg.plots["convergence_iterations"]))
+        if conv is None:
+            notes.append("convergence: the NumPy `gradient` solver is not installed")
+        else:
+            sec["convergence"] = conv
+    return sec
+
+
+def _plots(
+    folder: Path,
+    rows: list[dict[str, Any]],
+    aggregates: list[dict[str, Any]],
+    sections: dict[str, dict[str, Any]],
+    suite: Suite,
+    model: HandModel,
+    cfg: BenchConfig,
+) -> None:
+    for m, sec in sections.items():
+        mine = [r for r in rows if r["model"] == m]
+        plots.latency(mine, cfg.budgets_us, f"{suite.name} suite, {m}", folder / f"latency_{m}.png")
+        plots.tradeoff(
+            [a for a in aggregates if a["model"] == m],
+            f"Stiffness error vs latency: {suite.name} suite, {m}",
+            folder / f"tradeoff_{m}.png",
+        )
+        if "convergence" in sec:
+            plots.convergence(
+                sec["convergence"],
+                f"Algorithm 2 on (7.7), printed vs corrected, {m}",
+                folder / f"convergence_{m}.png",
+            )
+        if suite.chained and m == model.name:
+            keys = list(cfg.plots["trajectory_configs"])
+            rec = sections[m].get("recommendation")
+            if rec is not None:
+                keys.append(f"{rec['solver']}:{rec['formulation']}")
+            series = {}
+            for key in dict.fromkeys(keys):
+                chosen = sorted(
+                    (r for r in mine if f"{r['solver']}:{r['formulation']}" == key),
+                    key=lambda r: r["index"],
+                )
+                if chosen:
+                    series[key] = chosen
+            if series:
+                plots.forces(
+                    series,
+                    suite.rate_hz or 1.0,
+                    model.f_min,
+                    model.f_max,
+                    f"Tendon forces over the grasp and release, {m}",
+                    folder / f"forces_{m}.png",
+                )
+
+
+def _write_report(
+    folder: Path,
+    name: str,
+    command: str,
+    env: dict[str, Any],
+    params: dict[str, Any],
+    run: SuiteRun,
+    sections: dict[str, dict[str, Any]],
+    cfg: BenchConfig,
+    chained: bool,
+) -> None:
+    parts = [report.header(name, env, command, params)]
+    for m, sec in sections.items():
+        parts.append(f"## {m}\n")
+        if "recommendation" in sec:
+            parts.append(report.recommendation_text(sec["recommendation"], cfg, m))
+        parts += report.metric_tables(run.aggregates, cfg, m)
+        if "compiled" in sec:
+            parts.append(report.compiled_table(sec["compiled"], run.aggregates, cfg, m))
+        if "throughput" in sec:
+            parts.append(report.throughput_table(sec["throughput"], m))
+        if "convergence" in sec:
+            parts.append(report.convergence_table(sec["convergence"], m))
+        figures = [f"latency_{m}.png", f"tradeoff_{m}.png", f"convergence_{m}.png"]
+        if chained:
+            figures.append(f"forces_{m}.png")
+        links = [f"![{f}]({f})" for f in figures if (folder / f).is_file()]
+        parts.append(f"### Figures ({m})\n\n" + "\n\n".join(links) + "\n")
+    if run.notes:
+        parts.append("## Notes\n\n" + "\n".join(f"- {n}" for n in sorted(set(run.notes))) + "\n")
+    report.write_report(folder / "report.md", parts)
+
+
+def _jsonable(value: Any) -> Any:
+    """NaN and infinities as null (strict JSON), numpy scalars as Python numbers."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def run_bench(
+    model: HandModel,
+    suites: list[str],
+    cfg: BenchConfig,
+    *,
+    out: Path,
+    command: str,
+    **options: Any,
+) -> list[SuiteRun]:
+    """Run ``suites`` on ``model`` into ``out/<suite>/``; record the recommendation (when the
+    recommendation suite ran) in ``out/recommendation.json``, one entry per model."""
+    runs = [run_suite(s, model, cfg, out=out, command=command, **options) for s in suites]
+    for run in runs:
+        if run.suite == cfg.recommend_suite:
+            path = out / "recommendation.json"
+            doc = json.loads(path.read_text()) if path.is_file() else {}
+            doc[model.name] = _jsonable(
+                {
+                    "chosen": run.recommendation,
+                    "codegen_solver": _codegen_name(run.recommendation),
+                    "budget": cfg.recommend_budget,
+                    "budget_us": cfg.budget_us(cfg.recommend_budget),
+                    "quantile": cfg.recommend_quantile,
+                    "suite": run.suite,
+                    "rule": "meets the budget at the quantile; then best success rate, "
+                    "lowest median relative stiffness error, lowest median latency",
+                    "ranking": run.ranking,
+                }
+            )
+            path.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
+    return runs
+
+
+def _codegen_name(chosen: dict[str, Any] | None) -> str | None:
+    """The name the code generator exports: a compiled ``c:<name>`` is ``<name>``."""
+    if chosen is None:
+        return None
+    return chosen["registry_solver"].removeprefix("c:")

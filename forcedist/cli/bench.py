@@ -1,0 +1,145 @@
+"""``forcedist bench``: run the benchmark suites and write results/<suite>/.
+
+Each suite folder gets ``results.csv`` (long format: one row per request x solver x
+formulation), ``report.md``, ``summary.json`` and PNG figures. Runs resume by default: rows
+already in the CSV are not run again, and rows are written as they finish, so an interrupted run
+(Ctrl-C) loses at most the solve in progress; ``--fresh`` starts the CSV over instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from forcedist.bench.config import DEFAULT_CONFIG, REFERENCE_DIR, load_config
+from forcedist.bench.runner import SuiteRun, make_reference, run_bench
+from forcedist.cli.common import add_model_argument
+from forcedist.errors import UsageError
+from forcedist.models import get_model
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "bench",
+        help="benchmark solvers and formulations; write results/",
+        description="Run the benchmark suites (benchmarks/suites.toml) for every installed "
+        "solver and formulation and write <out>/<suite>/: results.csv, report.md, "
+        "summary.json and figures. Without options: the default suites on the default model "
+        "into results/. Resumes by default: rows already in the CSV are skipped.",
+    )
+    p.add_argument(
+        "--suite",
+        "-s",
+        default=None,
+        help="comma-separated suites: random, trajectory, stress, or all "
+        "(default: default_suites of the configuration)",
+    )
+    add_model_argument(p, default=None)
+    p.add_argument("--solvers", default=None, help="comma-separated solver names or labels")
+    p.add_argument("--formulations", default=None, help="comma-separated, e.g. 7.6,7.7")
+    p.add_argument("--n", type=int, default=None, help="requests per suite (ticks: trajectory)")
+    p.add_argument("--seed", type=int, default=None, help="suite seed (default: configuration)")
+    p.add_argument("--out", default="results", help="output folder (default: results)")
+    p.add_argument(
+        "--quick", action="store_true", help="a small run: few requests per suite and solver"
+    )
+    p.add_argument(
+        "--recommend",
+        action="store_true",
+        help="print the chosen solver and its ranking (every run of the random suite records "
+        "it in <out>/recommendation.json)",
+    )
+    p.add_argument(
+        "--fresh",
+        action="store_true",
+        help="start each suite's results.csv over instead of resuming (replaces that file)",
+    )
+    p.add_argument(
+        "--make-reference",
+        action="store_true",
+        help="only recompute the best-known (7.6) optima of the suites (multi-start IPOPT) "
+        "and store them in benchmarks/reference/; runs no benchmark",
+    )
+    p.add_argument("--config", default=str(DEFAULT_CONFIG), help="benchmark configuration (TOML)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(run=run)
+
+
+def _list(value: str | None) -> list[str] | None:
+    if value is None:
+        return None
+    items = [v.strip() for v in value.split(",") if v.strip()]
+    return items or None
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = load_config(args.config)
+    if args.quick:
+        if args.make_reference:
+            raise UsageError("--make-reference stores the full reference; drop --quick")
+        cfg = cfg.quick_run()
+    suites = _list(args.suite) or list(cfg.default_suites)
+    if suites == ["all"]:
+        suites = list(cfg.suites)
+    if args.recommend and cfg.recommend_suite not in suites:
+        suites.append(cfg.recommend_suite)
+    for s in suites:
+        cfg.suite(s)
+    model = get_model(args.model or cfg.default_model)
+    command = "forcedist bench" + (" --quick" if args.quick else "")
+    if args.suite:
+        command += f" --suite {args.suite}"
+    if args.model:
+        command += f" --model {args.model}"
+    if args.make_reference:
+        for path in make_reference(
+            model,
+            suites,
+            cfg,
+            n=args.n,
+            seed=args.seed,
+            directory=REFERENCE_DIR,
+            progress=not args.no_progress,
+        ):
+            print(f"wrote {path}")
+        return 0
+    runs = run_bench(
+        model,
+        suites,
+        cfg,
+        out=Path(args.out),
+        command=command,
+        solvers=_list(args.solvers),
+        formulations=_list(args.formulations),
+        n=args.n,
+        seed=args.seed,
+        fresh=args.fresh,
+        reference_dir=REFERENCE_DIR,
+        progress=not args.no_progress,
+    )
+    for r in runs:
+        print(f"{r.suite}: wrote {r.folder}/ (report.md, summary.json, results.csv, figures)")
+    if args.recommend:
+        rec = next(r for r in runs if r.suite == cfg.recommend_suite)
+        _print_recommendation(rec, cfg.recommend_budget, args.out)
+    return 0
+
+
+def _print_recommendation(run: SuiteRun, budget: str, out: str) -> None:
+    print(f"\nranking ({budget} budget at the configured latency quantile):")
+    for e in run.ranking:
+        ok = "meets" if e["meets_budget"] else "misses"
+        rate = e["success_rate"]
+        print(
+            f"  {e['solver']:<24} ({e['formulation']})  {ok} budget  "
+            f"latency {e['latency_us']:9.1f} us  success "
+            f"{'—' if math.isnan(rate) else f'{100 * rate:5.1f}%'}  "
+            f"stiffness rel {e['stiffness_rel_median']:.3g}"
+        )
+    c = run.recommendation
+    if c is None:
+        print(f"\nno configuration meets the {budget} budget")
+    else:
+        print(f"\nthe chosen solver: {c['solver']} ({c['formulation']})")
+    print(f"recorded in {out}/recommendation.json")

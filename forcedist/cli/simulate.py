@@ -1,0 +1,48 @@
+"""``forcedist simulate``: the control simulations of chapters 8-10 (plots and metrics)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from forcedist.errors import UsageError
+
+NAMES = ("stiffness", "observer", "tendon", "cascade")
+DEFAULT_ROOT = Path("results") / "simulations"
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "simulate",
+        help="run a control simulation (chapters 8-10) and write plots and metrics",
+        description=(
+            "Run one simulation of the control around the distribution: stiffness (ch. 8, "
+            "stiffness correction), observer (ch. 9, friction observer), tendon (ch. 10, "
+            "fixed vs scheduled tendon force control), cascade (the whole chain on the finger "
+            "at 1 kHz). Writes metrics.json, metrics.md and PNG figures."
+        ),
+    )
+    p.add_argument("name", choices=NAMES, help="which simulation")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help=f"output folder (default: {DEFAULT_ROOT}/NAME/); files of the same names are replaced",
+    )
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from forcedist.control import SIMULATIONS  # matplotlib and the solvers load only here
+
+    out = args.out if args.out is not None else DEFAULT_ROOT / args.name
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out}: exists and is not a folder")
+    try:
+        written = SIMULATIONS[args.name](out)
+    except PermissionError as e:
+        raise UsageError(f"--out {out}: cannot write there ({e.strerror})") from e
+    for path in written:
+        print(path)
+    return 0
