@@ -3,7 +3,8 @@
 A feasible request draws forces f uniformly in ``force_range`` (default [15, 100] N, inside the
 limits), sets tau_des = P(q)^T f, and a desired stiffness of one of three kinds:
 
-- ``diag``:   a diagonal K_des with entries uniform in the diagonal range K_q can reach at q;
+- ``diag``:   a diagonal K_des with entries uniform in the (positive) diagonal range of K_q
+              at the force limits, at q_nominal;
 - ``full``:   a random symmetric positive definite K_des of the same scale;
 - ``scaled``: eps K_q(f) with eps = 1.5 as in the experiments of chapter 8 (8.2).
 """
@@ -35,7 +36,10 @@ def random_requests(
     k_at_limits = [
         np.diag(model.evaluate(f, model.q_nominal)[2]) for f in (model.f_min, model.f_max)
     ]
-    lo_k, hi_k = np.minimum(*k_at_limits), np.maximum(*k_at_limits)
+    # the derivative term of (7.1) can make a diagonal entry fall with force (the thumb's base):
+    # draw desired stiffnesses from the positive part of the range
+    hi_k = np.maximum(np.maximum(*k_at_limits), 1e-3)
+    lo_k = np.clip(np.minimum(*k_at_limits), 0.05 * hi_k, None)
     requests = []
     for i in range(count):
         q = model.q_nominal + rng.uniform(-q_range, q_range, model.n)

@@ -115,7 +115,7 @@ class _Relaxation:
         self.f_mid = 0.5 * (model.f_min + model.f_max)
 
     def residual(self, request: Request) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(J, c) with e(f) = J f + c exactly, and P(q)."""
+        """(J, c, P(q)) with the stiffness residual e(f) = J f + c exactly (fitted law)."""
         params = numeric_params(self.model, request.tau_des, request.K_des, request.q)
         _, e, J, _ = self.lin.linearise(self.f_mid, pack_params(params))
         return J, e - J @ self.f_mid, self.model.P(request.q)
