@@ -181,7 +181,9 @@ def recommend(
     rows: Sequence[dict[str, Any]], cfg: BenchConfig, model: str
 ) -> tuple[dict[str, Any] | None, list[dict[str, Any]]]:
     """The chosen solver of ``model``: among the configurations whose latency at the configured
-    quantile meets the budget, the best success rate, then the lowest median relative stiffness
+    quantile meets the budget, the largest share of requests solved to the best-known (7.6)
+    optimum (success and suboptimality <= subopt_tol: a torque-only baseline "succeeds" but
+    ignores K_des), then the best success rate, then the lowest median relative stiffness
     error, then the lowest median latency. Returns (chosen or None, the full ranking)."""
     budget = cfg.budget_us(cfg.recommend_budget)
     ranking = []
@@ -194,6 +196,7 @@ def recommend(
                 "formulation": s["formulation"],
                 "latency_us": latency,
                 "meets_budget": latency <= budget,
+                "at_optimum": s["at_optimum"],
                 "success_rate": s["success_rate"],
                 "stiffness_rel_median": s["stiffness_rel_median"],
                 "median_us": s["median_us"],
@@ -203,6 +206,7 @@ def recommend(
     def order(e: dict[str, Any]) -> tuple:
         return (
             not e["meets_budget"],
+            -_or(e["at_optimum"], -1.0),
             -_or(e["success_rate"], -1.0),
             _or(e["stiffness_rel_median"], math.inf),
             e["median_us"],

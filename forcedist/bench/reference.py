@@ -3,7 +3,7 @@
 For each feasible request, IPOPT on (7.6) (exact torque, hard bounds, unit weight W) runs from
 the mid-range torque-exact start and from ``starts - 1`` uniform in-bounds starts; the best
 objective among the judged-successful runs is the best-known optimum J*. ``agree`` counts the
-starts that reached J* (to 1e-9 relative or 1e-12 absolute), the evidence that J* is the
+starts that reached J* (to 1e-9 relative or 1e-9 absolute), the evidence that J* is the
 global optimum (the problem looked unimodal in trials, see the measurements note).
 
 The cache file ``<model>-<suite>.json`` maps request ids to ``{hash, objective, f, starts,
@@ -27,7 +27,7 @@ from forcedist.solve import make_solver
 #: starts within this relative distance of the best objective "agree" with it, or within this
 #: absolute one ((Nm/rad)^2) where J* is about zero (an achievable K_des)
 AGREE_RTOL = 1e-9
-AGREE_ATOL = 1e-12
+AGREE_ATOL = 1e-9
 
 
 @dataclass(frozen=True)

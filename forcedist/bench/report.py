@@ -372,8 +372,9 @@ def recommendation_text(chosen: dict[str, Any] | None, cfg: BenchConfig, model: 
             f"The chosen solver: `{chosen['solver']}` ({chosen['formulation']}): {q} latency "
             f"{_us(chosen['latency_us'])} us within the {budget} budget, success "
             f"{_pct(chosen['success_rate'])}, median relative stiffness error "
-            f"{_num(chosen['stiffness_rel_median'])} (the best success rate, then stiffness "
-            "error, among the configurations that meet the budget)."
+            f"{_num(chosen['stiffness_rel_median'])}, at the best-known optimum on "
+            f"{_pct(chosen['at_optimum'])} of the requests (among the configurations that meet "
+            "the budget: the most requests at the optimum, then success, then stiffness error)."
         )
     return "\n".join(lines) + "\n"
 

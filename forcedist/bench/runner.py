@@ -405,8 +405,9 @@ def run_bench(
                     "budget_us": cfg.budget_us(cfg.recommend_budget),
                     "quantile": cfg.recommend_quantile,
                     "suite": run.suite,
-                    "rule": "meets the budget at the quantile; then best success rate, "
-                    "lowest median relative stiffness error, lowest median latency",
+                    "rule": "meets the budget at the latency quantile; then the largest share "
+                    "at the best-known optimum, best success rate, lowest median relative "
+                    "stiffness error, lowest median latency",
                     "ranking": run.ranking,
                 }
             )

@@ -126,16 +126,18 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _pct(x: float) -> str:
+    return "    —" if math.isnan(x) else f"{100 * x:5.1f}%"
+
+
 def _print_recommendation(run: SuiteRun, budget: str, out: str) -> None:
     print(f"\nranking ({budget} budget at the configured latency quantile):")
     for e in run.ranking:
         ok = "meets" if e["meets_budget"] else "misses"
-        rate = e["success_rate"]
         print(
             f"  {e['solver']:<24} ({e['formulation']})  {ok} budget  "
-            f"latency {e['latency_us']:9.1f} us  success "
-            f"{'—' if math.isnan(rate) else f'{100 * rate:5.1f}%'}  "
-            f"stiffness rel {e['stiffness_rel_median']:.3g}"
+            f"latency {e['latency_us']:9.1f} us  at optimum {_pct(e['at_optimum'])}  "
+            f"success {_pct(e['success_rate'])}  stiffness rel {e['stiffness_rel_median']:.3g}"
         )
     c = run.recommendation
     if c is None:

@@ -22,7 +22,7 @@ bounded number of operations (``max_iter``, then ``iteration_limit``), the max-n
 reached IPOPT's objective within 1e-4 relative, or 1e-9 absolute where the optimum is 0, on all
 500. Known limitations: ``sqp-quadprog`` fails ("QP failed") on QPs with degenerate active
 constraints: of 20 torques at the corners of the force box, 10 on awiwi-index and 4 on
-awiwi-thumb, which the other backends solved; ``sqp-highs`` prints HiGHS's banner once per
+awiwi-thumb, which sqp-daqp and sqp-proxsuite solved; ``sqp-highs`` prints HiGHS's banner once per
 process; the first-order backends (osqp, scs) need tolerances near 1e-11 and are the slowest.
 """
 

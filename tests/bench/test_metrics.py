@@ -104,7 +104,9 @@ def test_row_from_known_forces(index, cfg):
     assert not make_row("s", index.name, case2, profile, r, 1.0, 1.0, None, cfg)["success"]
 
 
-def _row(solver, index, success, time_us, stiff=0.1, expected="solved", status=None, f=None):
+def _row(
+    solver, index, success, time_us, stiff=0.1, expected="solved", status=None, f=None, sub=0.0
+):
     return {
         "model": "m",
         "solver": solver,
@@ -120,7 +122,7 @@ def _row(solver, index, success, time_us, stiff=0.1, expected="solved", status=N
         "stiffness_error_rel": stiff,
         "stiffness_error": stiff,
         "stiffness_error_max": stiff,
-        "suboptimality": 0.0,
+        "suboptimality": sub,
         "iterations": 3,
         "achievable": None,
         "f": f if f is not None else [float(index), 0.0],
@@ -151,17 +153,20 @@ def test_aggregate_rates_geomean_and_normalisation(cfg):
     assert fast["max_force_step"] == pytest.approx(1.0)  # f[0] = index 0, 1, 2
 
 
-def test_recommend_prefers_budget_then_success_then_stiffness(cfg):
+def test_recommend_prefers_budget_then_optimum_then_success_then_stiffness(cfg):
     rows = [_row("exact-fast", i, True, 100.0, stiff=0.30) for i in range(10)]
-    rows += [_row("sloppy-fast", i, True, 50.0, stiff=0.90) for i in range(10)]
+    rows += [_row("exact-fast-worse", i, True, 50.0, stiff=0.90) for i in range(10)]
+    # feasible (success) but far from the optimum, like a torque-only baseline
+    rows += [_row("baseline-fast", i, True, 10.0, stiff=0.20, sub=5.0) for i in range(10)]
     rows += [_row("flaky-fast", i, i > 0, 20.0, stiff=0.10) for i in range(10)]
     rows += [_row("exact-slow", i, True, 5000.0, stiff=0.30) for i in range(10)]
     chosen, ranking = recommend(rows, cfg, "m")
     assert chosen["solver"] == "exact-fast"
     assert [e["solver"] for e in ranking] == [
         "exact-fast",
-        "sloppy-fast",
-        "flaky-fast",
+        "exact-fast-worse",
+        "flaky-fast",  # 9 of 10 at the optimum
+        "baseline-fast",  # 0 of 10
         "exact-slow",
     ]
     assert not ranking[-1]["meets_budget"]
