@@ -38,7 +38,6 @@ class Profile:
 class BenchConfig:
     source: str
     default_suites: tuple[str, ...]
-    default_model: str
     seed: int
     warmup: int
     shift_us: float
@@ -168,7 +167,6 @@ def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
     config = BenchConfig(
         source=str(path),
         default_suites=_strings(data, "default_suites", ""),
-        default_model=_get(data, "default_model", str, ""),
         seed=_get(data, "seed", int, ""),
         warmup=_get(timing, "warmup", int, "timing"),
         shift_us=_get(timing, "shift_us", float, "timing"),

@@ -12,6 +12,7 @@ not in this build is left out of the report with a note, never an error.
 from __future__ import annotations
 
 import importlib
+import subprocess
 from collections.abc import Callable
 from typing import Any
 
@@ -54,7 +55,9 @@ def compiled_timing(
     for name in solvers:
         try:
             out[name] = fn(model, name, requests, repeats)
-        except UsageError as e:  # e.g. a solver the code generator does not export
+        # a solver the code generator does not export, no C compiler, a failed build: noted,
+        # so that the rest of the report is still written
+        except (UsageError, OSError, subprocess.CalledProcessError) as e:
             notes.append(f"compiled `{name}`: {e}")
     return out, notes
 

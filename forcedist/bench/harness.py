@@ -139,5 +139,6 @@ def algorithm2_histories(
         c_star = ipopt.run(case.request).info["objective"]
         for v, solver in variants.items():
             history = np.asarray(solver.run(case.request).info["history"])
-            gaps[v].append(((history - c_star) / max(abs(c_star), 1e-300)).tolist())
+            gap = (history - c_star) / max(abs(c_star), 1e-300)
+            gaps[v].append([float(f"{g:.4g}") for g in gap])  # 4 digits: a figure, not data
     return {"iterations": iterations, "requests": [c.request.id for c in cases], "gaps": gaps}

@@ -152,6 +152,13 @@ def aggregate(
         }
         for name, budget in cfg.budgets_us.items():
             s[f"within_{name}"] = _rate(t <= budget for t in times)
+        s["by_kind"] = {
+            kind: {
+                "success_rate": _rate(r["success"] for r in feas if r["kind"] == kind),
+                "subopt_median": _q([r["suboptimality"] for r in feas if r["kind"] == kind], 50),
+            }
+            for kind in sorted({r["kind"] for r in feas})
+        }
         labelled = [r for r in feas if r["achievable"] is not None]
         if labelled:
             reach = [r for r in labelled if r["achievable"]]

@@ -126,12 +126,45 @@ def _cfg_cells(s: dict[str, Any]) -> list[str]:
 # -- the report ---------------------------------------------------------------------------
 
 
-def metric_tables(aggregates: list[dict[str, Any]], cfg: BenchConfig, model: str) -> list[str]:
-    """The per-metric tables of one model."""
+def metric_tables(
+    aggregates: list[dict[str, Any]],
+    cfg: BenchConfig,
+    model: str,
+    reference_step: float = math.nan,
+) -> list[str]:
+    """The per-metric tables of one model (``reference_step``: the largest force step of the
+    best-known optima along a trajectory)."""
     aggs = [s for s in aggregates if s["model"] == model]
     budgets = list(cfg.budgets_us)
     head = ["solver", "formulation"]
     out = [
+        table(
+            f"Summary ({model})",
+            [
+                *head,
+                "success",
+                "at optimum",
+                "stiffness rel median",
+                "median us",
+                "p99 us",
+                *(f"within {b}" for b in budgets),
+                "shifted geomean (normalised)",
+            ],
+            [
+                [
+                    *_cfg_cells(s),
+                    _pct(s["success_rate"]),
+                    _pct(s["at_optimum"]),
+                    _num(s["stiffness_rel_median"]),
+                    _us(s["median_us"]),
+                    _us(s["p99_us"]),
+                    *(_pct(s[f"within_{b}"]) for b in budgets),
+                    _num(s["sgm_norm"]),
+                ]
+                for s in aggs
+            ],
+            "Python call latencies (see above); the tables below give each metric in full.",
+        ),
         table(
             f"Success rate ({model})",
             [*head, "requests", "feasible", "success", "at optimum", "infeasible flagged"],
@@ -225,6 +258,25 @@ def metric_tables(aggregates: list[dict[str, Any]], cfg: BenchConfig, model: str
             ],
         ),
     ]
+    kinds = sorted({k for s in aggs for k in s["by_kind"]})
+    if len(kinds) > 1:
+        nan = {"success_rate": math.nan, "subopt_median": math.nan}
+        out.append(
+            table(
+                f"By request kind: success / median suboptimality ({model})",
+                [*head, *kinds],
+                [
+                    [
+                        *_cfg_cells(s),
+                        *(
+                            f"{_pct(k['success_rate'])} / {_sci(k['subopt_median'])}"
+                            for k in (s["by_kind"].get(kind, nan) for kind in kinds)
+                        ),
+                    ]
+                    for s in aggs
+                ],
+            )
+        )
     if any("n_achievable" in s for s in aggs):
         out.append(
             table(
@@ -264,7 +316,8 @@ def metric_tables(aggregates: list[dict[str, Any]], cfg: BenchConfig, model: str
                     for s in aggs
                 ],
                 "Max force step: max over ticks k and tendons i of |f_k,i - f_(k-1),i| (force "
-                "jumps excite the tendon controllers).",
+                "jumps excite the tendon controllers); the sequence of best-known (7.6) optima "
+                f"has {_num(reference_step)} N (over all ticks).",
             )
         )
     return out

@@ -14,12 +14,14 @@ from tqdm import tqdm
 
 from forcedist.bench import extras, harness, plots, report
 from forcedist.bench.config import REFERENCE_DIR, BenchConfig, Profile
-from forcedist.bench.metrics import aggregate, make_row, recommend
+from forcedist.bench.metrics import aggregate, make_row, max_step, recommend
 from forcedist.bench.reference import best_known, cache_path
 from forcedist.bench.store import Store
 from forcedist.bench.suites import Case, Suite, make_suite
 from forcedist.errors import UsageError
 from forcedist.model import HandModel
+from forcedist.problem import Result
+from forcedist.solve import BoundSolver
 
 #: show a progress bar only when a run lasts longer than this (s)
 PROGRESS_DELAY_S = 2.0
@@ -73,10 +75,6 @@ def run_suite(
     folder = out / name
     run = SuiteRun(name, folder, [])
     run.notes += [f"skipped: {s}" for s in skipped]
-    labels, why = extras.achievable(model, [c.request for c in suite.cases])
-    if why:
-        run.notes.append(f"achievable column empty: {why}")
-
     store = Store(folder / "results.csv", fresh=fresh)
     try:
         store.check(model.name, name, suite.cases)
@@ -84,6 +82,11 @@ def run_suite(
         best = _reference(suite, model, cfg, params, seed, reference_dir, progress, write=False)
         run.notes.append(_agreement(best))
         total = sum(len(todo) for todo, _ in plan.values())
+        labels: list[bool | None] = [None] * len(suite.cases)
+        if total:
+            labels, why = extras.achievable(model, [c.request for c in suite.cases])
+            if why:
+                run.notes.append(f"achievable column empty: {why}")
         with tqdm(
             total=total,
             desc=f"{name} on {model.name}",
@@ -103,7 +106,9 @@ def run_suite(
                     bar.update(len(todo))
                     continue
 
-                def record(case: Case, result: Any, p: Profile = profile, s=solver) -> None:
+                def record(
+                    case: Case, result: Result, p: Profile = profile, s: BoundSolver = solver
+                ) -> None:
                     opt = best.get(case.index)
                     store.append(
                         make_row(
@@ -138,6 +143,10 @@ def run_suite(
     for m in sorted({r["model"] for r in rows}):
         sections[m] = previous.get(m, {}) if m != model.name else {}
     sections[model.name] = _optional_sections(model, suite, cfg, params, run.notes)
+    if suite.chained:
+        # the continuity of the best-known optima themselves, what an exact solver can reach
+        path = [best[c.index].f for c in suite.cases if c.index in best and best[c.index].f]
+        sections[model.name]["reference_max_force_step"] = max_step(path)
     known = {p.key: p for p in harness.profiles(cfg)[0]}
     for m, sec in sections.items():
         if name == cfg.recommend_suite:
@@ -256,7 +265,7 @@ def _previous_summary(path: Path) -> dict[str, dict[str, Any]]:
     if not path.is_file():
         return {}
     models = json.loads(path.read_text()).get("models", {})
-    keep = ("compiled", "throughput", "convergence")
+    keep = ("compiled", "throughput", "convergence", "reference_max_force_step")
     return {m: {k: v[k] for k in keep if k in v} for m, v in models.items()}
 
 
@@ -351,7 +360,9 @@ def _write_report(
         parts.append(f"## {m}\n")
         if "recommendation" in sec:
             parts.append(report.recommendation_text(sec["recommendation"], cfg, m))
-        parts += report.metric_tables(run.aggregates, cfg, m)
+        parts += report.metric_tables(
+            run.aggregates, cfg, m, sec.get("reference_max_force_step", math.nan)
+        )
         if "compiled" in sec:
             parts.append(report.compiled_table(sec["compiled"], run.aggregates, cfg, m))
         if "throughput" in sec:

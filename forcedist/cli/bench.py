@@ -35,7 +35,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="comma-separated suites: random, trajectory, stress, or all "
         "(default: default_suites of the configuration)",
     )
-    add_model_argument(p, default=None)
+    add_model_argument(p)
     p.add_argument("--solvers", default=None, help="comma-separated solver names or labels")
     p.add_argument("--formulations", default=None, help="comma-separated, e.g. 7.6,7.7")
     p.add_argument("--n", type=int, default=None, help="requests per suite (ticks: trajectory)")
@@ -86,11 +86,11 @@ def run(args: argparse.Namespace) -> int:
         suites.append(cfg.recommend_suite)
     for s in suites:
         cfg.suite(s)
-    model = get_model(args.model or cfg.default_model)
+    model = get_model(args.model)
     command = "forcedist bench" + (" --quick" if args.quick else "")
     if args.suite:
         command += f" --suite {args.suite}"
-    if args.model:
+    if args.model != "awiwi-index":
         command += f" --model {args.model}"
     if args.make_reference:
         for path in make_reference(

@@ -341,104 +341,75 @@ def _stepper(step: ca.Function, max_iter: int, size: int, name: str) -> ca.Funct
     return _function(name, [aug, d], [out], ["aug", "data"], ["next"])
 
 
-class RealtimeFunctions:
-    """The CasADi functions of the solver for one model (see the module docstring)."""
+class RequestData:
+    """What every exported solver shares: the ``setup`` function (input check, the per-call
+    data [tau, vec K_des (symmetrised), q, f_0, vec W (position-dependent coupling only)] and
+    the safe forces), the symbolic :class:`Params` read back from a data vector ``d``, the start
+    forces, and the closest-torque ``fallback`` (see the module docstring)."""
 
-    def __init__(
-        self,
-        model: HandModel,
-        formulation: Formulation,
-        fopts: StiffnessOptions,
-        options: RealtimeOptions,
-    ) -> None:
-        if fopts.norm != "fro":
-            raise UsageError("solver 'realtime' solves (7.6) with norm=fro only, not (7.10)")
-        self.model, self.options = model, options
+    def __init__(self, model: HandModel, prefix: str) -> None:
+        self.model, self.prefix = model, prefix
         n, m, r = model.n, model.m, model.kernel_dim
-        lo, hi = ca.DM(model.f_min), ca.DM(model.f_max)
-        f_mid = ca.DM(0.5 * (model.f_min + model.f_max))
-        self.ip = _BoxIP(r, m, options)
-        fb = _BoxIP(m, m, options)
-
+        self.lo, self.hi = ca.DM(model.f_min), ca.DM(model.f_max)
+        self.f_mid = ca.DM(0.5 * (model.f_min + model.f_max))
         tau, K, q = ca.SX.sym("tau", n), ca.SX.sym("K_des", n * n), ca.SX.sym("q", n)
-        f_prev, have_prev = ca.SX.sym("f_prev", m), ca.SX.sym("have_prev")
+        self.f_prev, self.have_prev = ca.SX.sym("f_prev", m), ca.SX.sym("have_prev")
         Km = ca.reshape(K, n, n)
         symmetric = _product(ca.vec(ca.fabs(Km - Km.T) <= 1e-12 + 1e-9 * ca.fabs(Km.T)))
         valid = _within(ca.vertcat(tau, K, q), INPUT_LIMIT) * symmetric
-        prev_ok = (have_prev != 0) * _in_box(f_prev, lo, hi, 0.0)
-        data_parts = [tau, ca.vec(0.5 * (Km + Km.T)), q]
+        #: the previous forces are used (warm start, safe output) only when in bounds
+        self.prev_ok = (self.have_prev != 0) * _in_box(self.f_prev, self.lo, self.hi, 0.0)
+        parts = [tau, ca.vec(0.5 * (Km + Km.T)), q]
         if model.constant_coupling:
             pinv, W = (ca.DM(a) for a in model.torque_basis())
-            data_parts.append(pinv @ tau)
+            parts.append(pinv @ tau)
         else:
-            P_q = model.coupling_matrix(CASADI, q)
-            pinv_q, W_q = kernel_basis(P_q, model.coupling.block_structure)
-            data_parts += [pinv_q @ tau, ca.vec(W_q)]
-        data = ca.vertcat(*data_parts)
-        self.data_size = data.numel()
+            pinv_q, W_q = kernel_basis(
+                model.coupling_matrix(CASADI, q), model.coupling.block_structure
+            )
+            parts += [pinv_q @ tau, ca.vec(W_q)]
+        data = ca.vertcat(*parts)
+        self.size = data.numel()
         self.setup = _function(
-            "fd_setup",
-            [tau, K, q, f_prev, have_prev],
-            [data, valid, ca.if_else(prev_ok, f_prev, f_mid)],
+            f"{prefix}_setup",
+            [tau, K, q, self.f_prev, self.have_prev],
+            [data, valid, ca.if_else(self.prev_ok, self.f_prev, self.f_mid)],
             ["tau", "K_des", "q", "f_prev", "have_prev"],
             ["data", "valid", "f_safe"],
         )
-
-        d = ca.SX.sym("data", self.data_size)
+        self.d = ca.SX.sym("data", self.size)
         split = np.cumsum([0, n, n * n, n, m, *([] if model.constant_coupling else [m * r])])
-        parts = ca.vertsplit(d, split.tolist())
-        params = Params(
-            tau_des=parts[0],
-            K_des=ca.reshape(parts[1], n, n),
-            q=parts[2],
-            f0=parts[3],
-            basis=W if model.constant_coupling else ca.reshape(parts[4], m, r),
+        p = ca.vertsplit(self.d, split.tolist())
+        self.params = Params(
+            tau_des=p[0],
+            K_des=ca.reshape(p[1], n, n),
+            q=p[2],
+            f0=p[3],
+            basis=W if model.constant_coupling else ca.reshape(p[4], m, r),
         )
-        stiffness = _stiffness_residual(model, formulation, fopts, params)
+        #: the start forces: the previous ones when in bounds, else mid-range (projected onto
+        #: the torque by the callers: midrange_forces of :mod:`forcedist.feasibility`)
+        self.f_start = ca.if_else(self.prev_ok, self.f_prev, self.f_mid)
 
-        f_start = ca.if_else(prev_ok, f_prev, f_mid)
-        a0 = params.basis.T @ (f_start - params.f0)
-        g0 = params.f0 + params.basis @ a0
-        self.start = _function(
-            "fd_start",
-            [d, f_prev, have_prev],
-            [
-                self.ip.initial(
-                    a0,
-                    ca.vertcat(g0 - lo, hi - g0),
-                    ca.if_else(prev_ok, WARM_MARGIN, COLD_MARGIN),
-                    ca.if_else(prev_ok, WARM_MU, COLD_MU),
-                )
-            ],
-            ["data", "f_prev", "have_prev"],
-            ["state"],
-        )
-        state = ca.SX.sym("state", self.ip.size)
-        self.step = _function(
-            "fd_step",
-            [state, d],
-            list(self.ip.step(state, params.f0, params.basis, lo, hi, stiffness)),
-            ["state", "data"],
-            ["next", "flag", "measures"],
-        )
-        f_raw = params.f0 + params.basis @ self.ip.split(state)[0]
-        self.finish = _function(
-            "fd_finish",
-            [state, d],
-            [_clip(f_raw, lo, hi), 1 - _in_box(f_raw, lo, hi, PRIMAL_TOL)],
-            ["state", "data"],
-            ["f", "need_fallback"],
-        )
+    def forces(self, alpha: ca.SX) -> ca.SX:
+        """f = f_0 + W alpha (7.7)."""
+        return self.params.f0 + self.params.basis @ alpha
 
-        # closest torque in bounds: min 0.5 ||(P^T f - tau) / max|P|||^2, lo <= f <= hi
+    def fallback(self, options: RealtimeOptions) -> ca.Function:
+        """``fallback(data) -> (f, infeasible, failed)``: min 0.5 ||(P^T f - tau) / max|P|||^2
+        s.t. f_min <= f <= f_max by ``fallback_iter`` interior-point iterations from mid-range,
+        then projected onto the torque when that stays in bounds."""
+        model, params, m = self.model, self.params, self.model.m
+        lo, hi, f_mid, d = self.lo, self.hi, self.f_mid, self.d
+        ip = _BoxIP(m, m, options)
         P = model.coupling_matrix(CASADI, params.q)
         scale = 1.0 / _vmax(ca.vec(ca.fabs(P)))
-        fstate = ca.SX.sym("fstate", fb.size)
+        fstate = ca.SX.sym("fstate", ip.size)
         fb_step = _function(
-            "fd_fallback_step",
+            f"{self.prefix}_fallback_step",
             [fstate, d],
             list(
-                fb.step(
+                ip.step(
                     fstate,
                     ca.DM.zeros(m),
                     ca.DM.eye(m),
@@ -448,37 +419,55 @@ class RealtimeFunctions:
                 )
             ),
         )
-        fb_steps = _stepper(fb_step, options.fallback_iter, fb.size, "fd_fallback_iterate")
-        aug0 = ca.vertcat(fb.initial(f_mid, ca.vertcat(f_mid - lo, hi - f_mid), 0.0, 1.0), 0, 0)
-        n_calls = options.fallback_iter + 1
-        f_ls = fb_steps.fold(n_calls)(aug0, ca.repmat(d, 1, n_calls))[:m]
-        f_proj = params.f0 + params.basis @ (params.basis.T @ (f_ls - params.f0))
+        iterate = _stepper(fb_step, options.fallback_iter, ip.size, f"{self.prefix}_fallback_it")
+        f_ls = ca.SX.sym("f_ls", m)
+        f_proj = self.forces(params.basis.T @ (f_ls - params.f0))
         f_fb = _clip(ca.if_else(_in_box(f_proj, lo, hi, PRIMAL_TOL), f_proj, f_ls), lo, hi)
         failed = 1 - _finite(f_fb)
         f_fb = ca.if_else(failed, f_mid, f_fb)
         infeasible = _vmax(ca.fabs(P.T @ f_fb - params.tau_des)) > TORQUE_TOL
-        self.fallback = _function(
-            "fd_fallback",
-            [d],
-            [f_fb, infeasible, failed],
+        post = _function(f"{self.prefix}_fallback_post", [f_ls, d], [f_fb, infeasible, failed])
+        # an MX graph, so that the fixed-count fold stays a loop in the generated C
+        d_mx = ca.MX.sym("data", self.size)
+        aug0 = ca.DM(ca.vertcat(ip.initial(f_mid, ca.vertcat(f_mid - lo, hi - f_mid), 0, 1), 0, 0))
+        n_calls = options.fallback_iter + 1
+        aug = iterate.fold(n_calls)(aug0, ca.repmat(d_mx, 1, n_calls))
+        return ca.Function(
+            f"{self.prefix}_fallback",
+            [d_mx],
+            post(aug[:m], d_mx),
             ["data"],
             ["f", "infeasible", "failed"],
         )
-        self.iterate = _stepper(self.step, options.max_iter, self.ip.size, "fd_iterate")
-        aug = ca.SX.sym("aug", self.ip.size + 2)
-        n_calls = options.max_iter + 1
-        self.iterate_all = _function(
-            "fd_iterate_all",
-            [aug, d],
-            [self.iterate.fold(n_calls)(aug, ca.repmat(d, 1, n_calls))],
-            ["aug", "data"],
-            ["aug_final"],
-        )
+
+
+class Exported:
+    """The protocol of an exportable solver, and its driver :meth:`run` (the exported C driver
+    is the same loop). Subclasses set ``model``, ``max_iter``, ``state_size``, ``data_size`` and
+    the functions ``setup``, ``start(data, f_prev, have_prev) -> state``,
+    ``step(state, data) -> (next, flag, ...)`` (flag 0 go on, 1 converged: ``state`` is the
+    answer, 2 ``next`` not finite), ``finish(state, data) -> (f, need_fallback, solved)``
+    (``solved``: the solver's own final test, for solvers without an early convergence test)
+    and ``fallback(data) -> (f, infeasible, failed)``."""
+
+    model: HandModel
+    max_iter: int
+    state_size: int
+    data_size: int
+    setup: ca.Function
+    start: ca.Function
+    step: ca.Function
+    finish: ca.Function
+    fallback: ca.Function
+
+    def functions(self) -> list[ca.Function]:
+        """The functions the C driver calls."""
+        return [self.setup, self.start, self.step, self.finish, self.fallback]
 
     def run(
         self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, f_prev: np.ndarray | None
     ) -> tuple[np.ndarray, int, int]:
-        """One solve, as the C driver does it: (forces, status code, iterations)."""
+        """One solve: (forces, status code, iterations)."""
         have = 0.0 if f_prev is None else 1.0
         f_prev = np.zeros(self.model.m) if f_prev is None else f_prev
         data, valid, f_safe = self.setup(tau, np.ravel(K_des, order="F"), q, f_prev, have)
@@ -487,24 +476,103 @@ class RealtimeFunctions:
         state = self.start(data, f_prev, have)
         code, k = ITERATION_LIMIT, 0
         while True:
-            nxt, flag, _ = self.step(state, data)
+            nxt, flag = self.step(state, data)[:2]
             if flag == 1:
                 code = SOLVED
                 break
-            if k == self.options.max_iter:
+            if k == self.max_iter:
                 break
             if flag == 2:
                 code = NUMERICAL_FAILURE
                 break
             state, k = nxt, k + 1
-        return self._finish(state, data, code, k)
+        f, need_fallback, solved = self.finish(state, data)
+        f, code = self._conclude(
+            data, np.asarray(f).ravel(), code, bool(need_fallback), bool(solved)
+        )
+        return f, code, k
 
-    def _finish(self, state, data, code: int, k: int) -> tuple[np.ndarray, int, int]:
-        f, need_fallback = self.finish(state, data)
+    def _conclude(
+        self, data: ca.DM, f: np.ndarray, code: int, need_fallback: bool, solved: bool
+    ) -> tuple[np.ndarray, int]:
+        """The status from the loop's code and the final test; the fallback when needed."""
+        if solved and code == ITERATION_LIMIT:
+            code = SOLVED
         if need_fallback:
-            f, infeasible, failed = self.fallback(data)
-            code = NUMERICAL_FAILURE if failed else INFEASIBLE if infeasible else code
-        return np.asarray(f).ravel(), code, k
+            f, infeasible, failed = (np.asarray(a).ravel() for a in self.fallback(data))
+            if failed[0]:
+                code = NUMERICAL_FAILURE
+            elif infeasible[0]:
+                code = INFEASIBLE
+            elif code == SOLVED:
+                code = ITERATION_LIMIT
+        return f, code
+
+
+class RealtimeFunctions(Exported):
+    """The CasADi functions of the exact solver for one model (see the module docstring)."""
+
+    def __init__(
+        self,
+        model: HandModel,
+        formulation: Formulation,
+        fopts: StiffnessOptions,
+        options: RealtimeOptions,
+        prefix: str = "fd",
+    ) -> None:
+        if fopts.norm != "fro":
+            raise UsageError("solver 'realtime' solves (7.6) with norm=fro only, not (7.10)")
+        self.model, self.options, self.max_iter = model, options, options.max_iter
+        rd = RequestData(model, prefix)
+        self.ip = _BoxIP(model.kernel_dim, model.m, options)
+        self.state_size, self.data_size = self.ip.size, rd.size
+        d, params, lo, hi = rd.d, rd.params, rd.lo, rd.hi
+        self.setup = rd.setup
+
+        a0 = params.basis.T @ (rd.f_start - params.f0)
+        g0 = rd.forces(a0)
+        self.start = _function(
+            f"{prefix}_start",
+            [d, rd.f_prev, rd.have_prev],
+            [
+                self.ip.initial(
+                    a0,
+                    ca.vertcat(g0 - lo, hi - g0),
+                    ca.if_else(rd.prev_ok, WARM_MARGIN, COLD_MARGIN),
+                    ca.if_else(rd.prev_ok, WARM_MU, COLD_MU),
+                )
+            ],
+            ["data", "f_prev", "have_prev"],
+            ["state"],
+        )
+        state = ca.SX.sym("state", self.ip.size)
+        stiffness = _stiffness_residual(model, formulation, fopts, params)
+        self.step = _function(
+            f"{prefix}_step",
+            [state, d],
+            list(self.ip.step(state, params.f0, params.basis, lo, hi, stiffness)),
+            ["state", "data"],
+            ["next", "flag", "measures"],
+        )
+        f_raw = rd.forces(self.ip.split(state)[0])
+        self.finish = _function(
+            f"{prefix}_finish",
+            [state, d],
+            [_clip(f_raw, lo, hi), 1 - _in_box(f_raw, lo, hi, PRIMAL_TOL), 0],
+            ["state", "data"],
+            ["f", "need_fallback", "solved"],
+        )
+        self.fallback = rd.fallback(options)
+        self.iterate = _stepper(self.step, options.max_iter, self.ip.size, f"{prefix}_iterate")
+        aug = ca.SX.sym("aug", self.ip.size + 2)
+        n_calls = options.max_iter + 1
+        self.iterate_all = _function(
+            f"{prefix}_iterate_all",
+            [aug, d],
+            [self.iterate.fold(n_calls)(aug, ca.repmat(d, 1, n_calls))],
+            ["aug", "data"],
+            ["aug_final"],
+        )
 
     def run_batch(
         self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, threads: int = 2
@@ -525,21 +593,11 @@ class RealtimeFunctions:
         codes = np.where(
             flags == 1, SOLVED, np.where(flags == 2, NUMERICAL_FAILURE, ITERATION_LIMIT)
         )
-        f, need_fallback = self.finish.map(B, "thread", threads)(aug[:size], data)
+        f, need_fallback, _ = self.finish.map(B, "thread", threads)(aug[:size], data)
         F = np.asarray(f).T.copy()
-        need = np.flatnonzero(np.asarray(need_fallback).ravel())
-        if need.size:
-            data_np = np.asarray(data)
-            f_fb, infeasible, failed = (
-                np.asarray(a)
-                for a in self.fallback.map(need.size, "thread", threads)(data_np[:, need])
-            )
-            F[need] = f_fb.T
-            codes[need] = np.where(
-                failed.ravel() != 0,
-                NUMERICAL_FAILURE,
-                np.where(infeasible.ravel() != 0, INFEASIBLE, codes[need]),
-            )
+        data_np = np.asarray(data)
+        for i in np.flatnonzero(np.asarray(need_fallback).ravel()):  # rare: one by one
+            F[i], codes[i] = self._conclude(data_np[:, i], F[i], codes[i], True, False)
         bad = np.flatnonzero(np.asarray(valid).ravel() == 0)
         F[bad], codes[bad], ks[bad] = np.asarray(f_safe).T[bad], INVALID_INPUT, 0
         return F, codes, ks

@@ -73,6 +73,7 @@ def test_rows_and_numbers(out):
 def test_report_and_summary(out):
     text = (out / "random" / "report.md").read_text()
     for title in (
+        "### Summary (awiwi-index)",
         "### Success rate (awiwi-index)",
         "### Solve latency, Python call (awiwi-index)",
         "### Real-time budget (awiwi-index)",

@@ -125,6 +125,7 @@ def _row(
         "suboptimality": sub,
         "iterations": 3,
         "achievable": None,
+        "kind": "hand",
         "f": f if f is not None else [float(index), 0.0],
     }
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
-from realtime_suite import random_requests
 
 from forcedist.backend import CASADI
 from forcedist.errors import UsageError
@@ -14,6 +13,7 @@ from forcedist.feasibility import closest_torque_forces, midrange_forces
 from forcedist.judge import judge
 from forcedist.models import get_model
 from forcedist.problem import Request, Status
+from forcedist.sampling import random_requests
 from forcedist.solve import make_solver
 from forcedist.solvers.realtime import kernel_basis
 
@@ -24,6 +24,11 @@ MODELS = ("awiwi-index", "awiwi-thumb")
 def solvers(request):
     model = get_model(request.param)
     return model, make_solver("realtime", model), make_solver("ipopt", model)
+
+
+def suite(model, count: int, seed: int):
+    """Seeded feasible requests; the thumb at joint positions varying by +-0.4 rad."""
+    return random_requests(model, count, seed, q_range=0.0 if model.constant_coupling else 0.4)
 
 
 def active_set(model, f, tol=1e-6) -> set[int]:
@@ -41,7 +46,7 @@ def test_matches_ipopt_on_the_seeded_suite(solvers):
     """The bar of the solvers issue on a smaller set: objective within 1e-6 relative (or 1e-9
     absolute) of IPOPT's, exact torque and zero bound violation on every request."""
     model, rt, ip = solvers
-    requests = random_requests(model, 60 if model.constant_coupling else 30, seed=20)
+    requests = suite(model, 60 if model.constant_coupling else 30, seed=20)
     for req in requests:
         ours, ref = rt.run(req), ip.run(req)
         assert ours.status == Status.SOLVED, req.id
@@ -143,7 +148,7 @@ def test_warm_start_same_answer_fewer_iterations(solvers):
 
 def test_warm_start_from_the_solution_itself(solvers):
     model, rt, _ = solvers
-    for req in random_requests(model, 10, seed=21):
+    for req in suite(model, 10, seed=21):
         cold = rt.run(req)
         warm = rt.run(req, warm_start=cold.f)
         assert warm.iterations <= cold.iterations
@@ -155,7 +160,7 @@ def test_infeasible_torque(solvers, factor):
     """Beyond the torque the bounds allow: in-bounds forces, status infeasible_torque, and the
     2-norm torque error is the smallest in the box (no worse than the LP's closest forces)."""
     model, rt, _ = solvers
-    req0 = random_requests(model, 1, seed=22)[0]
+    req0 = suite(model, 1, seed=22)[0]
     P = model.P(req0.q)
     tau = factor * np.abs(P).sum(axis=0) * model.f_max.max()
     res = rt.run(Request(tau, req0.K_des, req0.q))
@@ -202,14 +207,14 @@ def test_cold_start_is_the_midrange_forces():
     zeros = np.zeros(model.m)
     data, _, _ = fns.setup(req.tau_des, req.K_des.ravel(order="F"), model.q_nominal, zeros, 0)
     state = fns.start(data, zeros, 0)
-    f_start, _ = fns.finish(state, data)
+    f_start = fns.finish(state, data)[0]
     expected = np.clip(midrange_forces(model, req.tau_des, None), model.f_min, model.f_max)
     np.testing.assert_allclose(np.asarray(f_start).ravel(), expected, atol=1e-9)
 
 
 def test_batch_equals_one_at_a_time(solvers):
     model, rt, _ = solvers
-    requests = random_requests(model, 12, seed=26)
+    requests = suite(model, 12, seed=26)
     requests[3] = Request(requests[3].tau_des * 100, requests[3].K_des, requests[3].q)
     requests[4] = Request(requests[4].tau_des, requests[4].K_des * 1e13, requests[4].q)
     F, statuses = rt.impl.solve_batch(requests)

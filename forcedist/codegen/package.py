@@ -1,0 +1,182 @@
+"""Writing a self-contained C99 package: the CasADi-generated functions, the driver and header
+rendered from ``templates/`` (``string.Template.substitute``: a missing variable is an error),
+the example, the timing program, the builds, the test vectors and the README."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from string import Template
+
+import casadi as ca
+import numpy as np
+
+import forcedist
+from forcedist.codegen.exporters import EXPORTS, build_export, export_key
+from forcedist.model import HandModel
+from forcedist.problem import Request
+from forcedist.sampling import random_requests
+from forcedist.solvers.realtime import INPUT_LIMIT, Exported
+from forcedist.solve import split_options
+from forcedist.solvers import get_solver
+from formulations import get_formulation
+
+TEMPLATES = Path(__file__).parent / "templates"
+#: template -> file name in the package ({prefix} substituted)
+FILES = {
+    "solver.h.tmpl": "{prefix}.h",
+    "solver.c.tmpl": "{prefix}.c",
+    "vectors.h.tmpl": "{prefix}_vectors.h",
+    "main.c.tmpl": "main.c",
+    "timing.c.tmpl": "timing.c",
+    "Makefile.tmpl": "Makefile",
+    "CMakeLists.txt.tmpl": "CMakeLists.txt",
+    "README.md.tmpl": "README.md",
+}
+VECTORS = "test_vectors.txt"
+
+
+@dataclass(frozen=True)
+class Package:
+    """A generated package: its folder, symbol prefix, the model, the export and the Python
+    side of the same functions (``functions.run`` is what the C driver does)."""
+
+    directory: Path
+    prefix: str
+    model: HandModel
+    solver: str
+    functions: Exported
+
+    @property
+    def header(self) -> Path:
+        return self.directory / f"{self.prefix}.h"
+
+
+def check_prefix(prefix: str) -> str:
+    if not re.fullmatch(r"[a-z][a-z0-9_]{0,30}", prefix):
+        from forcedist.errors import FieldError
+
+        raise FieldError("prefix", "must be a lower-case C identifier (letters, digits, _)")
+    return prefix
+
+
+def generate(
+    model: HandModel,
+    solver: str,
+    out: Path,
+    options: dict | None = None,
+    prefix: str = "fd",
+    model_arg: str | None = None,
+    vectors: int = 24,
+) -> Package:
+    """Write the package of ``solver`` (``realtime`` or ``gradient``) for ``model`` into
+    ``out``; ``options`` as for :func:`forcedist.solve.make_solver`."""
+    key = export_key(solver)
+    form = get_formulation(EXPORTS[key].formulation)
+    solver_opts, form_opts = split_options(get_solver(key), form, dict(options or {}))
+    return write(
+        build_export(model, key, form_opts, solver_opts, check_prefix(prefix)),
+        key,
+        Path(out),
+        prefix,
+        model_arg or model.name,
+        vectors,
+    )
+
+
+def write(
+    fns: Exported, key: str, out: Path, prefix: str, model_arg: str, vectors: int = 24
+) -> Package:
+    """Write the package of already built functions (see :func:`generate`)."""
+    model = fns.model
+    out.mkdir(parents=True, exist_ok=True)
+    cg = ca.CodeGenerator(f"{prefix}_casadi.c", {"with_header": True})
+    for f in fns.functions():
+        cg.add(f)
+    cg.generate(f"{out}/")
+    for template, name in FILES.items():
+        text = Template((TEMPLATES / template).read_text()).substitute(
+            _variables(fns, key, prefix, model_arg)
+        )
+        (out / name.format(prefix=prefix)).write_text(text)
+    write_vectors(out / VECTORS, fns, test_requests(model, vectors))
+    return Package(out, prefix, model, key, fns)
+
+
+def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str, object]:
+    model, functions = fns.model, fns.functions()
+    sizes = {k: max(getattr(f, f"sz_{k}")() for f in functions) for k in ("arg", "res", "iw", "w")}
+    measures = fns.step.size1_out(2)
+    doubles = sizes["w"] + 1 + fns.data_size + 2 * fns.state_size + measures
+    pointers = sizes["arg"] + sizes["res"]
+    mid = 0.5 * (model.f_min + model.f_max)
+    return {
+        "prefix": prefix,
+        "P": prefix.upper(),
+        "guard": f"{prefix.upper()}_H",
+        "title": EXPORTS[key].title,
+        "method": EXPORTS[key].method,
+        "model": model.name,
+        "model_arg": model_arg,
+        "solver": key,
+        "version": forcedist.__version__,
+        "n": model.n,
+        "n_sq": model.n * model.n,
+        "m": model.m,
+        "max_iter": fns.max_iter,
+        "data_size": fns.data_size,
+        "state_size": fns.state_size,
+        "measures": measures,
+        **{f"sz_{k}": v for k, v in sizes.items()},
+        "workspace_bytes": 8 * (doubles + pointers + sizes["iw"] + 1),
+        "input_limit": f"{INPUT_LIMIT:g}",
+        "f_min": _c_array(model.f_min),
+        "f_max": _c_array(model.f_max),
+        "f_min_doc": ", ".join(f"{lo:g}..{hi:g}" for lo, hi in zip(model.f_min, model.f_max))
+        if len(set(model.f_min)) > 1 or len(set(model.f_max)) > 1
+        else f"{model.f_min[0]:g}, {model.f_max[0]:g}",
+        "pretension": _c_array(mid),
+        "pretension_doc": "(f_min + f_max) / 2 = " + ", ".join(f"{x:g}" for x in mid[:3])
+        + (", ..." if model.m > 3 else ""),
+        "q_note": "" if not model.constant_coupling else " (unused: constant coupling)",
+    }
+
+
+def _c_array(x: np.ndarray) -> str:
+    return ", ".join(f"{v:.17g}" for v in x)
+
+
+def test_requests(model: HandModel, count: int) -> list[tuple[Request, np.ndarray | None]]:
+    """(request, previous forces) pairs of the test vectors: seeded random requests (the thumb
+    at varying q), one warm-started from another's answer, an infeasible torque, and invalid
+    input (NaN; 1e308)."""
+    q_range = 0.0 if model.constant_coupling else 0.4
+    base = random_requests(model, max(count, 3), seed=0, q_range=q_range)
+    pairs: list[tuple[Request, np.ndarray | None]] = [(r, None) for r in base]
+    r0 = base[0]
+    pairs.append((base[1], np.clip(0.5 * (model.f_min + model.f_max) + 3.0, None, model.f_max)))
+    pairs.append((Request(r0.tau_des * 100.0, r0.K_des, r0.q), None))
+    pairs.append((Request(np.full(model.n, np.nan), r0.K_des, r0.q), None))
+    pairs.append((Request(r0.tau_des, r0.K_des * 1e308, r0.q), base[2].tau_des[:0]))
+    return [(r, None if p is not None and p.size == 0 else p) for r, p in pairs]
+
+
+def write_vectors(
+    path: Path, fns: Exported, pairs: list[tuple[Request, np.ndarray | None]], expected=True
+) -> None:
+    """The vector file the C programs read (format in ``vectors.h``); with ``expected`` the
+    answers of the Python driver ``fns.run``, else status -1 and zeros."""
+    model = fns.model
+    lines = []
+    for req, prev in pairs:
+        q = model.q_nominal if req.q is None else req.q
+        K = np.asarray(req.K_des, float)
+        if expected:
+            f, code, _ = fns.run(np.asarray(req.tau_des, float), K, q, prev)
+        else:
+            f, code = np.zeros(model.m), -1
+        prev_row = np.zeros(model.m) if prev is None else prev
+        row = [*req.tau_des, *K.ravel(order="F"), *q, float(prev is not None), *prev_row]
+        lines.append(" ".join(f"{v:.17g}" for v in [*row, code, *f]))
+    path.write_text("\n".join(lines) + "\n")
