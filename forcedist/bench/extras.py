@@ -27,9 +27,11 @@ def provided(module: str, name: str) -> tuple[Callable[..., Any] | None, str]:
     try:
         mod = importlib.import_module(full)
     except ModuleNotFoundError as e:
-        if e.name not in (full, "forcedist"):
+        # the module, or a part of it, is not in this build (a missing third-party package
+        # is an error)
+        if e.name is None or not (e.name == full or e.name.startswith(f"{full}.")):
             raise
-        return None, f"`{full}` is not in this build"
+        return None, f"`{full}` is not in this build ({e})"
     fn = getattr(mod, name, None)
     if fn is None:
         return None, f"`{full}` has no `{name}` yet"

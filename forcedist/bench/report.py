@@ -373,8 +373,8 @@ def compiled_table(
         best = min(qps, key=lambda s: s["median_us"])
         ratio = best["median_us"] / exact["median_us"]
         lines.append(
-            f"- best QP backend `{best['solver']}` ({best['formulation']}), Python call, median / "
-            f"compiled median: {ratio:.0f}x"
+            f"- fastest QP backend `{best['solver']}` ({best['formulation']}), Python call, "
+            f"median / compiled median: {ratio:.0f}x"
         )
     return text + ("\n" + "\n".join(lines) + "\n" if lines else "")
 

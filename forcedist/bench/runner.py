@@ -311,7 +311,7 @@ def _plots(
         plots.latency(mine, cfg.budgets_us, f"{suite.name} suite, {m}", folder / f"latency_{m}.png")
         plots.tradeoff(
             [a for a in aggregates if a["model"] == m],
-            f"Stiffness error vs latency: {suite.name} suite, {m}",
+            f"Stiffness error above the optimum vs latency: {suite.name} suite, {m}",
             folder / f"tradeoff_{m}.png",
         )
         if "convergence" in sec:

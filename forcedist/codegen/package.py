@@ -14,12 +14,13 @@ import numpy as np
 
 import forcedist
 from forcedist.codegen.exporters import EXPORTS, build_export, export_key
+from forcedist.errors import FieldError
 from forcedist.model import HandModel
 from forcedist.problem import Request
 from forcedist.sampling import random_requests
-from forcedist.solvers.realtime import INPUT_LIMIT, Exported
 from forcedist.solve import split_options
 from forcedist.solvers import get_solver
+from forcedist.solvers.realtime import INPUT_LIMIT, Exported
 from formulations import get_formulation
 
 TEMPLATES = Path(__file__).parent / "templates"
@@ -55,8 +56,6 @@ class Package:
 
 def check_prefix(prefix: str) -> str:
     if not re.fullmatch(r"[a-z][a-z0-9_]{0,30}", prefix):
-        from forcedist.errors import FieldError
-
         raise FieldError("prefix", "must be a lower-case C identifier (letters, digits, _)")
     return prefix
 
@@ -133,11 +132,10 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         "input_limit": f"{INPUT_LIMIT:g}",
         "f_min": _c_array(model.f_min),
         "f_max": _c_array(model.f_max),
-        "f_min_doc": ", ".join(f"{lo:g}..{hi:g}" for lo, hi in zip(model.f_min, model.f_max))
-        if len(set(model.f_min)) > 1 or len(set(model.f_max)) > 1
-        else f"{model.f_min[0]:g}, {model.f_max[0]:g}",
+        "f_min_doc": f"{model.f_min.min():g}, {model.f_max.max():g}",
         "pretension": _c_array(mid),
-        "pretension_doc": "(f_min + f_max) / 2 = " + ", ".join(f"{x:g}" for x in mid[:3])
+        "pretension_doc": "(f_min + f_max) / 2 = "
+        + ", ".join(f"{x:g}" for x in mid[:3])
         + (", ..." if model.m > 3 else ""),
         "q_note": "" if not model.constant_coupling else " (unused: constant coupling)",
     }
@@ -149,17 +147,21 @@ def _c_array(x: np.ndarray) -> str:
 
 def test_requests(model: HandModel, count: int) -> list[tuple[Request, np.ndarray | None]]:
     """(request, previous forces) pairs of the test vectors: seeded random requests (the thumb
-    at varying q), one warm-started from another's answer, an infeasible torque, and invalid
-    input (NaN; 1e308)."""
+    at varying q), one warm-started, an infeasible torque, and invalid input (NaN; 1e308, with
+    previous forces, which are then the answer)."""
     q_range = 0.0 if model.constant_coupling else 0.4
-    base = random_requests(model, max(count, 3), seed=0, q_range=q_range)
-    pairs: list[tuple[Request, np.ndarray | None]] = [(r, None) for r in base]
+    base = random_requests(model, max(count, 2), seed=0, q_range=q_range)
     r0 = base[0]
-    pairs.append((base[1], np.clip(0.5 * (model.f_min + model.f_max) + 3.0, None, model.f_max)))
-    pairs.append((Request(r0.tau_des * 100.0, r0.K_des, r0.q), None))
-    pairs.append((Request(np.full(model.n, np.nan), r0.K_des, r0.q), None))
-    pairs.append((Request(r0.tau_des, r0.K_des * 1e308, r0.q), base[2].tau_des[:0]))
-    return [(r, None if p is not None and p.size == 0 else p) for r, p in pairs]
+    f_prev = np.minimum(0.5 * (model.f_min + model.f_max) + 3.0, model.f_max)
+    huge = np.array(r0.K_des, float)
+    huge[0, 0] = 1e308
+    return [
+        *((r, None) for r in base),
+        (base[1], f_prev),
+        (Request(r0.tau_des * 100.0, r0.K_des, r0.q), None),
+        (Request(np.full(model.n, np.nan), r0.K_des, r0.q), None),
+        (Request(r0.tau_des, huge, r0.q), f_prev),
+    ]
 
 
 def write_vectors(

@@ -30,17 +30,18 @@ The iteration is written once, as CasADi SX functions built per model:
   (:func:`forcedist.feasibility.midrange_forces`); state = [alpha, s, z].
 - ``step(state, data) -> (next, flag, measures)``: the convergence test at ``state`` (flag 1),
   else the iteration (flag 0; 2 when ``next`` is not finite).
-- ``finish(state, data) -> (f, need_fallback)``: the forces clipped to [f_min, f_max] (a change
-  of at most ``PRIMAL_TOL``, so the bound violation is exactly 0); ``need_fallback`` when the
-  iterate is not primal feasible (infeasible torque, or the cap reached before feasibility).
+- ``finish(state, data) -> (f, need_fallback, solved)``: the forces clipped to [f_min, f_max] (a
+  change of at most ``PRIMAL_TOL``, so the bound violation is exactly 0); ``need_fallback``
+  when the iterate is not primal feasible (infeasible torque, or the cap reached before
+  feasibility); ``solved`` is always 0 here (the loop's test decides).
 - ``fallback(data) -> (f, infeasible, failed)``: the in-bounds forces closest to the torque
-  (2-norm), by the same interior-point step on the box in f, a fixed number of iterations;
-  torque-exact forces when the torque is feasible.
+  (2-norm), by the same interior-point step on the box in f, a fixed number of iterations (an
+  MX ``fold``, a loop in C); torque-exact forces when the torque is feasible.
 
-:meth:`RealtimeFunctions.run` is the driver (validate, start, at most ``max_iter`` steps with the
+:meth:`Exported.run` is the driver (input check, start, at most ``max_iter`` steps with the
 test, finish, fallback); the exported C driver of :mod:`forcedist.codegen` is the same loop
-around the same functions. ``solve_batch`` runs a fixed-count ``mapaccum`` of the same step with
-the driver's stopping rule folded in, so its answers are those of the loop.
+around the same functions. ``solve_batch`` maps a fixed-count ``fold`` of the same step with the
+driver's stopping rule folded in (:func:`_stepper`), so its answers are those of the loop.
 
 Guarantees: exact torque (to rounding) and hard bounds on every answer, in at most ``max_iter``
 iterations of fixed size. Not guaranteed: the global optimum (a local method; (7.6) is unimodal on
@@ -93,8 +94,8 @@ WARM_MARGIN, WARM_MU = 0.1, 1.0e-3
 @dataclass(frozen=True)
 class RealtimeOptions:
     max_iter: int = 30  #: cap on interior-point iterations: the bounded worst case
-    #: converged when s^T z <= tol (1 + phi), |dual residual| <= tol_dual (1 + |J^T r|) and the
-    #: primal residual <= PRIMAL_TOL
+    #: converged when s^T z <= tol (1 + phi), ||dual residual|| <= tol_dual (1 + ||J^T r||) and
+    #: ||primal residual|| <= PRIMAL_TOL (2-norms)
     tol: float = 1.0e-10
     tol_dual: float = 1.0e-6
     fallback_iter: int = 30  #: fixed iteration count of the closest-torque QP
@@ -297,7 +298,7 @@ class _BoxIP:
         # (0.005, inf). The full step passes on ~97% of iterations.
         ratio = ds * s_inv
         infeas = ca.sum1(ca.fabs(rp))
-        nu = 2 * _vmax(z) + 1e-6
+        nu = 2 * ca.sum1(z) + 1e-6  # an exact-penalty weight needs nu > max z
         slope = _min(ca.dot(grad, dx) - target * ca.sum1(ratio) - nu * infeas, 0.0)
         r_full = ca.substitute(r_g, gs, g + tp * (G @ dx))
         change = (
@@ -308,10 +309,11 @@ class _BoxIP:
         )
         tp = ca.if_else(change <= 1e-4 * tp * slope, tp, SHORT_STEP * tp)
         nxt = ca.vertcat(x + tp * dx, s + tp * ds, z + td * dz)
+        # 2-norms (no comparisons, cheaper in C than max-abs; at most sqrt(2m) times larger)
         measures = ca.vertcat(
             phi,
-            _vmax(ca.fabs(rp)),
-            _vmax(ca.fabs(rd)) / (1 + _vmax(ca.fabs(grad))),
+            ca.norm_2(rp),
+            ca.norm_2(rd) / (1 + ca.norm_2(grad)),
             gap / (1 + phi),
         )
         converged = (

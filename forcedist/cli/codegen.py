@@ -1,0 +1,61 @@
+"""``forcedist codegen``: write the self-contained C99 package of an exported solver."""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+from pathlib import Path
+
+from forcedist.cli.common import add_model_argument, add_option_argument, parse_options
+from forcedist.codegen.build import compiler
+from forcedist.codegen.exporters import EXPORTS
+from forcedist.codegen.package import FILES, VECTORS, generate
+from forcedist.errors import UsageError
+from forcedist.models import get_model
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "codegen",
+        help="generate the C code of a solver for one hand model",
+        description="Write a self-contained C99 package (solver, header, example, timing "
+        "program, Makefile, CMakeLists.txt, test vectors, README) of an exported solver with "
+        "the model's numbers baked in. Exit status 0 when written (and, with --check, built "
+        "and matching its test vectors), 2 on a usage error.",
+    )
+    add_model_argument(p)
+    p.add_argument(
+        "--solver",
+        "-s",
+        default="realtime",
+        help=f"the solver to export: {', '.join(EXPORTS)} (default realtime)",
+    )
+    add_option_argument(p)
+    p.add_argument("--out", required=True, help="output folder (created; files overwritten)")
+    p.add_argument("--prefix", default="fd", help="C symbol and file prefix (default fd)")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="also build with make and run the example on the test vectors",
+    )
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    model = get_model(args.model)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out} exists and is not a folder")
+    pkg = generate(
+        model, args.solver, out, parse_options(args.option), args.prefix, model_arg=args.model
+    )
+    names = [n.format(prefix=pkg.prefix) for n in FILES.values()]
+    names += [f"{pkg.prefix}_casadi.c", f"{pkg.prefix}_casadi.h", VECTORS]
+    print(f"wrote {len(names)} files to {out}/: {', '.join(sorted(names))}")
+    if args.check:
+        for cmd in (["make", "-s", f"CC={compiler()}"], ["make", "-s", "run"]):
+            done = subprocess.run(cmd, cwd=out, capture_output=True, text=True)
+            if done.returncode != 0:
+                raise UsageError(f"{' '.join(cmd)} in {out} failed:\n{done.stdout}{done.stderr}")
+        print(done.stdout.strip())
+    return 0

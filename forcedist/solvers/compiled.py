@@ -1,0 +1,72 @@
+"""The exported solvers compiled to C and run in-process: ``c:realtime`` ((7.6), the exact
+interior point) and ``c:gradient`` ((7.7), Algorithm 2). Building one generates the package
+(:mod:`forcedist.codegen`), compiles it with the strict C99 flags on first use, caches it, and
+loads it with ctypes; ``solve`` then is one C call (``<prefix>_solve_ws``). The answers are the
+Python drivers' (:meth:`forcedist.solvers.realtime.Exported.run`) to rounding; the C outputs
+are always finite and in bounds (see the package README)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from forcedist.model import HandModel
+from forcedist.problem import Request, Status
+from forcedist.solvers.gradient import GradientOptions
+from forcedist.solvers.realtime import STATUS_CODES, RealtimeOptions
+from forcedist.solvers.registry import Output, register
+from formulations.base import Formulation, StiffnessOptions
+
+
+class _Compiled:
+    export = ""
+
+    def __init__(
+        self, model: HandModel, formulation: Formulation, fopts: StiffnessOptions, options: Any
+    ) -> None:
+        # imported here: forcedist.codegen imports this package's registry
+        from forcedist.codegen.build import CompiledLibrary, compiled_package
+
+        self.model = model
+        self.package = compiled_package(model, self.export, fopts, options)
+        self.library = CompiledLibrary(self.package)
+
+    def solve(self, request: Request, warm_start: np.ndarray | None) -> Output:
+        q = self.model.q_nominal if request.q is None else request.q
+        f, code, iterations, fallback = self.library.solve(
+            request.tau_des, request.K_des, q, warm_start
+        )
+        return Output(f, STATUS_CODES[code], iterations, {"used_fallback": fallback})
+
+    def solve_batch(self, requests: list[Request]) -> tuple[np.ndarray, list[Status]]:
+        """Forces (B x m) and statuses, cold-started, in C on two threads."""
+        q0 = self.model.q_nominal
+        F, codes, _ = self.library.solve_batch(
+            np.stack([r.tau_des for r in requests]),
+            np.stack([r.K_des for r in requests]),
+            np.stack([q0 if r.q is None else r.q for r in requests]),
+        )
+        return F, [STATUS_CODES[c] for c in codes]
+
+
+@register(
+    "c:realtime",
+    formulations=("7.6",),
+    options=RealtimeOptions,
+    requires=("casadi",),
+    summary="the exact solver `realtime` as generated C, compiled and cached, called via ctypes",
+)
+class CompiledRealtime(_Compiled):
+    export = "realtime"
+
+
+@register(
+    "c:gradient",
+    formulations=("7.7",),
+    options=GradientOptions,
+    requires=("casadi",),
+    summary="Algorithm 2 on (7.7) as generated C, compiled and cached, called via ctypes",
+)
+class CompiledGradient(_Compiled):
+    export = "gradient"
