@@ -5,7 +5,8 @@ feasible requests (forcedist.sampling: torques from forces in [15, 100] N; diago
     .venv/bin/python benchmarks/check_realtime.py [--model awiwi-index] [--n 500] [--seed 0]
 
 Bar: within 1e-6 relative (or 1e-9 absolute) of IPOPT in >= 99% of requests, never worse than
-1e-3 relative, tau_error <= 1e-9 Nm and bound_violation == 0 on all. Exit status 1 if missed.
+1e-3 relative (or 1e-9 absolute: K_des achievable, objective ~0), tau_error <= 1e-9 Nm and
+bound_violation == 0 on all. Exit status 1 if missed.
 """
 
 from __future__ import annotations
@@ -42,7 +43,10 @@ def main() -> int:
     abs_ex, rel_ex = np.array(excess).T
     close = (rel_ex <= 1e-6) | (abs_ex <= 1e-9)
     ok = (
-        close.mean() >= 0.99 and rel_ex.max() <= 1e-3 and max(tau_err) <= 1e-9 and max(bound) == 0.0
+        close.mean() >= 0.99
+        and np.all((rel_ex <= 1e-3) | (abs_ex <= 1e-9))
+        and max(tau_err) <= 1e-9
+        and max(bound) == 0.0
     )
     print(f"model {model.name}, {args.n} requests, seed {args.seed}")
     print(f"within 1e-6 rel or 1e-9 abs of IPOPT: {close.sum()}/{args.n} ({close.mean():.2%})")

@@ -37,7 +37,8 @@ class Profile:
 @dataclass(frozen=True)
 class BenchConfig:
     source: str
-    default_suites: tuple[str, ...]
+    #: what ``forcedist bench`` runs without --suite and --model: (model, suites) pairs
+    default_runs: tuple[tuple[str, tuple[str, ...]], ...]
     seed: int
     warmup: int
     shift_us: float
@@ -132,6 +133,16 @@ def _strings(table: dict[str, Any], key: str, where: str) -> tuple[str, ...]:
     return tuple(values)
 
 
+def _runs(data: dict[str, Any]) -> tuple[tuple[str, tuple[str, ...]], ...]:
+    runs = _get(data, "default_runs", list, "")
+    if not runs or not all(isinstance(r, dict) for r in runs):
+        raise FieldError("default_runs", "must be a list of {model = ..., suites = [...]}")
+    return tuple(
+        (_get(r, "model", str, f"default_runs[{i}]"), _strings(r, "suites", f"default_runs[{i}]"))
+        for i, r in enumerate(runs)
+    )
+
+
 def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
     """Read and check a benchmark configuration file."""
     path = Path(path)
@@ -166,7 +177,7 @@ def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
     suites = _get(data, "suites", dict, "")
     config = BenchConfig(
         source=str(path),
-        default_suites=_strings(data, "default_suites", ""),
+        default_runs=_runs(data),
         seed=_get(data, "seed", int, ""),
         warmup=_get(timing, "warmup", int, "timing"),
         shift_us=_get(timing, "shift_us", float, "timing"),
@@ -192,6 +203,7 @@ def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
         quick=_get(data, "quick", dict, ""),
     )
     config.budget_us(config.recommend_budget)
-    for name in config.default_suites:
-        config.suite(name)
+    for _, suites in config.default_runs:
+        for name in suites:
+            config.suite(name)
     return config

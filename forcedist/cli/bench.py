@@ -14,9 +14,11 @@ from pathlib import Path
 
 from forcedist.bench.config import DEFAULT_CONFIG, REFERENCE_DIR, load_config
 from forcedist.bench.runner import SuiteRun, make_reference, run_bench
-from forcedist.cli.common import add_model_argument
 from forcedist.errors import UsageError
 from forcedist.models import get_model
+
+#: the model of a run with --suite and no --model
+DEFAULT_MODEL = "awiwi-index"
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -33,9 +35,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "-s",
         default=None,
         help="comma-separated suites: random, trajectory, stress, or all "
-        "(default: default_suites of the configuration)",
+        "(default: the default_runs of the configuration)",
     )
-    add_model_argument(p)
+    p.add_argument(
+        "--model",
+        "-m",
+        default=None,
+        help="built-in model name or path to a TOML model file (default: the default_runs of "
+        f"the configuration without --suite, {DEFAULT_MODEL} with it)",
+    )
     p.add_argument("--solvers", default=None, help="comma-separated solver names or labels")
     p.add_argument("--formulations", default=None, help="comma-separated, e.g. 7.6,7.7")
     p.add_argument("--n", type=int, default=None, help="requests per suite (ticks: trajectory)")
@@ -79,50 +87,55 @@ def run(args: argparse.Namespace) -> int:
         if args.make_reference:
             raise UsageError("--make-reference stores the full reference; drop --quick")
         cfg = cfg.quick_run()
-    suites = _list(args.suite) or list(cfg.default_suites)
-    if suites == ["all"]:
-        suites = list(cfg.suites)
-    if args.recommend and cfg.recommend_suite not in suites:
-        suites.append(cfg.recommend_suite)
-    for s in suites:
-        cfg.suite(s)
-    model = get_model(args.model)
+    if args.model is None and args.suite is None:
+        plan = [(model, list(suites)) for model, suites in cfg.default_runs]
+    else:
+        suites = _list(args.suite) or list(cfg.default_runs[0][1])
+        plan = [(args.model or DEFAULT_MODEL, list(cfg.suites) if suites == ["all"] else suites)]
+    for _, suites in plan:
+        if args.recommend and cfg.recommend_suite not in suites:
+            suites.append(cfg.recommend_suite)
+        for s in suites:
+            cfg.suite(s)
     command = "forcedist bench" + (" --quick" if args.quick else "")
     if args.suite:
         command += f" --suite {args.suite}"
-    if args.model != "awiwi-index":
+    if args.model:
         command += f" --model {args.model}"
-    if args.make_reference:
-        for path in make_reference(
-            model,
-            suites,
-            cfg,
-            n=args.n,
-            seed=args.seed,
-            directory=REFERENCE_DIR,
-            progress=not args.no_progress,
-        ):
-            print(f"wrote {path}")
-        return 0
-    runs = run_bench(
-        model,
-        suites,
-        cfg,
-        out=Path(args.out),
-        command=command,
-        solvers=_list(args.solvers),
-        formulations=_list(args.formulations),
-        n=args.n,
-        seed=args.seed,
-        fresh=args.fresh,
-        reference_dir=REFERENCE_DIR,
-        progress=not args.no_progress,
-    )
-    for r in runs:
-        print(f"{r.suite}: wrote {r.folder}/ (report.md, summary.json, results.csv, figures)")
-    if args.recommend:
-        rec = next(r for r in runs if r.suite == cfg.recommend_suite)
-        _print_recommendation(rec, cfg.recommend_budget, args.out)
+    started: set[str] = set()  # --fresh restarts a suite's CSV once, not for every model
+    for name, suites in plan:
+        model = get_model(name)
+        if args.make_reference:
+            for path in make_reference(
+                model,
+                suites,
+                cfg,
+                n=args.n,
+                seed=args.seed,
+                directory=REFERENCE_DIR,
+                progress=not args.no_progress,
+            ):
+                print(f"wrote {path}")
+            continue
+        for suite in suites:
+            (r,) = run_bench(
+                model,
+                [suite],
+                cfg,
+                out=Path(args.out),
+                command=command,
+                solvers=_list(args.solvers),
+                formulations=_list(args.formulations),
+                n=args.n,
+                seed=args.seed,
+                fresh=args.fresh and suite not in started,
+                reference_dir=REFERENCE_DIR,
+                progress=not args.no_progress,
+            )
+            started.add(suite)
+            print(f"{suite} on {name}: wrote {r.folder}/ (report.md, summary.json, results.csv)")
+            if args.recommend and suite == cfg.recommend_suite:
+                _print_recommendation(r, model.name, cfg.recommend_budget, args.out)
     return 0
 
 
@@ -130,8 +143,8 @@ def _pct(x: float) -> str:
     return "    —" if math.isnan(x) else f"{100 * x:5.1f}%"
 
 
-def _print_recommendation(run: SuiteRun, budget: str, out: str) -> None:
-    print(f"\nranking ({budget} budget at the configured latency quantile):")
+def _print_recommendation(run: SuiteRun, model: str, budget: str, out: str) -> None:
+    print(f"\nranking on {model} ({budget} budget at the configured latency quantile):")
     for e in run.ranking:
         ok = "meets" if e["meets_budget"] else "misses"
         print(

@@ -80,8 +80,8 @@ def c_timing(
     Returns solver, model, cpu, requests, repeats, median_us, p99_us, max_us, min_us, mean_us
     (over all calls), iterations_max, max_iter, instructions_max and instructions_median (over
     the requests, of one solve's instruction count; None without valgrind),
-    instructions_worst_case (every iteration
-    of the cap plus the fallback; None without valgrind) and cflags."""
+    instructions_worst_case (every iteration of the cap plus the fallback, max over the
+    requests and never below instructions_max; None without valgrind) and cflags."""
     if not requests:
         raise UsageError("c_timing needs at least one request")
     key = export_key(solver_name)
@@ -103,7 +103,8 @@ def c_timing(
         worst = None
         if shutil.which("valgrind"):
             counts = _callgrind_counts(_make(pkg, "timing_callgrind"), suite, work)
-            worst = max(_callgrind_counts(_make(pkg, "timing_worst"), suite, work))
+            # libm's exp/log/sqrt take data-dependent paths (~0.1%): the bound is the larger
+            worst = max(*_callgrind_counts(_make(pkg, "timing_worst"), suite, work), *counts)
     return {
         "solver": f"c:{key}",
         "model": model.name,

@@ -29,7 +29,8 @@ The iteration is written once, as CasADi SX functions built per model:
   bounds, else from the torque-exact forces nearest mid-range
   (:func:`forcedist.feasibility.midrange_forces`); state = [alpha, s, z].
 - ``step(state, data) -> (next, flag, measures)``: the convergence test at ``state`` (flag 1),
-  else the iteration (flag 0; 2 when ``next`` is not finite).
+  else the iteration (flag 0; 3 when the step settled the iteration, ``STEP_TOL``; 2 when
+  ``next`` is not finite).
 - ``finish(state, data) -> (f, need_fallback, solved)``: the forces clipped to [f_min, f_max] (a
   change of at most ``PRIMAL_TOL``, so the bound violation is exactly 0); ``need_fallback``
   when the iterate is not primal feasible (infeasible torque, or the cap reached before
@@ -83,6 +84,9 @@ INPUT_LIMIT = 1.0e12
 PRIMAL_TOL = 1.0e-9
 #: fraction to the boundary: max(TAU_MIN, 1 - mu), mu = s^T z / 2m (IPOPT's rule)
 TAU_MIN = 0.99
+#: a step that moves the forces by at most this (N, 2-norm) and ends within the gap and
+#: primal tolerances ends the iteration (flag 3)
+STEP_TOL = 1.0e-4
 #: the Armijo test is made on the full step; when it fails the step is cut to this fraction
 SHORT_STEP = 1.0 / 16
 #: cold start: slack margin (N) and initial complementarity s_i z_i
@@ -322,23 +326,33 @@ class _BoxIP:
             * (measures[3] <= opts.tol)
             * _finite(ca.vertcat(phi, rp, rd))
         )
-        flag = ca.if_else(converged, 1, ca.if_else(_finite(nxt), 0, 2))
+        # or converged at ``next``: the Newton step solved the linearised conditions, moved the
+        # forces by at most STEP_TOL (2-norm) and leaves complementarity and feasibility in
+        # tolerance
+        s_new, z_new = s + tp * ds, z + td * dz
+        settled = (
+            (tp * tp * ca.dot(dx, dx) <= STEP_TOL**2)  # ||G dx|| = ||dx||: G orthonormal
+            * ((1 - tp) * measures[1] <= PRIMAL_TOL)
+            * (ca.dot(s_new, z_new) <= opts.tol * (1 + phi))
+        )
+        flag = ca.if_else(converged, 1, ca.if_else(_finite(nxt), ca.if_else(settled, 3, 0), 2))
         return nxt, flag, measures
 
 
 def _stepper(step: ca.Function, max_iter: int, size: int, name: str) -> ca.Function:
     """The driver's stopping rule around ``step``: [state, flag, k] -> the same, where flag is 0
-    (running), 1 (converged), 3 (k reached ``max_iter``) or 2 (failed), tested in that order;
-    a stopped state is a fixed point, so ``max_iter + 1`` applications equal the driver's loop
-    with early exit (:meth:`RealtimeFunctions.run`)."""
+    (running), 1 (converged), 2 (failed) or 4 (k reached ``max_iter``), decided as
+    :meth:`Exported.run` does; a stopped state is a fixed point, so ``max_iter + 1``
+    applications equal the driver's loop with early exit."""
     aug, d = ca.SX.sym("aug", size + 2), ca.SX.sym("data", step.size1_in(1))
     state, flag, k = aug[:size], aug[size], aug[size + 1]
-    nxt, new_flag, _ = step(state, d)
-    new_flag = ca.if_else(new_flag == 1, 1, ca.if_else(k >= max_iter, 3, new_flag))
-    running = flag == 0
-    advance = running * (new_flag == 0)
+    nxt, raw, _ = step(state, d)
+    limit = (raw != 1) * (k >= max_iter)
+    fail = (raw == 2) * (1 - limit)
+    advance = (flag == 0) * (raw != 1) * (1 - limit) * (1 - fail)
+    new_flag = ca.if_else(raw == 1, 1, 4 * limit + 2 * fail + (raw == 3) * (1 - limit))
     out = ca.vertcat(
-        ca.if_else(advance, nxt, state), ca.if_else(running, new_flag, flag), k + advance
+        ca.if_else(advance, nxt, state), ca.if_else(flag == 0, new_flag, flag), k + advance
     )
     return _function(name, [aug, d], [out], ["aug", "data"], ["next"])
 
@@ -448,7 +462,8 @@ class Exported:
     is the same loop). Subclasses set ``model``, ``max_iter``, ``state_size``, ``data_size`` and
     the functions ``setup``, ``start(data, f_prev, have_prev) -> state``,
     ``step(state, data) -> (next, flag, ...)`` (flag 0 go on, 1 converged: ``state`` is the
-    answer, 2 ``next`` not finite), ``finish(state, data) -> (f, need_fallback, solved)``
+    answer, 3 converged: ``next`` is the answer, 2 ``next`` not finite),
+    ``finish(state, data) -> (f, need_fallback, solved)``
     (``solved``: the solver's own final test, for solvers without an early convergence test)
     and ``fallback(data) -> (f, infeasible, failed)``."""
 
@@ -488,6 +503,9 @@ class Exported:
                 code = NUMERICAL_FAILURE
                 break
             state, k = nxt, k + 1
+            if flag == 3:
+                code = SOLVED
+                break
         f, need_fallback, solved = self.finish(state, data)
         f, code = self._conclude(
             data, np.asarray(f).ravel(), code, bool(need_fallback), bool(solved)

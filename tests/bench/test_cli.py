@@ -97,7 +97,7 @@ def test_resumed_run_adds_nothing(out, capsys):
     before = (out / "random" / "results.csv").read_text()
     assert main([*ARGS, "--out", str(out), "--suite", "random"]) == 0
     assert (out / "random" / "results.csv").read_text() == before
-    assert "ranking (1kHz budget" in capsys.readouterr().out
+    assert "ranking on awiwi-index (1kHz budget" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(
