@@ -31,11 +31,12 @@ def main() -> int:
     q_range = 0.0 if model.constant_coupling else 0.4
     requests = random_requests(model, args.n, args.seed, q_range=q_range)
     ours_solver, ipopt = make_solver("realtime", model), make_solver("ipopt", model)
-    excess, tau_err, bound, iters, statuses = [], [], [], [], []
+    excess, tau_err, bound, iters, statuses, ref_objective = [], [], [], [], [], []
     for req in requests:
         ours, ref = ours_solver.run(req), ipopt.run(req)
         a, b = ours.metrics.objective, ref.metrics.objective
         excess.append((a - b, (a - b) / b if b > 0 else 0.0))
+        ref_objective.append(b)
         tau_err.append(ours.metrics.tau_error)
         bound.append(ours.metrics.bound_violation)
         iters.append(ours.iterations)
@@ -50,7 +51,13 @@ def main() -> int:
     )
     print(f"model {model.name}, {args.n} requests, seed {args.seed}")
     print(f"within 1e-6 rel or 1e-9 abs of IPOPT: {close.sum()}/{args.n} ({close.mean():.2%})")
-    print(f"objective excess over IPOPT: max rel {rel_ex.max():.3e}, max abs {abs_ex.max():.3e}")
+    ref = np.array(ref_objective)
+    big = ref > 1e-6  # below, K_des is (nearly) achievable and relative excess meaningless
+    print(
+        f"objective excess over IPOPT: max rel {rel_ex[big].max(initial=0):.3e} "
+        f"({big.sum()} requests with objective > 1e-6), max abs {abs_ex[~big].max(initial=0):.3e} "
+        f"({(~big).sum()} with objective <= 1e-6), max abs overall {abs_ex.max():.3e}"
+    )
     print(f"better than IPOPT by > 1e-6 rel: {(rel_ex < -1e-6).sum()} requests")
     print(f"max tau_error {max(tau_err):.3e} Nm, max bound_violation {max(bound)} N")
     print(f"statuses: { {s: statuses.count(s) for s in sorted(set(statuses))} }")

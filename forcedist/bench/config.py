@@ -104,11 +104,17 @@ class BenchConfig:
         starts = _get(q, "reference_starts", int, "quick")
         for params in suites.values():
             params["reference_starts"] = min(starts, params.get("reference_starts", starts))
+        compiled = {
+            **self.compiled,
+            "repeats": _get(q, "compiled_repeats", int, "quick"),
+            "suites": _strings(q, "compiled_suites", "quick"),
+        }
         return replace(
             self,
             warmup=_get(q, "warmup", int, "quick"),
             suites=suites,
             plots=plots,
+            compiled=compiled,
             limit_all=_get(q, "limit", int, "quick"),
         )
 

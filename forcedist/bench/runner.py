@@ -138,11 +138,16 @@ def run_suite(
 
     rows = store.rows
     run.aggregates = aggregate(rows, cfg, chained=suite.chained)
-    previous = _previous_summary(folder / "summary.json")
+    previous, previous_notes = _previous_summary(folder / "summary.json")
     sections: dict[str, dict[str, Any]] = {}
     for m in sorted({r["model"] for r in rows}):
         sections[m] = previous.get(m, {}) if m != model.name else {}
     sections[model.name] = _optional_sections(model, suite, cfg, params, run.notes)
+    run.notes = [f"{model.name}: {n}" for n in run.notes] + [
+        n
+        for n in previous_notes
+        if any(n.startswith(f"{m}: ") for m in sections if m != model.name)
+    ]
     if suite.chained:
         # the continuity of the best-known optima themselves, what an exact solver can reach
         path = [best[c.index].f for c in suite.cases if c.index in best and best[c.index].f]
@@ -259,14 +264,15 @@ def make_reference(
     return paths
 
 
-def _previous_summary(path: Path) -> dict[str, dict[str, Any]]:
-    """The optional sections of other models from the folder's previous summary (they are
-    measured only when that model runs)."""
+def _previous_summary(path: Path) -> tuple[dict[str, dict[str, Any]], list[str]]:
+    """The optional sections and notes of the folder's previous summary, for the models that
+    do not run now (they are measured only when that model runs)."""
     if not path.is_file():
-        return {}
-    models = json.loads(path.read_text()).get("models", {})
+        return {}, []
+    summary = json.loads(path.read_text())
     keep = ("compiled", "throughput", "convergence", "reference_max_force_step")
-    return {m: {k: v[k] for k in keep if k in v} for m, v in models.items()}
+    sections = {m: {k: v[k] for k in keep if k in v} for m, v in summary["models"].items()}
+    return sections, summary["notes"]
 
 
 def _optional_sections(

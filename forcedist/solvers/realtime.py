@@ -83,14 +83,14 @@ INPUT_LIMIT = 1.0e12
 #: primal tolerance (N): the final clip to the bounds moves a force by at most this
 PRIMAL_TOL = 1.0e-9
 #: fraction to the boundary: max(TAU_MIN, 1 - mu), mu = s^T z / 2m (IPOPT's rule)
-TAU_MIN = 0.99
+TAU_MIN = 0.995
 #: a step that moves the forces by at most this (N, 2-norm) and ends within the gap and
 #: primal tolerances ends the iteration (flag 3)
 STEP_TOL = 1.0e-4
 #: the Armijo test is made on the full step; when it fails the step is cut to this fraction
 SHORT_STEP = 1.0 / 16
 #: cold start: slack margin (N) and initial complementarity s_i z_i
-COLD_MARGIN, COLD_MU = 1.0, 1.0
+COLD_MARGIN, COLD_MU = 1.0, 3.0
 #: warm start from the previous tick's forces
 WARM_MARGIN, WARM_MU = 0.1, 1.0e-3
 

@@ -40,7 +40,8 @@ def _rows(path):
         return list(csv.DictReader(fh))
 
 
-def test_resume_after_interruption(cfg, index, tmp_path):
+@pytest.mark.parametrize("cut", ["half", "inside_forces"])
+def test_resume_after_interruption(cfg, index, tmp_path, cut):
     _run(cfg, index, tmp_path)
     csv_path = tmp_path / "stress" / "results.csv"
     full = _rows(csv_path)
@@ -48,9 +49,11 @@ def test_resume_after_interruption(cfg, index, tmp_path):
     # --solvers ipopt includes the ipopt profiles of the configuration
     assert configs == {("torque-closed-form", "7.6"), ("ipopt", "7.6"), ("ipopt[norm=max]", "7.6")}
     assert len(full) == 18
-    # interrupt: keep the header and 7 rows, and half of the 8th row
+    # interrupt: keep the header and 7 rows, and part of the 8th row (up to half of it, or
+    # into its last column, the quoted force list)
     lines = csv_path.read_text().splitlines(keepends=True)
-    csv_path.write_text("".join(lines[:8]) + lines[8][: len(lines[8]) // 2])
+    end = len(lines[8]) // 2 if cut == "half" else len(lines[8]) - 6
+    csv_path.write_text("".join(lines[:8]) + lines[8][:end])
     kept = {(r["solver"], r["index"]): r for r in _rows(csv_path)[:7]}
     _run(cfg, index, tmp_path)
     again = _rows(csv_path)
