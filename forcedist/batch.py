@@ -136,22 +136,33 @@ def throughput(model: HandModel, requests: list[Request], repeats: int = 3) -> l
     """Requests per second of each available batched path on this machine, and the largest
     |f_batched - f_single| (N) against one-at-a-time :meth:`BoundSolver.run`.
 
-    The batch is solved once to warm up (JIT compilation, caches), then ``repeats`` times; the
-    best wall-clock time counts (``time.perf_counter``, the whole :meth:`BatchSolver.solve`,
-    set-up and checks included). Paths whose solver is not registered are skipped; a path
-    registered without ``solve_batch`` runs as a loop and is reported with ``batched: False``.
+    Two rates, each the best of ``repeats`` timed runs after one warm-up (JIT compilation,
+    caches), by ``time.perf_counter``: ``requests_per_s`` times the solver's batched call alone
+    on already validated requests (the arithmetic path: ``solve_batch``, or a loop over
+    ``solve`` for a solver without one, reported with ``batched: False``), and
+    ``requests_per_s_checked`` the whole :meth:`BatchSolver.solve` (validation, the judge's
+    torque and bound checks, the infeasible-torque fallback). Paths whose solver is not
+    registered are skipped.
     """
+    valid = [r.validated(model.n) for r in requests]
     rows = []
     for path, name, formulation, options in PATHS:
         if not _registered(name):
             continue
         runner = BatchSolver(name, model, formulation, options)
+        impl = runner.solver.impl
+
+        def raw(impl=impl, batched=runner.batched):
+            if batched:
+                return impl.solve_batch(valid)
+            return [impl.solve(r, None) for r in valid]
+
         F, _ = runner.solve(requests)
-        best = float("inf")
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            F, _ = runner.solve(requests)
-            best = min(best, time.perf_counter() - t0)
+        raw()
+        raw_s = min(_seconds(raw) for _ in range(repeats))
+        checked_s = min(
+            _seconds(lambda runner=runner: runner.solve(requests)) for _ in range(repeats)
+        )
         single = np.array([runner.solver.run(r).f for r in requests])
         diff = np.where(np.isnan(F) & np.isnan(single), 0.0, np.abs(F - single))
         rows.append(
@@ -161,8 +172,15 @@ def throughput(model: HandModel, requests: list[Request], repeats: int = 3) -> l
                 "formulation": formulation,
                 "batched": runner.batched,
                 "requests": len(requests),
-                "requests_per_s": len(requests) / best,
+                "requests_per_s": len(requests) / raw_s,
+                "requests_per_s_checked": len(requests) / checked_s,
                 "max_abs_diff_vs_single": float(np.max(diff)) if diff.size else 0.0,
             }
         )
     return rows
+
+
+def _seconds(fn: Any) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
