@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from forcedist.bench.config import BenchConfig
+from forcedist.machine import cpu_name
 from forcedist.solvers import REGISTRY
 
 #: distributions named in the header besides each solver's own backends
@@ -38,16 +39,6 @@ _PACKAGES = (
     "scs",
     "matplotlib",
 )
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def ipopt_version() -> str:
@@ -74,14 +65,19 @@ def backend_versions() -> dict[str, str]:
     return out
 
 
-def environment() -> dict[str, Any]:
+def machine() -> dict[str, Any]:
+    """Where a measurement was made: CPU, Python, platform and every backend's version."""
     return {
-        "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d"),
-        "cpu": f"{cpu_model()} ({os.cpu_count()} logical cores)",
+        "cpu": f"{cpu_name()} ({os.cpu_count()} logical cores)",
         "python": platform.python_version(),
         "platform": f"{platform.system()} {platform.machine()}",
         "versions": backend_versions(),
     }
+
+
+def environment() -> dict[str, Any]:
+    """:func:`machine` and today's date, for report headers."""
+    return {"date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d"), **machine()}
 
 
 # -- formatting ---------------------------------------------------------------------------

@@ -75,7 +75,9 @@ def run_suite(
     folder = out / name
     run = SuiteRun(name, folder, [])
     run.notes += [f"skipped: {s}" for s in skipped]
-    store = Store(folder / "results.csv", fresh=fresh)
+    store = Store(folder / "results.csv", fresh=fresh, machine=report.machine())
+    if store.remeasured:
+        run.notes.append(store.remeasured)
     try:
         store.check(model.name, name, suite.cases)
         plan = {p.key: _plan(suite, store, model, p, cfg) for p in chosen}

@@ -5,7 +5,10 @@ and the same request hash) is not run again. A row cut short by an interruption 
 column, the JSON force list, does not parse) is dropped and rerun. A row whose request hash
 differs from the current suite's request is a :class:`UsageError`: the CSV was made with other
 suite parameters, and mixing them would compare different requests (use ``--fresh`` or another
-``--out``).
+``--out``). Rows are resumed only on the machine and software that measured them: the CSV's
+sidecar ``results.machine.json`` records the CPU, Python and backend versions, and a CSV from
+another machine (a fresh clone's committed results, an upgraded backend) is measured again, so
+that a report's header always names where its numbers came from.
 """
 
 from __future__ import annotations
@@ -82,12 +85,26 @@ def parse_row(text: dict[str, str]) -> dict[str, Any] | None:
 class Store:
     """The CSV of one suite folder."""
 
-    def __init__(self, path: Path, fresh: bool = False) -> None:
+    def __init__(
+        self, path: Path, fresh: bool = False, machine: dict[str, Any] | None = None
+    ) -> None:
         self.path = path
         self.rows: list[dict[str, Any]] = []
+        #: why the rows found were not resumed ("" when they were, or there were none)
+        self.remeasured = ""
+        sidecar = path.with_suffix(".machine.json")
         if path.is_file() and not fresh:
-            self.rows = self._read()
+            recorded = json.loads(sidecar.read_text()) if sidecar.is_file() else None
+            if machine is not None and recorded != machine:
+                self.remeasured = (
+                    f"{path} was measured on another machine or software "
+                    f"({_difference(recorded, machine)}): measured again here"
+                )
+            else:
+                self.rows = self._read()
         path.parent.mkdir(parents=True, exist_ok=True)
+        if machine is not None:
+            sidecar.write_text(json.dumps(machine, indent=1, sort_keys=True) + "\n")
         self._rewrite(self.rows)  # drops cut rows; a fresh header when new
         self._file = path.open("a", newline="")
         self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)
@@ -146,3 +163,10 @@ class Store:
         self._file.close()
         self.rows.sort(key=lambda r: (r["model"], r["solver"], r["formulation"], r["index"]))
         self._rewrite(self.rows)
+
+
+def _difference(recorded: dict[str, Any] | None, machine: dict[str, Any]) -> str:
+    if recorded is None:
+        return "no machine record"
+    keys = sorted(k for k in machine if recorded.get(k) != machine[k])
+    return "differs in " + ", ".join(keys) if keys else "other record"

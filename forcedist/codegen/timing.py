@@ -20,22 +20,12 @@ from forcedist.codegen.build import compiled_package, compiler
 from forcedist.codegen.exporters import EXPORTS, export_key
 from forcedist.codegen.package import Package, write_vectors
 from forcedist.errors import UsageError
+from forcedist.machine import cpu_name
 from forcedist.model import HandModel
 from forcedist.problem import Request
 from forcedist.solve import split_options
 from forcedist.solvers import get_solver
 from formulations import get_formulation
-
-
-def cpu_name() -> str:
-    """The CPU model from /proc/cpuinfo ("unknown" elsewhere)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown"
 
 
 def _make(pkg: Package, target: str) -> Path:

@@ -120,6 +120,9 @@ class _HessianQp:
         raise NotImplementedError
 
 
+PROXQP_MAX_ITER = 1000
+
+
 class ProxsuiteQp(_HessianQp):
     """ProxQP dense through proxsuite's own API: one QP object, initialised once, then updated in
     place and warm-started from its previous primal-dual solution."""
@@ -131,6 +134,9 @@ class ProxsuiteQp(_HessianQp):
         self.qp = proxqp.dense.QP(shape.m, shape.n_eq, 0, box_constraints=True)
         self.qp.settings.eps_abs = 1e-11
         self.qp.settings.eps_rel = 0.0
+        # an infeasible QP (infeasible torque) otherwise runs ProxQP's default 10,000 outer
+        # iterations: 20-50 s; converging QPs here take a few dozen
+        self.qp.settings.max_iter = PROXQP_MAX_ITER
         self.qp.settings.verbose = False
         self.qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         self.lb, self.ub = shape.lb, shape.ub
@@ -306,7 +312,13 @@ _QPSOLVERS: tuple[tuple[str, str, str, bool, dict[str, Any]], ...] = (
         {"eps_abs": _TIGHT, "eps_rel": _TIGHT, "max_iter": 100_000, "raise_error": False},
     ),
     ("piqp", "piqp", "piqp", False, {"eps_abs": _TIGHT, "eps_rel": _TIGHT}),
-    ("proxqp", "qpsolvers-proxqp", "proxsuite", True, {"eps_abs": _TIGHT, "eps_rel": 0.0}),
+    (
+        "proxqp",
+        "qpsolvers-proxqp",
+        "proxsuite",
+        True,
+        {"eps_abs": _TIGHT, "eps_rel": 0.0, "max_iter": PROXQP_MAX_ITER},
+    ),
     (
         "clarabel",
         "qpsolvers-clarabel",

@@ -77,3 +77,23 @@ def test_other_requests_are_refused_and_fresh_starts_over(cfg, index, tmp_path):
     fresh = _rows(tmp_path / "stress" / "results.csv")
     assert len(fresh) == len(first) == 18
     assert {r["request_hash"] for r in fresh}.isdisjoint({r["request_hash"] for r in first})
+
+
+def test_rows_from_another_machine_are_measured_again(cfg, index, tmp_path):
+    _run(cfg, index, tmp_path)
+    csv_path = tmp_path / "stress" / "results.csv"
+    sidecar = tmp_path / "stress" / "results.machine.json"
+    before = _rows(csv_path)
+    assert sidecar.is_file()
+    # a resumed run on the same machine keeps every row as it was
+    again = _run(cfg, index, tmp_path)
+    assert _rows(csv_path) == before
+    assert not any("another machine" in n for n in again.notes)
+    # the same CSV on another CPU is not resumed: its rows are measured here again
+    sidecar.write_text(sidecar.read_text().replace('"cpu": "', '"cpu": "Other CPU '))
+    moved = _run(cfg, index, tmp_path)
+    assert any("another machine or software (differs in cpu)" in n for n in moved.notes)
+    after = _rows(csv_path)
+    assert len(after) == len(before)
+    assert [r["solve_time_us"] for r in after] != [r["solve_time_us"] for r in before]
+    assert "Other CPU" not in sidecar.read_text()
