@@ -109,12 +109,14 @@ class BenchConfig:
             "repeats": _get(q, "compiled_repeats", int, "quick"),
             "suites": _strings(q, "compiled_suites", "quick"),
         }
+        batch = {**self.batch, "requests": _get(q, "batch_requests", int, "quick")}
         return replace(
             self,
             warmup=_get(q, "warmup", int, "quick"),
             suites=suites,
             plots=plots,
             compiled=compiled,
+            batch=batch,
             limit_all=_get(q, "limit", int, "quick"),
         )
 

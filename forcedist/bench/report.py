@@ -378,11 +378,24 @@ def compiled_table(
 def throughput_table(entries: list[dict[str, Any]], model: str) -> str:
     return table(
         f"Batched throughput ({model})",
-        ["path", "requests/s", "max abs diff vs single (N)"],
         [
-            [f"`{e['path']}`", f"{e['requests_per_s']:.0f}", _sci(e["max_abs_diff_vs_single"])]
+            "path",
+            "requests/s (batched call)",
+            "requests/s (with checks)",
+            "max abs diff vs single (N)",
+        ],
+        [
+            [
+                f"`{e['path']}`",
+                f"{e['requests_per_s']:.0f}",
+                f"{e['requests_per_s_checked']:.0f}",
+                _sci(e["max_abs_diff_vs_single"]),
+            ]
             for e in entries
         ],
+        note="The batched call times the solver's batch entry point on validated requests; "
+        "with checks adds Python validation of every request and the judge's torque and bound "
+        "checks of every row (forcedist.batch.throughput).",
     )
 
 

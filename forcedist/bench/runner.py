@@ -290,7 +290,11 @@ def _optional_sections(
         if compiled:
             sec["compiled"] = compiled
     if suite.name in cfg.batch["suites"]:
-        throughput, why = extras.batch_throughput(model, requests[: int(cfg.batch["requests"])])
+        # the suite's feasible requests, repeated to the batch size: a batch must be large
+        # enough that the per-call overhead does not dominate the rate
+        size = int(cfg.batch["requests"])
+        batch = [requests[i % len(requests)] for i in range(size)]
+        throughput, why = extras.batch_throughput(model, batch)
         if why:
             notes.append(f"batched throughput: {why}")
         else:

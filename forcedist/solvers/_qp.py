@@ -125,7 +125,8 @@ PROXQP_MAX_ITER = 1000
 
 class ProxsuiteQp(_HessianQp):
     """ProxQP dense through proxsuite's own API: one QP object, initialised once, then updated in
-    place and warm-started from its previous primal-dual solution."""
+    place (the factorisation workspace is reused; each solve starts from the equality-constrained
+    initial guess)."""
 
     def __init__(self, shape: QpShape) -> None:
         from proxsuite import proxqp
@@ -138,7 +139,9 @@ class ProxsuiteQp(_HessianQp):
         # iterations: 20-50 s; converging QPs here take a few dozen
         self.qp.settings.max_iter = PROXQP_MAX_ITER
         self.qp.settings.verbose = False
-        self.qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        # warm-starting from the previous QP's solution (another request's, often) made ProxQP
+        # need thousands of iterations on some requests; the equality-constrained guess does not
+        self.qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
         self.lb, self.ub = shape.lb, shape.ub
         self.initialised = False
 
@@ -341,7 +344,7 @@ QP_BACKENDS: dict[str, QpBackend] = {
     for b in (
         QpBackend(
             "proxsuite",
-            "ProxQP dense (proxsuite API, updated and warm-started)",
+            "ProxQP dense (proxsuite API, updated in place)",
             ("proxsuite",),
             ProxsuiteQp,
         ),

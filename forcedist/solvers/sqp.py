@@ -12,7 +12,7 @@ repaired to exact feasibility, the first step (from the warm start or the mid-ra
 which need not be feasible) is taken whole, and later steps are cut by an Armijo line search on
 the true (7.6) objective until the QP predicts a relative decrease below ``tol``. Each backend's
 QP object is built in ``__init__`` and reused across iterations and requests (proxsuite updated
-in place and warm-started, Clarabel updated in place, cvxpy DPP-compiled once; qpsolvers
+in place, Clarabel updated in place, cvxpy DPP-compiled once; qpsolvers
 rebuilds inside each call, warm-started where the backend takes ``initvals``). Guaranteed: a
 ``solved`` answer has the torque to 1e-9 Nm and the forces in bounds exactly (checked on the
 returned forces) and is a KKT point of (7.6) to ``tol`` (a fixed point of the QP is one). Not
