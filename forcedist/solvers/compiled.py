@@ -14,7 +14,7 @@ import numpy as np
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.gradient import GradientOptions
-from forcedist.solvers.realtime import STATUS_CODES, RealtimeOptions
+from forcedist.solvers.realtime import STATUS_CODES, RealtimeOptions, batch_arrays
 from forcedist.solvers.registry import Output, register
 from formulations.base import Formulation, StiffnessOptions
 
@@ -41,12 +41,7 @@ class _Compiled:
 
     def solve_batch(self, requests: list[Request]) -> tuple[np.ndarray, list[Status]]:
         """Forces (B x m) and statuses, cold-started, in C on two threads."""
-        q0 = self.model.q_nominal
-        F, codes, _ = self.library.solve_batch(
-            np.stack([r.tau_des for r in requests]),
-            np.stack([r.K_des for r in requests]),
-            np.stack([q0 if r.q is None else r.q for r in requests]),
-        )
+        F, codes, _ = self.library.solve_batch(*batch_arrays(self.model, requests))
         return F, [STATUS_CODES[c] for c in codes]
 
 

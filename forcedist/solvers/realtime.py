@@ -668,10 +668,18 @@ class KernelInteriorPoint:
     def solve_batch(self, requests: list[Request]) -> tuple[np.ndarray, list[Status]]:
         """Forces (B x m) and statuses of validated requests, cold-started, in mapped calls on
         two threads; the same answers as :meth:`solve` one at a time."""
-        q0 = self.model.q_nominal
-        F, codes, _ = self.functions.run_batch(
-            np.stack([r.tau_des for r in requests]),
-            np.stack([r.K_des for r in requests]),
-            np.stack([q0 if r.q is None else r.q for r in requests]),
-        )
+        F, codes, _ = self.functions.run_batch(*batch_arrays(self.model, requests))
         return F, [STATUS_CODES[c] for c in codes]
+
+
+def batch_arrays(
+    model: HandModel, requests: list[Request]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(tau B x n, K_des B x n x n, q B x n) of validated requests, q_nominal where q is None:
+    the inputs of the batched drivers (CasADi map and C)."""
+    q0 = model.q_nominal
+    return (
+        np.stack([r.tau_des for r in requests]),
+        np.stack([r.K_des for r in requests]),
+        np.stack([q0 if r.q is None else r.q for r in requests]),
+    )
