@@ -31,11 +31,12 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from forcedist import interrupt
 from forcedist.backend import CASADI
 from forcedist.errors import FieldError, UnknownNameError
 from forcedist.feasibility import TORQUE_TOL, closest_torque_forces
 from forcedist.model import HandModel
-from forcedist.problem import Request, Status
+from forcedist.problem import ACCEPT_TOL, Request, Status
 from forcedist.solve import make_solver
 from forcedist.solvers import get_solver
 
@@ -64,7 +65,10 @@ class BatchSolver:
         return np.asarray(self._torque.map(len(F))(F.T, Q.T)).T
 
     def solve(self, requests: list[Request]) -> tuple[np.ndarray, list[Status]]:
-        """Forces (B x m) and statuses, row b for ``requests[b]``."""
+        """Forces (B x m) and statuses, row b for ``requests[b]``. One bad row fails one row:
+        invalid data is ``invalid_input``; when the batched call raises, the rows are solved
+        one by one, each through :meth:`BoundSolver.run <forcedist.solve.BoundSolver.run>`
+        (a failing row is ``numerical_failure``, with NaN forces)."""
         model = self.model
         F = np.full((len(requests), model.m), np.nan)
         statuses = [Status.INVALID_INPUT] * len(requests)
@@ -77,6 +81,20 @@ class BatchSolver:
                 pass
         if not valid:
             return F, statuses
+        try:
+            Fv, sv = self._solve_valid(valid)
+        except Exception:
+            interrupt.check()
+            results = [self.solver.run(r) for r in valid]
+            Fv = np.array([res.f for res in results], float)
+            sv = [res.status for res in results]
+        F[index] = Fv
+        for k, b in enumerate(index):
+            statuses[b] = sv[k]
+        return F, statuses
+
+    def _solve_valid(self, valid: list[Request]) -> tuple[np.ndarray, list[Status]]:
+        model = self.model
         if self.batched:
             Fv, sv = self.solver.impl.solve_batch(valid)
             Fv, sv = np.array(Fv, float), list(sv)
@@ -86,22 +104,22 @@ class BatchSolver:
             sv = [o.status for o in outs]
         Q = np.array([model.q_nominal if r.q is None else r.q for r in valid])
         tau = np.array([r.tau_des for r in valid])
-        with np.errstate(invalid="ignore"):
+        with np.errstate(invalid="ignore", over="ignore"):
             tau_err = np.max(np.abs(self.torques(np.nan_to_num(Fv), Q) - tau), axis=1)
             violation = np.max(np.maximum(model.f_min - Fv, Fv - model.f_max).clip(min=0.0), axis=1)
-        bad = ~(
-            np.all(np.isfinite(Fv), axis=1) & (tau_err <= TORQUE_TOL) & (violation <= TORQUE_TOL)
-        )
+        finite = np.all(np.isfinite(Fv), axis=1)
+        bad = ~(finite & (tau_err <= TORQUE_TOL) & (violation <= TORQUE_TOL))
         for k in np.flatnonzero(bad):
             if sv[k] == Status.INFEASIBLE_TORQUE:
                 continue
             f, err = closest_torque_forces(model, model.P(Q[k]), tau[k])
             if err > TORQUE_TOL:
                 Fv[k], sv[k] = f, Status.INFEASIBLE_TORQUE
-        F[index] = Fv
-        for k, b in enumerate(index):
-            statuses[b] = sv[k]
-        return F, statuses
+            elif not finite[k]:
+                sv[k] = Status.NUMERICAL_FAILURE
+            elif sv[k] == Status.SOLVED and max(tau_err[k], violation[k]) > ACCEPT_TOL:
+                sv[k] = Status.APPROXIMATE  # the same label as BoundSolver.run gives
+        return Fv, sv
 
 
 def solve_batch(

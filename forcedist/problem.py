@@ -9,18 +9,32 @@ from typing import Any
 import numpy as np
 
 from forcedist.errors import FieldError
+from forcedist.validate import real_array
 
 
 class Status(StrEnum):
-    """What a user can act on."""
+    """What a user can act on. Only ``solved`` claims that the forces meet the contract: the
+    judge's torque and bound checks pass (:data:`ACCEPT_TOL`) on the returned forces."""
 
+    #: the solver converged and the judge confirms exact torque and forces in bounds
     SOLVED = "solved"
+    #: the solver converged on its formulation's objective, but the forces miss the torque or
+    #: the bounds by more than :data:`ACCEPT_TOL`: what soft-bound (7.7) and penalty (7.5)
+    #: formulations reach when their penalties do not hold; ``tau_error`` and
+    #: ``bound_violation`` say by how much
+    APPROXIMATE = "approximate"
     #: the desired torque is outside what the force limits allow: the forces returned are in
     #: bounds with the closest torque (max-abs torque error minimised).
     INFEASIBLE_TORQUE = "infeasible_torque"
     ITERATION_LIMIT = "iteration_limit"
+    #: the solver failed (or raised) on this request; ``error`` says how
     NUMERICAL_FAILURE = "numerical_failure"
+    #: the request is malformed or outside the input limits; ``error`` names the field
     INVALID_INPUT = "invalid_input"
+
+
+#: the judge's acceptance tolerance (Nm for the torque, N for the bounds) behind ``solved``
+ACCEPT_TOL = 1.0e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,36 +48,15 @@ class Request:
     id: str = ""
 
     def validated(self, n: int) -> Request:
-        """This request as float arrays, or a :class:`FieldError` naming the bad field."""
-        tau = _vector(self.tau_des, n, "tau")
-        K = np.asarray(self.K_des, dtype=float) if _is_numeric(self.K_des) else None
-        if K is None or K.shape != (n, n):
-            raise FieldError("K_des", f"must be a {n} x {n} matrix of numbers")
-        if not np.all(np.isfinite(K)):
-            raise FieldError("K_des", "must be finite (no NaN or Inf)")
+        """This request as float arrays, or a :class:`FieldError` naming the bad field: the one
+        check of request data (real numbers, never strings or booleans; finite; magnitude at
+        most :data:`~forcedist.validate.MAGNITUDE_LIMIT`; K_des symmetric)."""
+        tau = real_array(self.tau_des, (n,), "tau")
+        K = real_array(self.K_des, (n, n), "K_des")
         if not np.allclose(K, K.T, rtol=1e-9, atol=1e-12):
             raise FieldError("K_des", "must be symmetric")
-        q = None if self.q is None else _vector(self.q, n, "q")
+        q = None if self.q is None else real_array(self.q, (n,), "q")
         return Request(tau_des=tau, K_des=0.5 * (K + K.T), q=q, id=self.id)
-
-
-def _is_numeric(value: Any) -> bool:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return False
-    return arr.dtype.kind == "f"
-
-
-def _vector(value: Any, n: int, name: str) -> np.ndarray:
-    if isinstance(value, str | bytes) or not _is_numeric(value):
-        raise FieldError(name, f"must be a list of {n} numbers")
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (n,):
-        raise FieldError(name, f"must have {n} entries, got shape {list(arr.shape)}")
-    if not np.all(np.isfinite(arr)):
-        raise FieldError(name, "must be finite (no NaN or Inf)")
-    return arr
 
 
 @dataclass(frozen=True)
@@ -77,7 +70,7 @@ class Metrics:
     stiffness_error_rel: float  #: stiffness_error / ||K_des||_F
     objective: float  #: 0.5 ||W o (K_q(f) - K_des)||_F^2, the (7.6) objective
 
-    def feasible(self, tol: float = 1e-6) -> bool:
+    def feasible(self, tol: float = ACCEPT_TOL) -> bool:
         """Exact torque and forces in bounds, to ``tol`` (Nm and N)."""
         return self.tau_error <= tol and self.bound_violation <= tol
 
@@ -99,3 +92,9 @@ class Result:
     def success(self) -> bool:
         """Solved, with the judge confirming exact torque and forces in bounds (1e-6)."""
         return self.status == Status.SOLVED and self.metrics is not None and self.metrics.feasible()
+
+    @classmethod
+    def failed(cls, m: int, status: Status, error: str) -> Result:
+        """The result of a request that produced no forces (NaN), with ``error`` saying why:
+        ``invalid_input`` for bad request data, ``numerical_failure`` for a solver fault."""
+        return cls(f=np.full(m, np.nan), status=status, error=error)

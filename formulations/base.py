@@ -16,7 +16,9 @@ from typing import Any, Literal
 import numpy as np
 
 from forcedist.backend import Expr, Ops
+from forcedist.errors import FieldError
 from forcedist.model import HandModel
+from forcedist.validate import real, real_array
 
 Norm = Literal["fro", "max"]
 
@@ -51,8 +53,27 @@ class StiffnessOptions:
     norm: Norm = "fro"
     weight: tuple[tuple[float, ...], ...] | None = None
 
+    def __post_init__(self) -> None:
+        if self.weight is not None:
+            W = real_array(self.weight, np.shape(self.weight), "option 'weight'")
+            if W.ndim != 2 or np.any(W < 0):
+                raise FieldError("option 'weight'", "must be a matrix of numbers >= 0")
+
     def weight_matrix(self, n: int) -> np.ndarray:
-        return np.ones((n, n)) if self.weight is None else np.asarray(self.weight, float)
+        """W (n x n); a :class:`FieldError` when the weight given has another shape."""
+        if self.weight is None:
+            return np.ones((n, n))
+        W = np.asarray(self.weight, float)
+        if W.shape != (n, n):
+            raise FieldError(
+                "option 'weight'", f"must be {n} x {n} for this model, got {list(W.shape)}"
+            )
+        return W
+
+    def nonnegative(self, *names: str) -> None:
+        """Refuse negative values of the named weights (for the subclasses' checks)."""
+        for name in names:
+            real(getattr(self, name), f"option {name!r}", minimum=0.0)
 
 
 @dataclass(frozen=True)

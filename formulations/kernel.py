@@ -37,6 +37,8 @@ class Options(StiffnessOptions):
     width: float = 1.0  #: N
 
     def __post_init__(self) -> None:
+        super().__post_init__()
+        self.nonnegative("gamma1", "gamma2", "gamma3")
         if self.potential not in POTENTIALS:
             raise ValueError(f"potential must be one of {', '.join(POTENTIALS)}")
         if not self.width > 0:

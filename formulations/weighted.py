@@ -21,6 +21,10 @@ class Options(StiffnessOptions):
     #: torque error weight, per Nm^2; large so that the torque error is small
     beta2: float = 1.0e3
 
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.nonnegative("beta1", "beta2")
+
 
 def terms(ops: Ops, model: HandModel, f: Expr, p: Params, opts: Options) -> Terms:
     e = model.joint_torque(ops, f, p.q) - p.tau_des

@@ -23,6 +23,7 @@ import numpy as np
 from forcedist.bench.suites import Case
 from forcedist.model import HandModel
 from forcedist.solve import make_solver
+from forcedist.validate import slug
 
 #: starts within this relative distance of the best objective "agree" with it, or within this
 #: absolute one ((Nm/rad)^2) where J* is about zero (an achievable K_des)
@@ -39,7 +40,7 @@ class Optimum:
 
 
 def cache_path(directory: Path, model: HandModel, suite: str) -> Path:
-    return directory / f"{model.name}-{suite}.json"
+    return directory / f"{slug(model.name)}-{suite}.json"
 
 
 def load_cache(path: Path) -> dict[str, dict]:

@@ -76,8 +76,7 @@ def run_suite(
     run = SuiteRun(name, folder, [])
     run.notes += [f"skipped: {s}" for s in skipped]
     store = Store(folder / "results.csv", fresh=fresh, machine=report.machine())
-    if store.remeasured:
-        run.notes.append(store.remeasured)
+    run.notes += [note for note in (store.remeasured, store.skipped) if note]
     try:
         store.check(model.name, name, suite.cases)
         plan = {p.key: _plan(suite, store, model, p, cfg) for p in chosen}

@@ -2,7 +2,10 @@
 
 Resume: a row already in the CSV (same model, suite, request index, solver and formulation,
 and the same request hash) is not run again. A row cut short by an interruption (its last
-column, the JSON force list, does not parse) is dropped and rerun. A row whose request hash
+column, the JSON force list, does not parse) or corrupted (a cell that does not parse as its
+column's type) is dropped and rerun, and so is every duplicate of a row after the first; the
+run's notes say how many (:attr:`Store.skipped`). An unreadable sidecar counts as another
+machine. A row whose request hash
 differs from the current suite's request is a :class:`UsageError`: the CSV was made with other
 suite parameters, and mixing them would compare different requests (use ``--fresh`` or another
 ``--out``). Rows are resumed only on the machine and software that measured them: the CSV's
@@ -58,28 +61,41 @@ def format_row(row: dict[str, Any]) -> dict[str, str]:
     return out
 
 
-def parse_row(text: dict[str, str]) -> dict[str, Any] | None:
-    """A row read back, or None when it is incomplete (cut by an interruption)."""
-    if any(text.get(k) is None for k in COLUMNS):
+def parse_row(text: dict[str, str | None]) -> dict[str, Any] | None:
+    """A row read back, or None when it is incomplete (cut by an interruption) or corrupted
+    (a cell that does not parse as its column's type)."""
+    if any(text.get(k) is None for k in COLUMNS) or None in text:
         return None
     try:
-        f = json.loads(text["f"])
-    except json.JSONDecodeError:
+        f = json.loads(str(text["f"]))
+        row: dict[str, Any] = {}
+        for key in COLUMNS:
+            v = str(text[key])
+            if key == "f":
+                if not isinstance(f, list):
+                    return None
+                row[key] = [math.nan if x is None else _number(x) for x in f]
+            elif key in _TEXT:
+                if any(c < " " for c in v):  # control characters: a corrupted cell
+                    return None
+                row[key] = v
+            elif key in ("success", "achievable"):
+                if v not in ("", "true", "false"):
+                    return None
+                row[key] = None if v == "" else v == "true"
+            elif key in _INT:
+                row[key] = int(v)
+            else:
+                row[key] = float(v) if v != "" else math.nan
+    except (ValueError, TypeError, RecursionError):
         return None
-    row: dict[str, Any] = {}
-    for key in COLUMNS:
-        v = text[key]
-        if key == "f":
-            row[key] = [math.nan if x is None else float(x) for x in f]
-        elif key in _TEXT:
-            row[key] = v
-        elif key in ("success", "achievable"):
-            row[key] = None if v == "" else v == "true"
-        elif key in _INT:
-            row[key] = int(v)
-        else:
-            row[key] = float(v) if v != "" else math.nan
     return row
+
+
+def _number(x: Any) -> float:
+    if isinstance(x, bool) or not isinstance(x, int | float):
+        raise TypeError("not a number")
+    return float(x)
 
 
 class Store:
@@ -92,9 +108,11 @@ class Store:
         self.rows: list[dict[str, Any]] = []
         #: why the rows found were not resumed ("" when they were, or there were none)
         self.remeasured = ""
+        #: what resuming skipped: corrupted rows and duplicates ("" when nothing)
+        self.skipped = ""
         sidecar = path.with_suffix(".machine.json")
         if path.is_file() and not fresh:
-            recorded = json.loads(sidecar.read_text()) if sidecar.is_file() else None
+            recorded = _read_sidecar(sidecar)
             if machine is not None and recorded != machine:
                 self.remeasured = (
                     f"{path} was measured on another machine or software "
@@ -110,15 +128,48 @@ class Store:
         self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)
 
     def _read(self) -> list[dict[str, Any]]:
-        with self.path.open(newline="") as fh:
+        """The complete rows, each configuration and request once (the first kept); rows that
+        do not parse (cut, corrupted) and duplicates are dropped, counted in :attr:`skipped`
+        and measured again."""
+        rows, bad = [], 0
+        with self.path.open(newline="", errors="replace") as fh:
             reader = csv.DictReader(fh)
-            if tuple(reader.fieldnames or ()) != COLUMNS:
+            try:
+                fields = tuple(reader.fieldnames or ())
+            except csv.Error:
+                fields = ()
+            if fields != COLUMNS:
                 raise UsageError(
                     f"{self.path} has other columns than this version writes; "
                     "rerun with --fresh (it replaces that file) or choose another --out"
                 )
-            rows = [parse_row(t) for t in reader]
-        return [r for r in rows if r is not None]
+            while True:
+                try:
+                    text = next(reader)
+                except StopIteration:
+                    break
+                except csv.Error:  # a NUL byte, an oversized field
+                    bad += 1
+                    continue
+                row = parse_row(text)
+                if row is None:
+                    bad += 1
+                else:
+                    rows.append(row)
+        seen: set[tuple] = set()
+        unique = []
+        for r in rows:
+            key = (r["model"], r["suite"], r["solver"], r["formulation"], r["index"])
+            if key not in seen:
+                seen.add(key)
+                unique.append(r)
+        duplicates = len(rows) - len(unique)
+        if bad or duplicates:
+            self.skipped = (
+                f"{self.path}: {bad} incomplete or corrupted row(s) and {duplicates} duplicate(s) "
+                "dropped on resume (measured again)"
+            )
+        return unique
 
     def _rewrite(self, rows: Iterable[dict[str, Any]]) -> None:
         tmp = self.path.with_suffix(".csv.tmp")
@@ -163,6 +214,16 @@ class Store:
         self._file.close()
         self.rows.sort(key=lambda r: (r["model"], r["solver"], r["formulation"], r["index"]))
         self._rewrite(self.rows)
+
+
+def _read_sidecar(path: Path) -> dict[str, Any] | None:
+    """The machine record, or None when it is missing or unreadable (then the rows are
+    measured again)."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError, RecursionError):
+        return None
+    return data if isinstance(data, dict) else None
 
 
 def _difference(recorded: dict[str, Any] | None, machine: dict[str, Any]) -> str:

@@ -3,16 +3,19 @@
 
 Exit status: 0 when the command did its work (per-request failures of ``solve`` are reported in
 the output lines, not by the exit status); 2 on a usage error (unknown model, solver or
-formulation, bad option, unreadable file), with a one-line message and no traceback;
-130 when interrupted. Any other status is a bug.
+formulation, bad option, unreadable file) or a fault of an output (unwritable, full), with a
+one-line message and no traceback; 130 when interrupted (Ctrl-C; within a second whatever the
+solver is doing, see :mod:`forcedist.interrupt`). Any other status is a bug.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import sys
 
+from forcedist import interrupt
 from forcedist.errors import ForcedistError
 
 #: the subcommands, in the order ``--help`` lists them
@@ -23,7 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="forcedist",
         description="Tendon force distribution for tendon-driven hands with nonlinear springs.",
-        epilog="Exit status: 0 done, 2 usage error, 130 interrupted.",
+        epilog="Exit status: 0 done, 2 usage error or unwritable output, 130 interrupted.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMANDS:
@@ -38,13 +41,27 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return int(args.run(args))
-    except ForcedistError as e:
-        print(f"forcedist {args.command}: error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"forcedist {args.command}: interrupted", file=sys.stderr)
-        return 130
+    command = "forcedist"
+    # installed first: the subcommands' imports (JAX, CasADi, ...) take seconds, and a library
+    # that catches every exception while importing would swallow a Ctrl-C
+    with interrupt.handling("forcedist: interrupted"):
+        try:
+            args = build_parser().parse_args(argv)
+            command = f"forcedist {args.command}"
+            return int(args.run(args))
+        except ForcedistError as e:
+            _say(f"{command}: error: {e}")
+            return 2
+        except KeyboardInterrupt:
+            _say(f"{command}: interrupted")
+            return 130
+        except OSError as e:  # an unwritable or full output, a vanished input
+            where = f" {e.filename}" if e.filename else ""
+            _say(f"{command}: error: cannot access{where}: {e.strerror or e}")
+            return 2
+
+
+def _say(line: str) -> None:
+    """One line on stderr, even when stderr itself is gone."""
+    with contextlib.suppress(OSError):
+        print(line, file=sys.stderr, flush=True)

@@ -11,6 +11,7 @@ from forcedist.atlas import write_atlas
 from forcedist.cli.common import add_model_argument
 from forcedist.errors import FieldError
 from forcedist.models import get_model
+from forcedist.validate import slug
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -70,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
             if not (0 <= j < model.n and 0 <= k < model.n):
                 raise FieldError("--pair", f"joints must be in 0..{model.n - 1}")
             pairs.append(((j, j), (k, k)))
-    out = Path(args.out) if args.out else Path("results") / "atlas" / model.name
+    out = Path(args.out) if args.out else Path("results") / "atlas" / slug(model.name)
     paths = write_atlas(
         model,
         out,

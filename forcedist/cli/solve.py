@@ -3,15 +3,22 @@
 from __future__ import annotations
 
 import argparse
-import json
+import contextlib
 import sys
-from pathlib import Path
+from collections.abc import Iterator
+from typing import IO
 
 import numpy as np
 
-from forcedist.cli.common import add_model_argument, add_option_argument, parse_options
-from forcedist.errors import FieldError, UsageError
-from forcedist.jsonl import parse_request, request_id, result_record
+from forcedist import interrupt
+from forcedist.cli.common import (
+    add_model_argument,
+    add_option_argument,
+    json_output,
+    parse_options,
+)
+from forcedist.errors import UsageError
+from forcedist.jsonl import parse_line, read_lines, result_line
 from forcedist.models import get_model
 from forcedist.problem import Result, Status
 from forcedist.solve import make_solver
@@ -23,8 +30,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="solve a JSON Lines file of requests",
         description="Solve every request line of --input; one result line each. "
         "A bad line yields status invalid_input; the others still "
-        "run. Exit status 0 when every line was processed, 2 on a "
-        "usage error.",
+        "run. stdout carries only the result lines (library messages go to stderr). "
+        "Exit status 0 when every line was processed, 2 on a "
+        "usage error or an unwritable output, 130 when interrupted (complete lines only).",
     )
     add_model_argument(p)
     p.add_argument("--formulation", "-f", default="7.6", help="7.5, 7.6 or 7.7 (default 7.6)")
@@ -43,47 +51,38 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     model = get_model(args.model)
     solver = make_solver(args.solver, model, args.formulation, parse_options(args.option))
-    lines = _read_lines(args.input)
-    out = sys.stdout if args.output == "-" else _open_output(args.output)
-    previous: np.ndarray | None = None
-    try:
-        for number, line in enumerate(lines, start=1):
-            if not line.strip():
+    with _open_input(args.input) as stream, json_output(args.output, "--output") as out:
+        previous: np.ndarray | None = None
+        for number, raw in read_lines(stream):
+            interrupt.check()
+            line = parse_line(number, raw)
+            if line is None:
                 continue
-            default_id = str(number)
-            try:
-                request = parse_request(line, model.n, default_id)
-            except FieldError as e:
-                result = Result(
-                    f=np.full(model.m, np.nan), status=Status.INVALID_INPUT, error=str(e)
-                )
-                rid = request_id(line, default_id)
-            else:
-                result = solver.run(request, previous if args.warm_start else None)
-                rid = request.id
-                if result.status != Status.INVALID_INPUT:
-                    previous = result.f
-            out.write(json.dumps(result_record(rid, number, result), allow_nan=False) + "\n")
-            out.flush()
-    finally:
-        if out is not sys.stdout:
-            out.close()
+            rid = line.id
+            try:  # the per-line guard: nothing about one line can stop the others
+                if line.request is None:
+                    result = Result.failed(model.m, Status.INVALID_INPUT, line.error)
+                else:
+                    result = solver.run(line.request, previous if args.warm_start else None)
+                text = result_line(rid, number, result)
+            except Exception as e:
+                interrupt.check()
+                failed = Result.failed(model.m, Status.NUMERICAL_FAILURE, f"{type(e).__name__}")
+                result, text = failed, result_line(rid, number, failed)
+            if result.status not in (Status.INVALID_INPUT, Status.NUMERICAL_FAILURE):
+                previous = result.f
+            out.write(text)
     return 0
 
 
-def _read_lines(path: str) -> list[str]:
+@contextlib.contextmanager
+def _open_input(path: str) -> Iterator[IO[bytes]]:
     if path == "-":
-        return sys.stdin.read().splitlines()
+        yield sys.stdin.buffer
+        return
     try:
-        return Path(path).read_text().splitlines()
+        fh = open(path, "rb")  # noqa: SIM115 (closed below)
     except OSError as e:
         raise UsageError(f"cannot read --input {path}: {e.strerror}") from e
-    except UnicodeDecodeError as e:
-        raise UsageError(f"--input {path} is not a text file") from e
-
-
-def _open_output(path: str):
-    try:
-        return open(path, "w")
-    except OSError as e:
-        raise UsageError(f"cannot write --output {path}: {e.strerror}") from e
+    with fh:
+        yield fh

@@ -4,18 +4,23 @@ The driver is compiled with ``cc -std=c99 -O2 -Wall -Wextra -Werror -pedantic``,
 CasADi-generated file with the same flags plus ``-Wno-unused-parameter`` (its calling convention
 has unused parameters; it is otherwise warning-free). Packages are cached under
 ``$FORCEDIST_CACHE`` (default ``~/.cache/forcedist``) in ``c/<model>-<solver>-<hash>``, the hash
-of the generated sources, so a changed model, option or solver yields a new package and an
-unchanged one is compiled once.
+of the generated sources, the compiler (path and ``--version``) and the flags, so a changed
+model, option, solver or compiler yields a new package and an unchanged one is compiled once
+(see :func:`compiled_package` for publication, clean-up and the check before loading).
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
+import errno
+import functools
 import hashlib
 import os
 import shutil
 import subprocess
 import tempfile
+import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -26,6 +31,7 @@ from forcedist.codegen.exporters import build_export
 from forcedist.codegen.package import FILES, VECTORS, Package, write
 from forcedist.errors import UsageError
 from forcedist.model import HandModel
+from forcedist.validate import slug
 
 CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
 CASADI_CFLAGS = (*CFLAGS, "-Wno-unused-parameter")
@@ -44,8 +50,9 @@ def cache_root() -> Path:
 
 
 def compile_library(pkg: Package) -> Path:
-    """Compile the package into ``lib<prefix>.so`` with the strict flags; a compiler message
-    is a :class:`UsageError` carrying its output."""
+    """Compile the package into ``lib<prefix>.so`` with the strict flags and record its
+    SHA-256 in :data:`MANIFEST`; a compiler message is a :class:`UsageError` carrying its
+    output."""
     cc, d, p = compiler(), pkg.directory, pkg.prefix
     steps = [
         [cc, *CASADI_CFLAGS, "-fPIC", "-c", f"{p}_casadi.c", "-o", f"{p}_casadi.pic.o"],
@@ -56,38 +63,117 @@ def compile_library(pkg: Package) -> Path:
         run = subprocess.run(cmd, cwd=d, capture_output=True, text=True)
         if run.returncode != 0:
             raise UsageError(f"compiling {d} failed: {' '.join(cmd)}\n{run.stderr.strip()}")
-    return d / f"lib{p}.so"
+    lib = d / f"lib{p}.so"
+    (d / MANIFEST).write_text(_sha256(lib) + "\n")  # checked before every load
+    return lib
+
+
+#: a temporary build folder older than this (s) is a leftover of a killed process
+STALE_S = 3600.0
+MANIFEST = "library.sha256"
+
+
+@functools.cache
+def compiler_identity(cc: str) -> str:
+    """What the cache key records of the compiler: its resolved path and ``--version``."""
+    path = shutil.which(cc) or cc
+    try:
+        version = subprocess.run(
+            [path, "--version"], capture_output=True, text=True, timeout=30
+        ).stdout
+    except (OSError, subprocess.SubprocessError):
+        version = ""
+    return f"{os.path.realpath(path)}\n{version.strip()}"
 
 
 def compiled_package(
     model: HandModel, key: str, fopts: Any, options: Any, prefix: str = "fd"
 ) -> Package:
     """The generated and compiled package of export ``key`` for ``model`` with these option
-    dataclasses, from the cache when its sources are unchanged."""
+    dataclasses, from the cache when its sources, the compiler and the flags are unchanged.
+
+    The cache is safe under concurrency and kills: a package is built in a temporary folder
+    ``gen-<pid>-*`` and published by one ``rename`` (a process that loses the race uses the
+    winner's package); temporary folders of dead processes, or older than :data:`STALE_S`, are
+    removed; the library's SHA-256 is recorded next to it and checked before every load (a
+    mismatch, e.g. a truncated file, is rebuilt)."""
     fns = build_export(model, key, fopts, options, prefix)
     root = cache_root()
     root.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix="gen-", dir=root))
+    _clean_stale(root)
+    tmp = Path(tempfile.mkdtemp(prefix=f"gen-{os.getpid()}-", dir=root))
     try:
         write(fns, key, tmp, prefix, model.name)
+        cc = compiler()
         digest = hashlib.sha256()
+        digest.update(compiler_identity(cc).encode() + b"\0")
+        digest.update(" ".join((*CFLAGS, "|", *CASADI_CFLAGS)).encode() + b"\0")
         names = [n.format(prefix=prefix) for n in FILES.values()]
         for name in sorted([*names, f"{prefix}_casadi.c", f"{prefix}_casadi.h", VECTORS]):
             digest.update(name.encode() + b"\0" + (tmp / name).read_bytes())
-        final = root / f"{_slug(model.name)}-{key}-{digest.hexdigest()[:16]}"
-        if not (final / f"lib{prefix}.so").is_file():
+        final = root / f"{slug(model.name)}-{key}-{digest.hexdigest()[:16]}"
+        if not _verified(final, prefix):
             compile_library(Package(tmp, prefix, model, key, fns))
-            if final.exists():
-                shutil.rmtree(final)
-            tmp.rename(final)
+            _publish(tmp, final, prefix)
     finally:
         if tmp.exists():
-            shutil.rmtree(tmp)
+            shutil.rmtree(tmp, ignore_errors=True)
     return Package(final, prefix, model, key, fns)
 
 
-def _slug(name: str) -> str:
-    return "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _verified(folder: Path, prefix: str) -> bool:
+    """Whether ``folder`` holds a library whose hash matches its manifest."""
+    lib, manifest = folder / f"lib{prefix}.so", folder / MANIFEST
+    try:
+        return lib.is_file() and manifest.read_text().strip() == _sha256(lib)
+    except OSError:
+        return False
+
+
+def _publish(tmp: Path, final: Path, prefix: str) -> None:
+    """Rename the built folder into place. When another process published first, its package
+    is used (if it verifies); a corrupted one is moved aside and replaced."""
+    for _ in range(3):
+        try:
+            os.rename(tmp, final)
+            return
+        except OSError as e:
+            if e.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                raise
+        if _verified(final, prefix):
+            return  # a racer won: use theirs
+        aside = final.with_name(f"gen-{os.getpid()}-old-{final.name}")
+        with contextlib.suppress(FileNotFoundError):
+            os.rename(final, aside)
+        shutil.rmtree(aside, ignore_errors=True)
+    raise UsageError(f"cannot publish the compiled package {final}")
+
+
+def _clean_stale(root: Path) -> None:
+    """Remove ``gen-<pid>-*`` folders of processes that are gone, or too old."""
+    now = time.time()
+    for path in root.glob("gen-*"):
+        pid = path.name.split("-")[1]
+        try:
+            alive = pid.isdigit() and _alive(int(pid)) and now - path.stat().st_mtime < STALE_S
+        except OSError:
+            continue
+        if not alive:
+            shutil.rmtree(path, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
@@ -113,6 +199,11 @@ class CompiledLibrary:
 
     def __init__(self, pkg: Package) -> None:
         self.package, self.model = pkg, pkg.model
+        if not _verified(pkg.directory, pkg.prefix):
+            raise UsageError(
+                f"the compiled library in {pkg.directory} does not match its recorded hash; "
+                "remove that folder to rebuild it"
+            )
         self.lib = ctypes.CDLL(str(pkg.directory / f"lib{pkg.prefix}.so"))
         p = pkg.prefix
         self._solve = getattr(self.lib, f"{p}_solve_ws")

@@ -21,6 +21,7 @@ from forcedist.sampling import random_requests
 from forcedist.solve import split_options
 from forcedist.solvers import get_solver
 from forcedist.solvers.realtime import INPUT_LIMIT, Exported
+from forcedist.validate import check_name, echo_arg
 from formulations import get_formulation
 
 TEMPLATES = Path(__file__).parent / "templates"
@@ -89,15 +90,14 @@ def write(
 ) -> Package:
     """Write the package of already built functions (see :func:`generate`)."""
     model = fns.model
+    variables = _variables(fns, key, prefix, model_arg)  # checked before anything is written
     out.mkdir(parents=True, exist_ok=True)
     cg = ca.CodeGenerator(f"{prefix}_casadi.c", {"with_header": True})
     for f in fns.functions():
         cg.add(f)
     cg.generate(f"{out}/")
     for template, name in FILES.items():
-        text = Template((TEMPLATES / template).read_text()).substitute(
-            _variables(fns, key, prefix, model_arg)
-        )
+        text = Template((TEMPLATES / template).read_text()).substitute(variables)
         (out / name.format(prefix=prefix)).write_text(text)
     write_vectors(out / VECTORS, fns, test_requests(model, vectors))
     return Package(out, prefix, model, key, fns)
@@ -116,8 +116,9 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         "guard": f"{prefix.upper()}_H",
         "title": EXPORTS[key].title,
         "method": EXPORTS[key].method,
-        "model": model.name,
-        "model_arg": model_arg,
+        # the only text from outside in the generated files, each checked for its target
+        "model": check_name(model.name, "model name"),
+        "model_arg": echo_arg(model_arg),
         "solver": key,
         "version": forcedist.__version__,
         "n": model.n,

@@ -20,7 +20,13 @@ file = "pip_flexor.csv"      # two columns h,f (a header line is allowed), relat
 # or: points = [[0.0, 0.0], [0.001, 5.0], ...]
 # or: law = "polynomial", coefficients = [a0, a1, ...] of f(h), h_max = 0.01
 ```
-Every problem is reported as a :class:`~forcedist.errors.FieldError` naming the field.
+Every problem is reported as a :class:`~forcedist.errors.FieldError` naming the field. Input
+rules (:mod:`forcedist.validate`): ``name``, joint and tendon names match
+:data:`~forcedist.validate.NAME_PATTERN` (``name`` defaults to the file name made into one);
+every number is a TOML integer or float (not a string or boolean), finite, of magnitude at most
+:data:`~forcedist.validate.MAGNITUDE_LIMIT`; a table ``file`` is a regular file inside this
+file's folder; files are UTF-8 (a byte order mark is skipped) of at most
+:data:`~forcedist.validate.TEXT_FILE_LIMIT` bytes.
 """
 
 from __future__ import annotations
@@ -34,19 +40,26 @@ import numpy as np
 from forcedist.errors import FieldError
 from forcedist.model import ConstantCoupling, HandModel
 from forcedist.springs import PiecewiseSpring, QuadraticSpring, SpringLaw
+from forcedist.validate import check_name, inside, read_text, real, real_array, slug
 
+_LAW_KEYS = {
+    "quadratic": {"law", "k0", "c"},
+    "polynomial": {"law", "coefficients", "h_max"},
+    "table": {"law", "points", "file"},
+}
 _TOP_LEVEL = {"name", "joints", "tendons", "coupling", "f_min", "f_max", "q_nominal", "springs"}
 
 
 def load_toml(path: Path) -> HandModel:
     """Load and validate a user model file."""
     src = str(path)
+    text = read_text(path, "file", src)
     try:
-        data = tomllib.loads(path.read_text())
-    except OSError as e:
-        raise FieldError("file", f"cannot read ({e.strerror})", src) from e
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise FieldError("file", f"not valid TOML ({e})", src) from e
+    except RecursionError as e:
+        raise FieldError("file", "not valid TOML (nested too deeply)", src) from e
     return model_from_dict(data, src, path.parent)
 
 
@@ -73,8 +86,9 @@ def model_from_dict(data: dict[str, Any], src: str = "<dict>", base: Path = Path
     if "q_nominal" in data:
         q_nominal = _per_tendon(data["q_nominal"], n, "q_nominal", src, scalar=False)
     springs = _springs(data.get("springs"), tendons, src, base)
+    name = check_name(data["name"], "name", src) if "name" in data else slug(Path(src).stem)
     return HandModel(
-        name=str(data.get("name", Path(src).stem)),
+        name=name,
         joints=joints,
         tendons=tendons,
         f_min=f_min,
@@ -95,21 +109,24 @@ def _require(data: dict[str, Any], key: str, src: str) -> Any:
 
 def _names(data: dict[str, Any], key: str, src: str) -> tuple[str, ...]:
     value = _require(data, key, src)
-    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
-        raise FieldError(key, "must be a non-empty list of names", src)
+    if not isinstance(value, list) or not value or len(value) > 256:
+        raise FieldError(key, "must be a non-empty list of names (at most 256)", src)
+    for i, v in enumerate(value):
+        check_name(v, f"{key}[{i}]", src)
     if len(set(value)) != len(value):
         raise FieldError(key, "names must be unique", src)
     return tuple(value)
 
 
 def _numbers(value: Any, field: str, src: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise FieldError(field, "must contain only numbers", src) from e
-    if not np.all(np.isfinite(arr)):
-        raise FieldError(field, "must be finite", src)
-    return arr
+    """A list of numbers, or a list of equal-length lists of numbers (see the module rules)."""
+    if not isinstance(value, list) or not value:
+        raise FieldError(field, "must be a non-empty list of numbers", src)
+    if isinstance(value[0], list):
+        if not value[0]:
+            raise FieldError(field, "must be a list of non-empty rows of numbers", src)
+        return real_array(value, (len(value), len(value[0])), field, src)
+    return real_array(value, (len(value),), field, src)
 
 
 def _matrix(value: Any, shape: tuple[int, int], field: str, src: str) -> np.ndarray:
@@ -117,15 +134,15 @@ def _matrix(value: Any, shape: tuple[int, int], field: str, src: str) -> np.ndar
         raise FieldError(field, f"must be a {shape[0]} x {shape[1]} list of rows", src)
     if len(value) != shape[0] or any(len(r) != shape[1] for r in value):
         raise FieldError(field, f"must be {shape[0]} x {shape[1]} (tendons x joints)", src)
-    return _numbers(value, field, src)
+    return real_array(value, shape, field, src)
 
 
 def _per_tendon(value: Any, m: int, field: str, src: str, scalar: bool = True) -> np.ndarray:
-    if scalar and isinstance(value, int | float) and not isinstance(value, bool):
-        return np.full(m, float(value))
+    if scalar and not isinstance(value, list):
+        return np.full(m, real(value, field, src))
     if not isinstance(value, list) or len(value) != m:
         raise FieldError(field, f"must be {'a number or ' if scalar else ''}a list of {m}", src)
-    return _numbers(value, field, src)
+    return real_array(value, (m,), field, src)
 
 
 def _springs(table: Any, tendons: tuple[str, ...], src: str, base: Path) -> tuple[SpringLaw, ...]:
@@ -145,18 +162,23 @@ def _law(spec: Any, field: str, src: str, base: Path) -> SpringLaw:
     if not isinstance(spec, dict):
         raise FieldError(field, "must be a table", src)
     law = spec.get("law")
+    extra = sorted(set(spec) - _LAW_KEYS.get(law, set(spec)))
+    if extra:
+        raise FieldError(f"{field}.{extra[0]}", f"unknown for law {law!r}", src)
     try:
         if law == "quadratic":
             return QuadraticSpring(
-                k0=float(_require(spec, "k0", src)), c=float(_require(spec, "c", src))
+                k0=real(_require(spec, "k0", src), f"{field}.k0", src, positive=True),
+                c=real(_require(spec, "c", src), f"{field}.c", src, minimum=0.0),
             )
         if law == "polynomial":
             coefficients = _numbers(
                 _require(spec, "coefficients", src), f"{field}.coefficients", src
             )
-            return PiecewiseSpring.from_polynomial(
-                list(coefficients), float(_require(spec, "h_max", src))
-            )
+            if coefficients.ndim != 1 or len(coefficients) > 32:
+                raise FieldError(f"{field}.coefficients", "must be a list of 1-32 numbers", src)
+            h_max = real(_require(spec, "h_max", src), f"{field}.h_max", src, positive=True)
+            return PiecewiseSpring.from_polynomial(list(coefficients), h_max)
         if law == "table":
             points = _table_points(spec, field, src, base)
             return PiecewiseSpring.from_table(points[:, 0], points[:, 1], source=field)
@@ -173,11 +195,8 @@ def _table_points(spec: dict[str, Any], field: str, src: str, base: Path) -> np.
     if "points" in spec:
         pts = _numbers(spec["points"], f"{field}.points", src)
     elif "file" in spec:
-        path = base / str(spec["file"])
-        try:
-            text = path.read_text()
-        except OSError as e:
-            raise FieldError(f"{field}.file", f"cannot read {path} ({e.strerror})", src) from e
+        path = inside(base, spec["file"], f"{field}.file", src)
+        text = read_text(path, f"{field}.file", src)
         rows = [[c.strip() for c in r.split(",")] for r in text.splitlines() if r.strip()]
         if rows and not _is_number(rows[0][0]):
             rows = rows[1:]  # header line

@@ -48,6 +48,12 @@ class GradientOptions:
     gtol: float = 1.0e-6
     record: bool = False  #: keep C_best per iteration in info["history"]
 
+    def __post_init__(self) -> None:
+        if self.iterations < 1:
+            raise ValueError("iterations must be >= 1")
+        if not (self.step > 0 and self.gtol > 0 and self.growth >= 1):
+            raise ValueError("step and gtol must be > 0, growth >= 1")
+
 
 class SearchState(NamedTuple):
     alpha: Any

@@ -15,7 +15,9 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
+from forcedist import interrupt
 from forcedist.backend import CASADI
+from forcedist.errors import UsageError
 from forcedist.feasibility import midrange_forces
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
@@ -38,7 +40,13 @@ class IpoptOptions:
     #: start from the mid-range torque-exact forces (clipped to the bounds), or from the warm
     #: start given to ``run`` when there is one
     start: Literal["midrange", "warm"] = "warm"
+    #: IPOPT's linear solver; one other than MUMPS (the one CasADi ships) is checked when the
+    #: solver is made
     linear_solver: str = "mumps"
+
+    def __post_init__(self) -> None:
+        if self.max_iter < 0 or not self.tol > 0:
+            raise ValueError("max_iter must be >= 0 and tol > 0")
 
 
 @register(
@@ -57,6 +65,8 @@ class Ipopt:
         options: IpoptOptions,
     ) -> None:
         self.model, self.form, self.options = model, formulation, options
+        if options.linear_solver != "mumps":
+            _check_linear_solver(options.linear_solver)
         params, p = casadi_params(model)
         x = ca.SX.sym("x", formulation.variable_size(model))
         terms = formulation.terms(CASADI, model, x, params, fopts)
@@ -116,12 +126,35 @@ class Ipopt:
             x0=x0, p=pack_params(params), lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg
         )
         stats = self.solver.stats()
+        interrupt.check()  # CasADi turns Ctrl-C into a stopped solve
         x = np.asarray(sol["x"]).ravel()[: x0.size - self.n_extra]
         f = x if self.form.variable == "f" else params.f0 + params.basis @ x
         status = _STATUS.get(stats["return_status"], Status.NUMERICAL_FAILURE)
         return Output(
             f=f,
             status=status,
-            iterations=int(stats["iter_count"]),
+            iterations=max(0, int(stats.get("iter_count", 0))),
             info={"return_status": stats["return_status"], "objective": float(sol["f"])},
+        )
+
+
+def _check_linear_solver(name: str) -> None:
+    """A :class:`UsageError` unless IPOPT can use linear solver ``name`` (one tiny solve: an
+    unavailable one fails every solve, with garbage iteration counts)."""
+    x = ca.SX.sym("x")
+    probe = ca.nlpsol(
+        "probe",
+        "ipopt",
+        {"x": x, "f": (x - 1) ** 2},
+        {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes", "linear_solver": name}},
+    )
+    try:
+        probe(x0=0.0)
+        ok = probe.stats()["return_status"] == "Solve_Succeeded"
+    except RuntimeError:
+        ok = False
+    if not ok:
+        raise UsageError(
+            f"option 'linear_solver': IPOPT cannot use {name!r} here (not installed or not a "
+            "linear solver); 'mumps' is always available"
         )
