@@ -2,7 +2,8 @@
 
 The objects a user needs: :func:`get_model` (a :class:`HandModel`), :class:`Request`,
 :func:`make_solver` (a :class:`BoundSolver` whose ``run`` returns a :class:`Result` judged by
-:func:`judge`), and the formulations of chapter 7 in the sibling package ``formulations``.
+:func:`judge`), and the formulations of chapter 7 in :mod:`forcedist.formulations` (kept in the
+top-level folder ``formulations/``).
 """
 
 from forcedist.judge import judge
@@ -10,8 +11,7 @@ from forcedist.model import HandModel
 from forcedist.models import get_model
 from forcedist.problem import Metrics, Request, Result, Status
 from forcedist.solve import BoundSolver, make_solver
-
-__version__ = "0.1.0"
+from forcedist.version import __version__
 
 __all__ = [
     "BoundSolver",
@@ -20,6 +20,7 @@ __all__ = [
     "Request",
     "Result",
     "Status",
+    "__version__",
     "get_model",
     "judge",
     "make_solver",

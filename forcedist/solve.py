@@ -2,24 +2,21 @@
 
 from __future__ import annotations
 
-import contextlib
-import dataclasses
-import json
 import time
-import typing
 from typing import Any
 
 import numpy as np
 
 from forcedist.errors import FieldError, UsageError
 from forcedist.feasibility import TORQUE_TOL, closest_torque_forces
+from forcedist.formulations import get_formulation
+from forcedist.formulations.base import Formulation, StiffnessOptions
 from forcedist.judge import judge
 from forcedist.model import HandModel
+from forcedist.options import split_options
 from forcedist.problem import Request, Result, Status
 from forcedist.solvers import get_solver
 from forcedist.solvers.registry import SolverSpec
-from formulations import get_formulation
-from formulations.base import Formulation, StiffnessOptions
 
 
 class BoundSolver:
@@ -116,59 +113,3 @@ def make_solver(
         )
     solver_opts, form_opts = split_options(spec, form, options or {})
     return BoundSolver(spec, model, form, form_opts, solver_opts)
-
-
-def split_options(
-    spec: SolverSpec, form: Formulation, values: dict[str, Any]
-) -> tuple[Any, StiffnessOptions]:
-    """Sort option values into the solver's and the formulation's option dataclasses."""
-    solver_fields = {f.name for f in dataclasses.fields(spec.options)}
-    form_fields = {f.name for f in dataclasses.fields(form.options)}
-    ours: dict[str, Any] = {}
-    theirs: dict[str, Any] = {}
-    for key, value in values.items():
-        if key in solver_fields:
-            ours[key] = _coerce(key, value, spec.options)
-        elif key in form_fields:
-            theirs[key] = _coerce(key, value, form.options)
-        else:
-            known = ", ".join(sorted(solver_fields | form_fields))
-            raise UsageError(
-                f"option {key!r} is not known to solver {spec.name!r} with "
-                f"({form.key}); known: {known}"
-            )
-    try:
-        return spec.options(**ours), form.options(**theirs)
-    except (ValueError, TypeError) as e:
-        raise UsageError(f"invalid option: {e}") from e
-
-
-def _coerce(key: str, value: Any, owner: type) -> Any:
-    """Turn a CLI string into the option's type (int, float, bool, literal string, matrix)."""
-    kind = typing.get_type_hints(owner)[key]
-    if isinstance(value, str):
-        with contextlib.suppress(json.JSONDecodeError):
-            value = json.loads(value)
-    choices = typing.get_args(kind) if typing.get_origin(kind) is typing.Literal else ()
-    if choices:
-        if value not in choices:
-            raise UsageError(f"option {key!r} must be one of {', '.join(map(str, choices))}")
-        return value
-    try:
-        if kind is bool:
-            if not isinstance(value, bool):
-                raise TypeError
-            return value
-        if kind is int:
-            if isinstance(value, bool) or not float(value).is_integer():
-                raise TypeError
-            return int(value)
-        if kind is float:
-            if isinstance(value, bool):
-                raise TypeError
-            return float(value)
-    except (TypeError, ValueError) as e:
-        raise UsageError(f"option {key!r} must be a {kind.__name__}, got {value!r}") from e
-    if isinstance(value, list):  # a matrix option such as the weight W
-        return tuple(tuple(float(x) for x in row) for row in value)
-    return value

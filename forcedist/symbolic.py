@@ -6,8 +6,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from forcedist.formulations.base import Params
 from forcedist.model import HandModel
-from formulations.base import Params
 
 
 def casadi_params(model: HandModel) -> tuple[Params, ca.SX]:

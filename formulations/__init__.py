@@ -1,7 +1,8 @@
 """Problem formulations of chapter 7, one module each, found automatically.
 
-A module in this package that defines ``FORMULATION`` (a :class:`~formulations.base.Formulation`)
-is registered under its equation number ("7.6") and its alias ("constrained").
+Installed as ``forcedist.formulations`` from the top-level folder ``formulations/``. A module in
+this package that defines ``FORMULATION`` (a :class:`.base.Formulation`) is registered under its
+equation number ("7.6") and its alias ("constrained").
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import importlib
 import pkgutil
 
 from forcedist.errors import UnknownNameError
-from formulations.base import Formulation, Params, StiffnessOptions, Terms, objective
+from forcedist.formulations.base import Formulation, Params, StiffnessOptions, Terms, objective
 
 FORMULATIONS: dict[str, Formulation] = {}
 for _info in pkgutil.iter_modules(__path__):

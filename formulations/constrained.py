@@ -10,8 +10,14 @@ W is the element-wise weight (errata 6). This is the problem every benchmark mea
 from __future__ import annotations
 
 from forcedist.backend import Expr, Ops
+from forcedist.formulations.base import (
+    Formulation,
+    Params,
+    StiffnessOptions,
+    Terms,
+    stiffness_residual,
+)
 from forcedist.model import HandModel
-from formulations.base import Formulation, Params, StiffnessOptions, Terms, stiffness_residual
 
 
 def terms(ops: Ops, model: HandModel, f: Expr, p: Params, opts: StiffnessOptions) -> Terms:

@@ -21,8 +21,14 @@ from dataclasses import dataclass
 from typing import Literal
 
 from forcedist.backend import Expr, Ops
+from forcedist.formulations.base import (
+    Formulation,
+    Params,
+    StiffnessOptions,
+    Terms,
+    stiffness_residual,
+)
 from forcedist.model import HandModel
-from formulations.base import Formulation, Params, StiffnessOptions, Terms, stiffness_residual
 
 Potential = Literal["exp", "quadratic", "log"]
 POTENTIALS: tuple[Potential, ...] = ("exp", "quadratic", "log")

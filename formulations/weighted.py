@@ -11,8 +11,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from forcedist.backend import Expr, Ops
+from forcedist.formulations.base import (
+    Formulation,
+    Params,
+    StiffnessOptions,
+    Terms,
+    stiffness_residual,
+)
 from forcedist.model import HandModel
-from formulations.base import Formulation, Params, StiffnessOptions, Terms, stiffness_residual
 
 
 @dataclass(frozen=True)

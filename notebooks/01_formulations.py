@@ -19,8 +19,8 @@ import numpy as np
 
 from forcedist import get_model, make_solver
 from forcedist.backend import CASADI
+from forcedist.formulations.kernel import POTENTIALS, boundary_potential
 from forcedist.sampling import random_requests
-from formulations.kernel import POTENTIALS, boundary_potential
 
 model = get_model("awiwi-index")
 print(model.description)
@@ -102,7 +102,7 @@ plt.show()
 # %% [markdown]
 # ## The boundary potential of (7.7)
 # The source only says the potential is "repulsive" (errata 8); its shape is a design choice.
-# phi(d) of the distance d to a force limit, for the three shapes of `formulations.kernel`
+# phi(d) of the distance d to a force limit, for the three shapes of `forcedist.formulations.kernel`
 # (each finite for d <= 0, errata 9):
 
 # %%

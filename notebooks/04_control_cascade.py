@@ -19,7 +19,7 @@ from forcedist.control.observer import (
 )
 from forcedist.control.report import markdown_table
 from forcedist.control.stiffness_study import stiffness_figures, stiffness_study
-from forcedist.control.tendon import tendon_figures, tendon_study, tendon_summary
+from forcedist.control.tendon_study import tendon_figures, tendon_study, tendon_summary
 
 
 def show(figures):

@@ -6,10 +6,10 @@ import pytest
 
 from forcedist import _jax, get_model
 from forcedist.backend import CASADI, JAX
+from forcedist.formulations import FORMULATIONS, objective
+from forcedist.formulations.base import Params, numeric_params
+from forcedist.formulations.kernel import POTENTIALS
 from forcedist.symbolic import casadi_params, pack_params
-from formulations import FORMULATIONS, objective
-from formulations.base import Params, numeric_params
-from formulations.kernel import POTENTIALS
 
 jax, jnp = _jax.jax, _jax.jnp
 

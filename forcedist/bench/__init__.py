@@ -7,7 +7,8 @@
   timing loop; :mod:`.store`: the resumable long-format CSV.
 - :mod:`.metrics`: success, suboptimality, shifted geometric means, the recommendation.
 - :mod:`.report`, :mod:`.plots`: the Markdown report, JSON summary and figures;
-  :mod:`.extras`: sections other modules provide (compiled C timing, batch throughput, atlas).
+  :mod:`.environment`: the machine and software a measurement was made on.
+- :mod:`.runner`: a suite's run: measure, assemble, write.
 """
 
 from forcedist.bench.config import BenchConfig, load_config

@@ -25,11 +25,11 @@ import numpy as np
 from forcedist.bench.config import BenchConfig, Profile
 from forcedist.bench.suites import Case
 from forcedist.errors import UnknownNameError, UsageError
+from forcedist.formulations import get_formulation
 from forcedist.model import HandModel
 from forcedist.problem import Result
 from forcedist.solve import BoundSolver, make_solver
 from forcedist.solvers import REGISTRY, get_solver
-from formulations import get_formulation
 
 
 def profiles(

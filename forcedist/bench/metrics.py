@@ -112,71 +112,105 @@ def aggregate(
     groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault((r["model"], r["solver"], r["formulation"]), []).append(r)
-    out = []
-    for (model, solver, form), group in sorted(groups.items()):
-        group = sorted(group, key=lambda r: r["index"])
-        feas = [r for r in group if r["expected"] == "solved"]
-        infeas = [r for r in group if r["expected"] != "solved"]
-        times = [r["solve_time_us"] for r in group]
-        subopt = [r["suboptimality"] for r in feas]
-        s: dict[str, Any] = {
-            "model": model,
-            "solver": solver,
-            "formulation": form,
-            "n": len(group),
-            "n_feasible": len(feas),
-            "success_rate": _rate(r["success"] for r in feas),
-            "infeasible_flagged": _rate(
-                r["status"] == "infeasible_torque" and r["bound_violation"] <= cfg.bound_tol
-                for r in infeas
-            ),
-            "median_us": _q(times, 50),
-            "p99_us": _q(times, 99),
-            "max_us": _q(times, 100),
-            "build_ms": _q([r["build_time_us"] for r in group], 50) / 1e3,
-            "sgm_us": shifted_geomean(penalised_times(feas, cfg.failure_time_us), cfg.shift_us),
-            "tau_error_max": _q([r["tau_error"] for r in group], 100),
-            "bound_violation_max": _q([r["bound_violation"] for r in group], 100),
-            "stiffness_rel_median": _q([r["stiffness_error_rel"] for r in feas], 50),
-            "stiffness_rel_p95": _q([r["stiffness_error_rel"] for r in feas], 95),
-            "stiffness_fro_median": _q([r["stiffness_error"] for r in feas], 50),
-            "stiffness_max_median": _q([r["stiffness_error_max"] for r in feas], 50),
-            "subopt_median": _q(subopt, 50),
-            "subopt_p95": _q(subopt, 95),
-            "subopt_max": _q(subopt, 100),
-            "at_optimum": _rate(
-                r["success"] and r["suboptimality"] <= cfg.subopt_tol for r in feas
-            ),
-            "iterations_median": _q([r["iterations"] for r in group], 50),
-            "iterations_max": _q([r["iterations"] for r in group], 100),
-        }
-        for name, budget in cfg.budgets_us.items():
-            s[f"within_{name}"] = _rate(t <= budget for t in times)
-        s["by_kind"] = {
-            kind: {
-                "success_rate": _rate(r["success"] for r in feas if r["kind"] == kind),
-                "subopt_median": _q([r["suboptimality"] for r in feas if r["kind"] == kind], 50),
-            }
-            for kind in sorted({r["kind"] for r in feas})
-        }
-        labelled = [r for r in feas if r["achievable"] is not None]
-        if labelled:
-            reach = [r for r in labelled if r["achievable"]]
-            s["n_achievable"] = len(reach)
-            s["success_rate_achievable"] = _rate(r["success"] for r in reach)
-            s["stiffness_rel_median_achievable"] = _q([r["stiffness_error_rel"] for r in reach], 50)
-        if chained:
-            for name, budget in cfg.budgets_us.items():
-                s[f"every_tick_{name}"] = all(t <= budget for t in times)
-            s["all_ticks_success"] = all(r["success"] for r in feas)
-            s["max_force_step"] = max_step([r["f"] for r in group])
-        out.append(s)
+    out = [
+        summarise(key, sorted(group, key=lambda r: r["index"]), cfg, chained)
+        for key, group in sorted(groups.items())
+    ]
     for model in {s["model"] for s in out}:
         mine = [s for s in out if s["model"] == model]
         norm = normalise({f"{s['solver']}:{s['formulation']}": s["sgm_us"] for s in mine})
         for s in mine:
             s["sgm_norm"] = norm[f"{s['solver']}:{s['formulation']}"]
     return out
+
+
+def summarise(
+    key: tuple[str, str, str], group: list[dict[str, Any]], cfg: BenchConfig, chained: bool
+) -> dict[str, Any]:
+    """The summary of one configuration's rows (sorted by case index): counts, success,
+    latency, accuracy, per request kind, on the achievable requests and, along a trajectory
+    (``chained``), every tick and the force continuity."""
+    model, solver, form = key
+    feas = [r for r in group if r["expected"] == "solved"]
+    infeas = [r for r in group if r["expected"] != "solved"]
+    times = [r["solve_time_us"] for r in group]
+    s: dict[str, Any] = {
+        "model": model,
+        "solver": solver,
+        "formulation": form,
+        "n": len(group),
+        "n_feasible": len(feas),
+        "success_rate": _rate(r["success"] for r in feas),
+        "infeasible_flagged": _rate(
+            r["status"] == "infeasible_torque" and r["bound_violation"] <= cfg.bound_tol
+            for r in infeas
+        ),
+        **_latency(group, feas, cfg),
+        **_accuracy(group, feas, cfg),
+    }
+    for name, budget in cfg.budgets_us.items():
+        s[f"within_{name}"] = _rate(t <= budget for t in times)
+    s["by_kind"] = {
+        kind: {
+            "success_rate": _rate(r["success"] for r in feas if r["kind"] == kind),
+            "subopt_median": _q([r["suboptimality"] for r in feas if r["kind"] == kind], 50),
+        }
+        for kind in sorted({r["kind"] for r in feas})
+    }
+    s.update(_achievable(feas))
+    if chained:
+        for name, budget in cfg.budgets_us.items():
+            s[f"every_tick_{name}"] = all(t <= budget for t in times)
+        s["all_ticks_success"] = all(r["success"] for r in feas)
+        s["max_force_step"] = max_step([r["f"] for r in group])
+    return s
+
+
+def _latency(
+    group: list[dict[str, Any]], feas: list[dict[str, Any]], cfg: BenchConfig
+) -> dict[str, float]:
+    times = [r["solve_time_us"] for r in group]
+    return {
+        "median_us": _q(times, 50),
+        "p99_us": _q(times, 99),
+        "max_us": _q(times, 100),
+        "build_ms": _q([r["build_time_us"] for r in group], 50) / 1e3,
+        "sgm_us": shifted_geomean(penalised_times(feas, cfg.failure_time_us), cfg.shift_us),
+    }
+
+
+def _accuracy(
+    group: list[dict[str, Any]], feas: list[dict[str, Any]], cfg: BenchConfig
+) -> dict[str, float]:
+    subopt = [r["suboptimality"] for r in feas]
+    return {
+        "tau_error_max": _q([r["tau_error"] for r in group], 100),
+        "bound_violation_max": _q([r["bound_violation"] for r in group], 100),
+        "stiffness_rel_median": _q([r["stiffness_error_rel"] for r in feas], 50),
+        "stiffness_rel_p95": _q([r["stiffness_error_rel"] for r in feas], 95),
+        "stiffness_fro_median": _q([r["stiffness_error"] for r in feas], 50),
+        "stiffness_max_median": _q([r["stiffness_error_max"] for r in feas], 50),
+        "subopt_median": _q(subopt, 50),
+        "subopt_p95": _q(subopt, 95),
+        "subopt_max": _q(subopt, 100),
+        "at_optimum": _rate(r["success"] and r["suboptimality"] <= cfg.subopt_tol for r in feas),
+        "iterations_median": _q([r["iterations"] for r in group], 50),
+        "iterations_max": _q([r["iterations"] for r in group], 100),
+    }
+
+
+def _achievable(feas: list[dict[str, Any]]) -> dict[str, Any]:
+    """Success and stiffness error on the requests the atlas labels achievable (nothing when
+    the rows carry no labels)."""
+    labelled = [r for r in feas if r["achievable"] is not None]
+    if not labelled:
+        return {}
+    reach = [r for r in labelled if r["achievable"]]
+    return {
+        "n_achievable": len(reach),
+        "success_rate_achievable": _rate(r["success"] for r in reach),
+        "stiffness_rel_median_achievable": _q([r["stiffness_error_rel"] for r in reach], 50),
+    }
 
 
 def _rate(flags: Iterable[bool]) -> float:

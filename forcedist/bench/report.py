@@ -1,84 +1,19 @@
 """The Markdown report and the JSON summary of one suite folder.
 
 The report diffs cleanly (qpbenchmark): a header with the date, CPU, Python and every backend's
-version; one table per metric, each under a stable one-line title; rows sorted by solver and
-formulation; numbers at fixed precision.
+version (:mod:`.environment`); one table per metric (:data:`METRIC_TABLES`), each under a stable
+one-line title; rows sorted by solver and formulation; numbers at fixed precision.
 """
 
 from __future__ import annotations
 
-import datetime
-import importlib.metadata
 import math
-import os
-import platform
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from forcedist.bench.config import BenchConfig
-from forcedist.machine import cpu_name
-from forcedist.solvers import REGISTRY
-
-#: distributions named in the header besides each solver's own backends
-_PACKAGES = (
-    "numpy",
-    "scipy",
-    "casadi",
-    "jax",
-    "jaxlib",
-    "cvxpy",
-    "clarabel",
-    "proxsuite",
-    "qpsolvers",
-    "daqp",
-    "quadprog",
-    "osqp",
-    "piqp",
-    "highspy",
-    "scs",
-    "matplotlib",
-)
-
-
-def ipopt_version() -> str:
-    """IPOPT's version, from the library CasADi bundles (``libipopt.so.X.Y.Z``)."""
-    import casadi
-
-    libs = sorted(Path(casadi.__file__).parent.glob("libipopt.so.*.*.*"))
-    return libs[-1].name.removeprefix("libipopt.so.") if libs else "unknown"
-
-
-def backend_versions() -> dict[str, str]:
-    """Versions of the numeric backends and of every registered solver's required modules."""
-    modules = {m for spec in REGISTRY.values() for m in spec.requires}
-    dists = importlib.metadata.packages_distributions()
-    names = set(_PACKAGES) | {d for m in modules for d in dists.get(m, [m])}
-    out = {}
-    for name in sorted(names, key=str.lower):
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            continue
-    if "casadi" in out:
-        out["ipopt (via casadi)"] = ipopt_version()
-    return out
-
-
-def machine() -> dict[str, Any]:
-    """Where a measurement was made: CPU, Python, platform and every backend's version."""
-    return {
-        "cpu": f"{cpu_name()} ({os.cpu_count()} logical cores)",
-        "python": platform.python_version(),
-        "platform": f"{platform.system()} {platform.machine()}",
-        "versions": backend_versions(),
-    }
-
-
-def environment() -> dict[str, Any]:
-    """:func:`machine` and today's date, for report headers."""
-    return {"date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d"), **machine()}
-
 
 # -- formatting ---------------------------------------------------------------------------
 
@@ -122,198 +57,207 @@ def _cfg_cells(s: dict[str, Any]) -> list[str]:
 # -- the report ---------------------------------------------------------------------------
 
 
+Cell = Callable[[dict[str, Any]], str]
+Columns = list[tuple[str, Cell]]
+
+
+@dataclass(frozen=True)
+class MetricTable:
+    """One per-metric table: rows are configurations, the first two columns solver and
+    formulation. ``columns(cfg, aggs)`` gives the other (header, cell) pairs; ``note(cfg,
+    reference_step)`` the line under the title; ``shown(aggs)`` whether the table appears."""
+
+    title: str  #: ``{model}`` is substituted
+    columns: Callable[[BenchConfig, list[dict[str, Any]]], Columns]
+    note: Callable[[BenchConfig, float], str] = lambda cfg, step: ""
+    shown: Callable[[list[dict[str, Any]]], bool] = lambda aggs: True
+
+
+def _fixed(*columns: tuple[str, Cell]) -> Callable[[BenchConfig, list[dict[str, Any]]], Columns]:
+    return lambda cfg, aggs: list(columns)
+
+
+def _col(header: str, key: str, fmt: Callable[[Any], str]) -> tuple[str, Cell]:
+    return header, lambda s: fmt(s[key])
+
+
+def _within(cfg: BenchConfig, header: Callable[[str], str]) -> Columns:
+    return [(header(b), lambda s, b=b: _pct(s[f"within_{b}"])) for b in cfg.budgets_us]
+
+
+def _summary_columns(cfg: BenchConfig, aggs: list[dict[str, Any]]) -> Columns:
+    return [
+        _col("success", "success_rate", _pct),
+        _col("at optimum", "at_optimum", _pct),
+        _col("stiffness rel median", "stiffness_rel_median", _num),
+        _col("median us", "median_us", _us),
+        _col("p99 us", "p99_us", _us),
+        *_within(cfg, lambda b: f"within {b}"),
+        _col("shifted geomean (normalised)", "sgm_norm", _num),
+    ]
+
+
+def _kind_columns(cfg: BenchConfig, aggs: list[dict[str, Any]]) -> Columns:
+    nan = {"success_rate": math.nan, "subopt_median": math.nan}
+
+    def cell(s: dict[str, Any], kind: str) -> str:
+        k = s["by_kind"].get(kind, nan)
+        return f"{_pct(k['success_rate'])} / {_sci(k['subopt_median'])}"
+
+    return [(kind, lambda s, kind=kind: cell(s, kind)) for kind in _kinds(aggs)]
+
+
+def _kinds(aggs: list[dict[str, Any]]) -> list[str]:
+    return sorted({k for s in aggs for k in s["by_kind"]})
+
+
+def _trajectory_columns(cfg: BenchConfig, aggs: list[dict[str, Any]]) -> Columns:
+    return [
+        ("ticks", lambda s: str(s["n"])),
+        *(
+            (f"every tick within {b}", lambda s, b=b: _yes(s[f"every_tick_{b}"]))
+            for b in cfg.budgets_us
+        ),
+        _col("every tick success", "all_ticks_success", _yes),
+        _col("max force step (N)", "max_force_step", _num),
+    ]
+
+
+#: the per-metric tables of one model, in report order
+METRIC_TABLES: tuple[MetricTable, ...] = (
+    MetricTable(
+        "Summary ({model})",
+        _summary_columns,
+        lambda cfg, step: (
+            "Python call latencies (see above); the tables below give each metric in full."
+        ),
+    ),
+    MetricTable(
+        "Success rate ({model})",
+        _fixed(
+            _col("requests", "n", str),
+            _col("feasible", "n_feasible", str),
+            _col("success", "success_rate", _pct),
+            _col("at optimum", "at_optimum", _pct),
+            _col("infeasible flagged", "infeasible_flagged", _pct),
+        ),
+        lambda cfg, step: (
+            "Success: status solved, torque error <= "
+            f"{cfg.tau_tol:g} Nm and bound violation <= {cfg.bound_tol:g} N (the judge's "
+            "figures), over the feasible requests. At optimum: success and suboptimality <= "
+            f"{cfg.subopt_tol:g}. Infeasible flagged: infeasible torques answered "
+            "`infeasible_torque` with in-bounds forces."
+        ),
+    ),
+    MetricTable(
+        "Solve latency, Python call ({model})",
+        _fixed(
+            _col("median us", "median_us", _us),
+            _col("p99 us", "p99_us", _us),
+            _col("max us", "max_us", _us),
+            _col("build ms", "build_ms", _num),
+        ),
+    ),
+    MetricTable(
+        "Real-time budget ({model})",
+        lambda cfg, aggs: _within(cfg, lambda b: f"within {b} ({cfg.budgets_us[b]:g} us)"),
+    ),
+    MetricTable(
+        "Shifted geometric mean of solve time ({model})",
+        _fixed(_col("shifted geomean us", "sgm_us", _us), _col("normalised", "sgm_norm", _num)),
+        lambda cfg, step: (
+            f"Shift {cfg.shift_us:g} us; a failure counts as "
+            f"{cfg.failure_time_us:g} us (or its own time when larger); feasible requests; 1.0 is "
+            "the best configuration."
+        ),
+    ),
+    MetricTable(
+        "Stiffness error ({model})",
+        _fixed(
+            _col("rel median", "stiffness_rel_median", _num),
+            _col("rel p95", "stiffness_rel_p95", _num),
+            _col("Frobenius median (Nm/rad)", "stiffness_fro_median", _num),
+            _col("max-abs median", "stiffness_max_median", _num),
+        ),
+        lambda cfg, step: (
+            "||K_q(f) - K_des||_F / ||K_des||_F (rel), (7.9) and (7.10), feasible requests."
+        ),
+    ),
+    MetricTable(
+        "Suboptimality against the best-known (7.6) optimum ({model})",
+        _fixed(
+            _col("median", "subopt_median", _sci),
+            _col("p95", "subopt_p95", _sci),
+            _col("max", "subopt_max", _sci),
+        ),
+        lambda cfg, step: (
+            f"(J - J*) / max(J*, {cfg.subopt_floor:g}), J = 0.5 ||K_q(f) - "
+            "K_des||_F^2; negative: a lower stiffness error bought by leaving the torque or the "
+            "bounds of (7.6)."
+        ),
+    ),
+    MetricTable(
+        "Torque and bounds ({model})",
+        _fixed(
+            _col("max torque error (Nm)", "tau_error_max", _sci),
+            _col("max bound violation (N)", "bound_violation_max", _sci),
+        ),
+    ),
+    MetricTable(
+        "Iterations ({model})",
+        _fixed(_col("median", "iterations_median", _num), _col("max", "iterations_max", _num)),
+    ),
+    MetricTable(
+        "By request kind: success / median suboptimality ({model})",
+        _kind_columns,
+        shown=lambda aggs: len(_kinds(aggs)) > 1,
+    ),
+    MetricTable(
+        "Achievable requests ({model})",
+        _fixed(
+            ("achievable", lambda s: str(s.get("n_achievable", "—"))),
+            ("success", lambda s: _pct(s.get("success_rate_achievable", math.nan))),
+            (
+                "stiffness rel median",
+                lambda s: _num(s.get("stiffness_rel_median_achievable", math.nan)),
+            ),
+        ),
+        lambda cfg, step: "Requests whose K_des the atlas labels achievable at their torque.",
+        shown=lambda aggs: any("n_achievable" in s for s in aggs),
+    ),
+    MetricTable(
+        "Trajectory: every tick and force continuity ({model})",
+        _trajectory_columns,
+        lambda cfg, step: (
+            "Max force step: max over ticks k and tendons i of |f_k,i - f_(k-1),i| "
+            "(force jumps excite the tendon controllers); the sequence of best-known (7.6) optima "
+            f"has {_num(step)} N (over all ticks)."
+        ),
+        shown=lambda aggs: any("max_force_step" in s for s in aggs),
+    ),
+)
+
+
 def metric_tables(
     aggregates: list[dict[str, Any]],
     cfg: BenchConfig,
     model: str,
     reference_step: float = math.nan,
 ) -> list[str]:
-    """The per-metric tables of one model (``reference_step``: the largest force step of the
-    best-known optima along a trajectory)."""
+    """The tables of :data:`METRIC_TABLES` for one model (``reference_step``: the largest force
+    step of the best-known optima along a trajectory)."""
     aggs = [s for s in aggregates if s["model"] == model]
-    budgets = list(cfg.budgets_us)
-    head = ["solver", "formulation"]
-    out = [
-        table(
-            f"Summary ({model})",
-            [
-                *head,
-                "success",
-                "at optimum",
-                "stiffness rel median",
-                "median us",
-                "p99 us",
-                *(f"within {b}" for b in budgets),
-                "shifted geomean (normalised)",
-            ],
-            [
-                [
-                    *_cfg_cells(s),
-                    _pct(s["success_rate"]),
-                    _pct(s["at_optimum"]),
-                    _num(s["stiffness_rel_median"]),
-                    _us(s["median_us"]),
-                    _us(s["p99_us"]),
-                    *(_pct(s[f"within_{b}"]) for b in budgets),
-                    _num(s["sgm_norm"]),
-                ]
-                for s in aggs
-            ],
-            "Python call latencies (see above); the tables below give each metric in full.",
-        ),
-        table(
-            f"Success rate ({model})",
-            [*head, "requests", "feasible", "success", "at optimum", "infeasible flagged"],
-            [
-                [
-                    *_cfg_cells(s),
-                    str(s["n"]),
-                    str(s["n_feasible"]),
-                    _pct(s["success_rate"]),
-                    _pct(s["at_optimum"]),
-                    _pct(s["infeasible_flagged"]),
-                ]
-                for s in aggs
-            ],
-            "Success: status solved, torque error <= "
-            f"{cfg.tau_tol:g} Nm and bound violation <= {cfg.bound_tol:g} N (the judge's "
-            "figures), over the feasible requests. At optimum: success and suboptimality <= "
-            f"{cfg.subopt_tol:g}. Infeasible flagged: infeasible torques answered "
-            "`infeasible_torque` with in-bounds forces.",
-        ),
-        table(
-            f"Solve latency, Python call ({model})",
-            [*head, "median us", "p99 us", "max us", "build ms"],
-            [
-                [
-                    *_cfg_cells(s),
-                    _us(s["median_us"]),
-                    _us(s["p99_us"]),
-                    _us(s["max_us"]),
-                    _num(s["build_ms"]),
-                ]
-                for s in aggs
-            ],
-        ),
-        table(
-            f"Real-time budget ({model})",
-            [*head, *(f"within {b} ({cfg.budgets_us[b]:g} us)" for b in budgets)],
-            [[*_cfg_cells(s), *(_pct(s[f"within_{b}"]) for b in budgets)] for s in aggs],
-        ),
-        table(
-            f"Shifted geometric mean of solve time ({model})",
-            [*head, "shifted geomean us", "normalised"],
-            [[*_cfg_cells(s), _us(s["sgm_us"]), _num(s["sgm_norm"])] for s in aggs],
-            f"Shift {cfg.shift_us:g} us; a failure counts as {cfg.failure_time_us:g} us (or its "
-            "own time when larger); feasible requests; 1.0 is the best configuration.",
-        ),
-        table(
-            f"Stiffness error ({model})",
-            [*head, "rel median", "rel p95", "Frobenius median (Nm/rad)", "max-abs median"],
-            [
-                [
-                    *_cfg_cells(s),
-                    _num(s["stiffness_rel_median"]),
-                    _num(s["stiffness_rel_p95"]),
-                    _num(s["stiffness_fro_median"]),
-                    _num(s["stiffness_max_median"]),
-                ]
-                for s in aggs
-            ],
-            "||K_q(f) - K_des||_F / ||K_des||_F (rel), (7.9) and (7.10), feasible requests.",
-        ),
-        table(
-            f"Suboptimality against the best-known (7.6) optimum ({model})",
-            [*head, "median", "p95", "max"],
-            [
-                [
-                    *_cfg_cells(s),
-                    _sci(s["subopt_median"]),
-                    _sci(s["subopt_p95"]),
-                    _sci(s["subopt_max"]),
-                ]
-                for s in aggs
-            ],
-            f"(J - J*) / max(J*, {cfg.subopt_floor:g}), J = 0.5 ||K_q(f) - K_des||_F^2; negative: "
-            "a lower stiffness error bought by leaving the torque or the bounds of (7.6).",
-        ),
-        table(
-            f"Torque and bounds ({model})",
-            [*head, "max torque error (Nm)", "max bound violation (N)"],
-            [
-                [*_cfg_cells(s), _sci(s["tau_error_max"]), _sci(s["bound_violation_max"])]
-                for s in aggs
-            ],
-        ),
-        table(
-            f"Iterations ({model})",
-            [*head, "median", "max"],
-            [
-                [*_cfg_cells(s), _num(s["iterations_median"]), _num(s["iterations_max"])]
-                for s in aggs
-            ],
-        ),
-    ]
-    kinds = sorted({k for s in aggs for k in s["by_kind"]})
-    if len(kinds) > 1:
-        nan = {"success_rate": math.nan, "subopt_median": math.nan}
+    out = []
+    for spec in METRIC_TABLES:
+        if not spec.shown(aggs):
+            continue
+        columns = spec.columns(cfg, aggs)
         out.append(
             table(
-                f"By request kind: success / median suboptimality ({model})",
-                [*head, *kinds],
-                [
-                    [
-                        *_cfg_cells(s),
-                        *(
-                            f"{_pct(k['success_rate'])} / {_sci(k['subopt_median'])}"
-                            for k in (s["by_kind"].get(kind, nan) for kind in kinds)
-                        ),
-                    ]
-                    for s in aggs
-                ],
-            )
-        )
-    if any("n_achievable" in s for s in aggs):
-        out.append(
-            table(
-                f"Achievable requests ({model})",
-                [*head, "achievable", "success", "stiffness rel median"],
-                [
-                    [
-                        *_cfg_cells(s),
-                        str(s.get("n_achievable", "—")),
-                        _pct(s.get("success_rate_achievable", math.nan)),
-                        _num(s.get("stiffness_rel_median_achievable", math.nan)),
-                    ]
-                    for s in aggs
-                ],
-                "Requests whose K_des the atlas labels achievable at their torque.",
-            )
-        )
-    if any("max_force_step" in s for s in aggs):
-        out.append(
-            table(
-                f"Trajectory: every tick and force continuity ({model})",
-                [
-                    *head,
-                    "ticks",
-                    *(f"every tick within {b}" for b in budgets),
-                    "every tick success",
-                    "max force step (N)",
-                ],
-                [
-                    [
-                        *_cfg_cells(s),
-                        str(s["n"]),
-                        *(_yes(s[f"every_tick_{b}"]) for b in budgets),
-                        _yes(s["all_ticks_success"]),
-                        _num(s["max_force_step"]),
-                    ]
-                    for s in aggs
-                ],
-                "Max force step: max over ticks k and tendons i of |f_k,i - f_(k-1),i| (force "
-                "jumps excite the tendon controllers); the sequence of best-known (7.6) optima "
-                f"has {_num(reference_step)} N (over all ticks).",
+                spec.title.format(model=model),
+                ["solver", "formulation", *(header for header, _ in columns)],
+                [[*_cfg_cells(s), *(cell(s) for _, cell in columns)] for s in aggs],
+                spec.note(cfg, reference_step),
             )
         )
     return out

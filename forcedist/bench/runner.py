@@ -1,10 +1,12 @@
 """``run_bench``: one suite folder per suite: requests, reference optima, the timed runs
-(resumable), aggregation, the optional sections, plots, report and summary."""
+(resumable), aggregation, the optional sections (compiled C latency, batched throughput,
+Algorithm 2 convergence), plots, report and summary."""
 
 from __future__ import annotations
 
 import json
 import math
+import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -12,16 +14,19 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from forcedist.bench import extras, harness, plots, report
+from forcedist.atlas import label_achievable
+from forcedist.batch import throughput
+from forcedist.bench import environment, harness, plots, report
 from forcedist.bench.config import REFERENCE_DIR, BenchConfig, Profile
 from forcedist.bench.metrics import aggregate, make_row, max_step, recommend
 from forcedist.bench.reference import best_known, cache_path
 from forcedist.bench.store import Store
 from forcedist.bench.suites import Case, Suite, make_suite
+from forcedist.codegen import c_timing
 from forcedist.errors import UsageError
 from forcedist.model import HandModel
 from forcedist.problem import Result
-from forcedist.solve import BoundSolver
+from forcedist.serialize import to_json
 
 #: show a progress bar only when a run lasts longer than this (s)
 PROGRESS_DELAY_S = 2.0
@@ -69,78 +74,121 @@ def run_suite(
     reference_dir: Path = REFERENCE_DIR,
     progress: bool = True,
 ) -> SuiteRun:
-    """Run one suite into ``out/<name>/`` (resuming its CSV unless ``fresh``)."""
+    """Run one suite into ``out/<name>/`` (resuming its CSV unless ``fresh``): measure the
+    configurations still to run, assemble the aggregates and sections, write the folder."""
     chosen, skipped = harness.profiles(cfg, solvers, formulations)
     params, seed, suite = _suite(name, model, cfg, n, seed)
-    folder = out / name
-    run = SuiteRun(name, folder, [])
-    run.notes += [f"skipped: {s}" for s in skipped]
-    store = Store(folder / "results.csv", fresh=fresh, machine=report.machine())
+    run = SuiteRun(name, out / name, [], notes=[f"skipped: {s}" for s in skipped])
+    rows, best = _measure(
+        suite, model, cfg, chosen, run, fresh, params, seed, reference_dir, progress
+    )
+    sections = _assemble(run, rows, suite, model, cfg, params, best)
+    _write(run, rows, sections, suite, model, cfg, command, params)
+    return run
+
+
+def _measure(
+    suite: Suite,
+    model: HandModel,
+    cfg: BenchConfig,
+    chosen: list[Profile],
+    run: SuiteRun,
+    fresh: bool,
+    params: dict[str, Any],
+    seed: int,
+    reference_dir: Path,
+    progress: bool,
+) -> tuple[list[dict[str, Any]], dict[int, Any]]:
+    """The timed runs of every profile's cases still to run, appended to the suite's store:
+    (every stored row, the best-known optima by case index)."""
+    store = Store(run.folder / "results.csv", fresh=fresh, machine=environment.machine())
     if store.remeasured:
         run.notes.append(store.remeasured)
     try:
-        store.check(model.name, name, suite.cases)
+        store.check(model.name, suite.name, suite.cases)
         plan = {p.key: _plan(suite, store, model, p, cfg) for p in chosen}
         best = _reference(suite, model, cfg, params, seed, reference_dir, progress, write=False)
         run.notes.append(_agreement(best))
         total = sum(len(todo) for todo, _ in plan.values())
-        labels: list[bool | None] = [None] * len(suite.cases)
-        if total:
-            labels, why = extras.achievable(model, [c.request for c in suite.cases])
-            if why:
-                run.notes.append(f"achievable column empty: {why}")
+        labels = label_achievable(model, [c.request for c in suite.cases]) if total else []
         with tqdm(
             total=total,
-            desc=f"{name} on {model.name}",
+            desc=f"{suite.name} on {model.name}",
             unit="solve",
             delay=PROGRESS_DELAY_S,
             disable=not progress,
         ) as bar:
             for profile in chosen:
                 todo, warm = plan[profile.key]
-                if not todo:
-                    continue
-                bar.set_postfix_str(profile.key)
-                try:
-                    solver = harness.build(model, profile)
-                except UsageError as e:
-                    run.notes.append(f"skipped: `{profile.key}`: {e}")
-                    bar.update(len(todo))
-                    continue
-
-                def record(
-                    case: Case, result: Result, p: Profile = profile, s: BoundSolver = solver
-                ) -> None:
-                    opt = best.get(case.index)
-                    store.append(
-                        make_row(
-                            name,
-                            model.name,
-                            case,
-                            p,
-                            result,
-                            opt.objective if opt else math.nan,
-                            s.build_time_us,
-                            labels[case.index],
-                            cfg,
-                        )
+                if todo:
+                    bar.set_postfix_str(profile.key)
+                    _run_profile(
+                        suite, model, cfg, profile, todo, warm, best, labels, store, run, bar
                     )
-                    bar.update(1)
-
-                harness.run_cases(
-                    solver,
-                    todo,
-                    chained=suite.chained,
-                    warmup=cfg.warmup,
-                    warm_start=warm,
-                    on_result=record,
-                )
     finally:
         store.close()
+    return store.rows, best
 
-    rows = store.rows
+
+def _run_profile(
+    suite: Suite,
+    model: HandModel,
+    cfg: BenchConfig,
+    profile: Profile,
+    todo: list[Case],
+    warm: np.ndarray | None,
+    best: dict[int, Any],
+    labels: list[bool],
+    store: Store,
+    run: SuiteRun,
+    bar: tqdm,
+) -> None:
+    """Build one profile's solver and store a row per case (a solver that cannot be built is
+    a note)."""
+    try:
+        solver = harness.build(model, profile)
+    except UsageError as e:
+        run.notes.append(f"skipped: `{profile.key}`: {e}")
+        bar.update(len(todo))
+        return
+
+    def record(case: Case, result: Result) -> None:
+        opt = best.get(case.index)
+        objective = opt.objective if opt else math.nan
+        store.append(
+            make_row(
+                suite.name,
+                model.name,
+                case,
+                profile,
+                result,
+                objective,
+                solver.build_time_us,
+                bool(labels[case.index]),
+                cfg,
+            )
+        )
+        bar.update(1)
+
+    harness.run_cases(
+        solver, todo, chained=suite.chained, warmup=cfg.warmup, warm_start=warm, on_result=record
+    )
+
+
+def _assemble(
+    run: SuiteRun,
+    rows: list[dict[str, Any]],
+    suite: Suite,
+    model: HandModel,
+    cfg: BenchConfig,
+    params: dict[str, Any],
+    best: dict[int, Any],
+) -> dict[str, dict[str, Any]]:
+    """The aggregates (into ``run``) and each model's sections: this model's measured now, the
+    others' kept from the folder's previous summary; the recommendation on the recommendation
+    suite."""
     run.aggregates = aggregate(rows, cfg, chained=suite.chained)
-    previous, previous_notes = _previous_summary(folder / "summary.json")
+    previous, previous_notes = _previous_summary(run.folder / "summary.json")
     sections: dict[str, dict[str, Any]] = {}
     for m in sorted({r["model"] for r in rows}):
         sections[m] = previous.get(m, {}) if m != model.name else {}
@@ -154,23 +202,36 @@ def run_suite(
         # the continuity of the best-known optima themselves, what an exact solver can reach
         path = [best[c.index].f for c in suite.cases if c.index in best and best[c.index].f]
         sections[model.name]["reference_max_force_step"] = max_step(path)
-    known = {p.key: p for p in harness.profiles(cfg)[0]}
-    for m, sec in sections.items():
-        if name == cfg.recommend_suite:
+    if suite.name == cfg.recommend_suite:
+        known = {p.key: p for p in harness.profiles(cfg)[0]}
+        for m, sec in sections.items():
             rec, sec["ranking"] = recommend(rows, cfg, m)
             if rec is not None:  # what to build it with: the registry name and options
                 p = known.get(f"{rec['solver']}:{rec['formulation']}")
                 rec["registry_solver"] = p.solver if p else rec["solver"]
                 rec["options"] = p.options if p else {}
             sec["recommendation"] = rec
-        if m == model.name:
-            run.recommendation = sec.get("recommendation")
-            run.ranking = sec.get("ranking", [])
-    _plots(folder, rows, run.aggregates, sections, suite, model, cfg)
-    env = report.environment()
-    _write_report(folder, name, command, env, params, run, sections, cfg, suite.chained)
+    run.recommendation = sections[model.name].get("recommendation")
+    run.ranking = sections[model.name].get("ranking", [])
+    return sections
+
+
+def _write(
+    run: SuiteRun,
+    rows: list[dict[str, Any]],
+    sections: dict[str, dict[str, Any]],
+    suite: Suite,
+    model: HandModel,
+    cfg: BenchConfig,
+    command: str,
+    params: dict[str, Any],
+) -> None:
+    """The suite folder's figures, ``report.md`` and ``summary.json``."""
+    _plots(run.folder, rows, run.aggregates, sections, suite, model, cfg)
+    env = environment.environment()
+    _write_report(run.folder, suite.name, command, env, params, run, sections, cfg, suite.chained)
     summary = {
-        "suite": name,
+        "suite": suite.name,
         "command": command,
         "environment": env,
         "suite_parameters": params,
@@ -186,10 +247,9 @@ def run_suite(
         },
         "notes": run.notes,
     }
-    (folder / "summary.json").write_text(
-        json.dumps(_jsonable(summary), indent=1, sort_keys=True, allow_nan=False) + "\n"
+    (run.folder / "summary.json").write_text(
+        json.dumps(to_json(summary), indent=1, sort_keys=True, allow_nan=False) + "\n"
     )
-    return run
 
 
 def _suite(
@@ -280,25 +340,26 @@ def _previous_summary(path: Path) -> tuple[dict[str, dict[str, Any]], list[str]]
 def _optional_sections(
     model: HandModel, suite: Suite, cfg: BenchConfig, params: dict[str, Any], notes: list[str]
 ) -> dict[str, Any]:
+    """The compiled C latency, batched throughput and Algorithm 2 convergence sections of the
+    suites that ask for them."""
     sec: dict[str, Any] = {}
     requests = [c.request for c in suite.cases if c.feasible]
     if suite.name in cfg.compiled["suites"]:
-        compiled, why = extras.compiled_timing(
-            model, list(cfg.compiled["solvers"]), requests, int(cfg.compiled["repeats"])
-        )
-        notes += [f"compiled C latency: {w}" for w in why]
+        compiled = {}
+        for solver in cfg.compiled["solvers"]:
+            try:
+                compiled[solver] = c_timing(model, solver, requests, int(cfg.compiled["repeats"]))
+            # a solver the code generator does not export, no C compiler, a failed build:
+            # noted, so that the rest of the report is still written
+            except (UsageError, OSError, subprocess.CalledProcessError) as e:
+                notes.append(f"compiled C latency: compiled `{solver}`: {e}")
         if compiled:
             sec["compiled"] = compiled
     if suite.name in cfg.batch["suites"]:
         # the suite's feasible requests, repeated to the batch size: a batch must be large
         # enough that the per-call overhead does not dominate the rate
         size = int(cfg.batch["requests"])
-        batch = [requests[i % len(requests)] for i in range(size)]
-        throughput, why = extras.batch_throughput(model, batch)
-        if why:
-            notes.append(f"batched throughput: {why}")
-        else:
-            sec["throughput"] = throughput
+        sec["throughput"] = throughput(model, [requests[i % len(requests)] for i in range(size)])
     if suite.name in cfg.plots["convergence_suites"]:
         first = [c for c in suite.cases if c.feasible][: int(cfg.plots["convergence_requests"])]
         conv = harness.algorithm2_histories(model, first, int(cfg.plots["convergence_iterations"]))
@@ -391,19 +452,6 @@ def _write_report(
     report.write_report(folder / "report.md", parts)
 
 
-def _jsonable(value: Any) -> Any:
-    """NaN and infinities as null (strict JSON), numpy scalars as Python numbers."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def run_bench(
     model: HandModel,
     suites: list[str],
@@ -420,7 +468,7 @@ def run_bench(
         if run.suite == cfg.recommend_suite:
             path = out / "recommendation.json"
             doc = json.loads(path.read_text()) if path.is_file() else {}
-            doc[model.name] = _jsonable(
+            doc[model.name] = to_json(
                 {
                     "chosen": run.recommendation,
                     "codegen_solver": _codegen_name(run.recommendation),

@@ -8,9 +8,9 @@ from pathlib import Path
 
 from forcedist.cli.common import add_model_argument, add_option_argument, parse_options
 from forcedist.codegen.build import compiler
-from forcedist.codegen.exporters import EXPORTS
-from forcedist.codegen.package import FILES, VECTORS, generate
+from forcedist.codegen.package import generate, package_files
 from forcedist.errors import UsageError
+from forcedist.exported import EXPORTS
 from forcedist.models import get_model
 
 
@@ -49,9 +49,8 @@ def run(args: argparse.Namespace) -> int:
     pkg = generate(
         model, args.solver, out, parse_options(args.option), args.prefix, model_arg=args.model
     )
-    names = [n.format(prefix=pkg.prefix) for n in FILES.values()]
-    names += [f"{pkg.prefix}_casadi.c", f"{pkg.prefix}_casadi.h", VECTORS]
-    print(f"wrote {len(names)} files to {out}/: {', '.join(sorted(names))}")
+    names = package_files(pkg.prefix)
+    print(f"wrote {len(names)} files to {out}/: {', '.join(names)}")
     if args.check:
         for cmd in (["make", "-s", f"CC={compiler()}"], ["make", "-s", "run"]):
             done = subprocess.run(cmd, cwd=out, capture_output=True, text=True)

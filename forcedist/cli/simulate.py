@@ -34,7 +34,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from forcedist.control import SIMULATIONS  # matplotlib and the solvers load only here
+    # matplotlib and the solvers load only here
+    from forcedist.control.simulations import SIMULATIONS
 
     out = args.out if args.out is not None else DEFAULT_ROOT / args.name
     if out.exists() and not out.is_dir():

@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from forcedist.codegen.exporters import build_export
-from forcedist.codegen.package import FILES, VECTORS, Package, write
+from forcedist.codegen.package import Package, package_files, write
 from forcedist.errors import UsageError
+from forcedist.exported import build_export
 from forcedist.model import HandModel
 
 CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
@@ -71,8 +71,7 @@ def compiled_package(
     try:
         write(fns, key, tmp, prefix, model.name)
         digest = hashlib.sha256()
-        names = [n.format(prefix=prefix) for n in FILES.values()]
-        for name in sorted([*names, f"{prefix}_casadi.c", f"{prefix}_casadi.h", VECTORS]):
+        for name in package_files(prefix):
             digest.update(name.encode() + b"\0" + (tmp / name).read_bytes())
         final = root / f"{_slug(model.name)}-{key}-{digest.hexdigest()[:16]}"
         if not (final / f"lib{prefix}.so").is_file():

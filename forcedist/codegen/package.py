@@ -12,16 +12,14 @@ from string import Template
 import casadi as ca
 import numpy as np
 
-import forcedist
-from forcedist.codegen.exporters import EXPORTS, build_export, export_key
 from forcedist.errors import FieldError
+from forcedist.exported import EXPORTS, build_export, resolve_export
+from forcedist.exported.driver import Exported
+from forcedist.exported.request import INPUT_LIMIT
 from forcedist.model import HandModel
 from forcedist.problem import Request
 from forcedist.sampling import random_requests
-from forcedist.solve import split_options
-from forcedist.solvers import get_solver
-from forcedist.solvers.realtime import INPUT_LIMIT, Exported
-from formulations import get_formulation
+from forcedist.version import __version__
 
 TEMPLATES = Path(__file__).parent / "templates"
 #: template -> file name in the package ({prefix} substituted)
@@ -36,6 +34,12 @@ FILES = {
     "README.md.tmpl": "README.md",
 }
 VECTORS = "test_vectors.txt"
+
+
+def package_files(prefix: str) -> list[str]:
+    """The names of every file a package with this prefix holds, sorted."""
+    names = [n.format(prefix=prefix) for n in FILES.values()]
+    return sorted([*names, f"{prefix}_casadi.c", f"{prefix}_casadi.h", VECTORS])
 
 
 @dataclass(frozen=True)
@@ -71,12 +75,10 @@ def generate(
 ) -> Package:
     """Write the package of ``solver`` (``realtime`` or ``gradient``) for ``model`` into
     ``out``; ``options`` as for :func:`forcedist.solve.make_solver`."""
-    key = export_key(solver)
-    form = get_formulation(EXPORTS[key].formulation)
-    solver_opts, form_opts = split_options(get_solver(key), form, dict(options or {}))
+    r = resolve_export(solver, options)
     return write(
-        build_export(model, key, form_opts, solver_opts, check_prefix(prefix)),
-        key,
+        build_export(model, r.key, r.formulation_options, r.options, check_prefix(prefix)),
+        r.key,
         Path(out),
         prefix,
         model_arg or model.name,
@@ -119,7 +121,7 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         "model": model.name,
         "model_arg": model_arg,
         "solver": key,
-        "version": forcedist.__version__,
+        "version": __version__,
         "n": model.n,
         "n_sq": model.n * model.n,
         "m": model.m,

@@ -17,15 +17,12 @@ from typing import Any
 import numpy as np
 
 from forcedist.codegen.build import compiled_package, compiler
-from forcedist.codegen.exporters import EXPORTS, export_key
 from forcedist.codegen.package import Package, write_vectors
 from forcedist.errors import UsageError
+from forcedist.exported import resolve_export
 from forcedist.machine import cpu_name
 from forcedist.model import HandModel
 from forcedist.problem import Request
-from forcedist.solve import split_options
-from forcedist.solvers import get_solver
-from formulations import get_formulation
 
 
 def _make(pkg: Package, target: str) -> Path:
@@ -74,10 +71,8 @@ def c_timing(
     requests and never below instructions_max; None without valgrind) and cflags."""
     if not requests:
         raise UsageError("c_timing needs at least one request")
-    key = export_key(solver_name)
-    form = get_formulation(EXPORTS[key].formulation)
-    solver_opts, form_opts = split_options(get_solver(key), form, dict(options or {}))
-    pkg = compiled_package(model, key, form_opts, solver_opts)
+    r = resolve_export(solver_name, options)
+    pkg = compiled_package(model, r.key, r.formulation_options, r.options)
     with tempfile.TemporaryDirectory(prefix="fd-timing-") as tmp:
         work = Path(tmp)
         suite = work / "suite.txt"
@@ -96,7 +91,7 @@ def c_timing(
             # libm's exp/log/sqrt take data-dependent paths (~0.1%): the bound is the larger
             worst = max(*_callgrind_counts(_make(pkg, "timing_worst"), suite, work), *counts)
     return {
-        "solver": f"c:{key}",
+        "solver": f"c:{r.key}",
         "model": model.name,
         "cpu": cpu_name(),
         "requests": stats["requests"],

@@ -3,29 +3,13 @@
 - :mod:`.stiffness`: the serial interconnection (8.1), the selection rule (8.2) and the guarded
   impedance gain K_imp; :mod:`.stiffness_study` its simulation (Figure 8.3a).
 - :mod:`.observer`: the friction observer (9.2) and its compensation.
-- :mod:`.tendon`: tendon force control (10.2) with fixed and scheduled gains.
+- :mod:`.tendon`: tendon force control (10.2) with fixed and scheduled gains;
+  :mod:`.tendon_study` its step tests (Figures 10.1-10.3).
 - :mod:`.loop` and :mod:`.cascade`: the whole chain on a finger at 1 kHz.
 - :mod:`.plant` (tendon spring, friction) and :mod:`.report` (metrics and figure files).
 
-``SIMULATIONS`` maps each simulation's name to the function that runs it with its default
-parameters and writes its metrics (JSON, Markdown) and figures (PNG) to a folder.
+:data:`.simulations.SIMULATIONS` maps each simulation's name to the function that runs it with
+its default parameters and writes its metrics (JSON, Markdown) and figures (PNG) to a folder.
+This package imports nothing itself, so that importing the loop or a controller loads neither
+matplotlib nor the studies.
 """
-
-from __future__ import annotations
-
-from collections.abc import Callable
-from pathlib import Path
-
-from forcedist.control.cascade import run_cascade_simulation
-from forcedist.control.observer import run_observer_simulation
-from forcedist.control.stiffness_study import run_stiffness_simulation
-from forcedist.control.tendon import run_tendon_simulation
-
-SIMULATIONS: dict[str, Callable[[Path], list[Path]]] = {
-    "stiffness": run_stiffness_simulation,
-    "observer": run_observer_simulation,
-    "tendon": run_tendon_simulation,
-    "cascade": run_cascade_simulation,
-}
-
-__all__ = ["SIMULATIONS"]

@@ -10,13 +10,15 @@ from pathlib import Path
 
 import numpy as np
 
-from forcedist import BoundSolver, Request, get_model, make_solver
 from forcedist.control.loop import Disturbance, Finger, LoopRun, LoopSettings, simulate_loop
 from forcedist.control.plant import FloatArray, TendonSpring
 from forcedist.control.report import Row, plt, write_report
 from forcedist.control.stiffness import ImpedanceGuard
 from forcedist.control.tendon import TendonPlant
 from forcedist.errors import UnknownNameError, UsageError
+from forcedist.models import get_model
+from forcedist.problem import Request
+from forcedist.solve import BoundSolver, make_solver
 from forcedist.solvers import available
 
 

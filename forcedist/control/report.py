@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, is_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -15,22 +14,9 @@ matplotlib.use("Agg")  # files only; never open a window
 import matplotlib.pyplot as plt
 from matplotlib.figure import Figure
 
+from forcedist.serialize import to_json
+
 Row = Mapping[str, Any]
-
-
-def _jsonable(value: Any) -> Any:
-    """Dataclasses, tuples and numpy scalars as plain JSON; NaN as null."""
-    if is_dataclass(value) and not isinstance(value, type):
-        return _jsonable(asdict(value))
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if hasattr(value, "item"):  # numpy scalar
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def _cell(value: Any) -> str:
@@ -65,7 +51,7 @@ def write_report(
     written = []
     payload = {"simulation": name, "summary": summary, "tables": tables, "parameters": params}
     path = out_dir / "metrics.json"
-    path.write_text(json.dumps(_jsonable(payload), indent=2, allow_nan=False) + "\n")
+    path.write_text(json.dumps(to_json(payload), indent=2, allow_nan=False) + "\n")
     written.append(path)
     md = [f"# {title}", ""]
     md += [f"- {key}: {_cell(value)}" for key, value in summary.items()]

@@ -33,21 +33,19 @@ from typing import Any
 
 import numpy as np
 
-from forcedist.feasibility import TORQUE_TOL, midrange_forces
-from forcedist.model import HandModel
-from forcedist.problem import Request, Status
-from forcedist.solvers._qp import (
-    QP_BACKENDS,
-    QpBackendKey,
-    build_qp,
+from forcedist.feasibility import (
+    TORQUE_TOL,
     checked_status,
     fix_saturated,
+    midrange_forces,
     minimise_max_abs,
-    model_qp_shape,
     repair,
 )
+from forcedist.formulations.base import Formulation, StiffnessOptions
+from forcedist.model import HandModel
+from forcedist.problem import Request, Status
+from forcedist.qp import QP_BACKENDS, QpBackendKey, build_qp, model_qp_shape
 from forcedist.solvers.registry import Output, register
-from formulations.base import Formulation, StiffnessOptions
 
 _FORMS = ("7.6",)
 

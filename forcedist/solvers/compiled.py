@@ -2,7 +2,7 @@
 interior point) and ``c:gradient`` ((7.7), Algorithm 2). Building one generates the package
 (:mod:`forcedist.codegen`), compiles it with the strict C99 flags on first use, caches it, and
 loads it with ctypes; ``solve`` then is one C call (``<prefix>_solve_ws``). The answers are the
-Python drivers' (:meth:`forcedist.solvers.realtime.Exported.run`) to rounding; the C outputs
+Python drivers' (:meth:`forcedist.exported.driver.Exported.run`) to rounding; the C outputs
 are always finite and in bounds (see the package README)."""
 
 from __future__ import annotations
@@ -11,12 +11,14 @@ from typing import Any
 
 import numpy as np
 
+from forcedist.codegen.build import CompiledLibrary, compiled_package
+from forcedist.exported.driver import STATUS_CODES, batch_arrays
+from forcedist.exported.gradient import GradientOptions
+from forcedist.exported.interior_point import RealtimeOptions
+from forcedist.formulations.base import Formulation, StiffnessOptions
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
-from forcedist.solvers.gradient import GradientOptions
-from forcedist.solvers.realtime import STATUS_CODES, RealtimeOptions, batch_arrays
 from forcedist.solvers.registry import Output, register
-from formulations.base import Formulation, StiffnessOptions
 
 
 class _Compiled:
@@ -25,9 +27,6 @@ class _Compiled:
     def __init__(
         self, model: HandModel, formulation: Formulation, fopts: StiffnessOptions, options: Any
     ) -> None:
-        # imported here: forcedist.codegen imports this package's registry
-        from forcedist.codegen.build import CompiledLibrary, compiled_package
-
         self.model = model
         self.package = compiled_package(model, self.export, fopts, options)
         self.library = CompiledLibrary(self.package)

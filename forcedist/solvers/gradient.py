@@ -8,7 +8,8 @@ accepts it if C < C_best. Two variants (errata 7):
 - ``corrected``: g is replaced only when the trial is accepted, and s grows by ``growth`` on
   acceptance (it halves on rejection), so the step adapts in both directions.
 
-The loop body is written once (:func:`search_step`, against ``numpy`` or ``jax.numpy``);
+The loop body is written once (:func:`forcedist.exported.gradient.search_step`, against
+``numpy``, ``jax.numpy`` or CasADi expressions, with the options and the variants);
 ``gradient`` runs it in Python with the cost from a compiled CasADi function, ``gradient-jax``
 runs it under ``jax.jit`` (``lax.fori_loop``), and :meth:`GradientSearchJax.solve_batch` under
 ``jax.vmap`` over a batch of requests. "Projected" refers to the search in the kernel of P^T: the
@@ -17,60 +18,28 @@ torque is exact by construction; the bounds are only discouraged by the potentia
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Literal, NamedTuple
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from forcedist import _jax
 from forcedist.backend import CASADI, JAX
+from forcedist.exported.gradient import GradientOptions, SearchState, search_step
 from forcedist.feasibility import midrange_forces
+from forcedist.formulations.base import (
+    Formulation,
+    Params,
+    StiffnessOptions,
+    numeric_params,
+    objective,
+)
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
 from forcedist.symbolic import casadi_params, pack_params
-from formulations.base import Formulation, Params, StiffnessOptions, numeric_params, objective
 
 jax, jnp = _jax.jax, _jax.jnp
-
-
-@dataclass(frozen=True)
-class GradientOptions:
-    variant: Literal["corrected", "printed"] = "corrected"
-    iterations: int = 1000  #: N of Algorithm 2
-    step: float = 1.0e-3  #: s_0
-    #: alpha_0: ``midrange`` (the torque-exact forces nearest mid-range) or ``zero`` (f = pinv
-    #: tau, as printed); a warm start given to ``run`` replaces either
-    start: Literal["midrange", "zero"] = "midrange"
-    growth: float = 2.0  #: corrected variant: step factor on acceptance
-    #: solved when the final gradient norm is below this (relative to 1 + C)
-    gtol: float = 1.0e-6
-    record: bool = False  #: keep C_best per iteration in info["history"]
-
-
-class SearchState(NamedTuple):
-    alpha: Any
-    g: Any
-    s: Any
-    c_best: Any
-
-
-def search_step(xp: Any, cost_grad: Any, opts: GradientOptions, st: SearchState) -> SearchState:
-    """One iteration of Algorithm 2 (either variant), for xp = numpy or jax.numpy."""
-    trial = st.alpha - st.s * st.g
-    c, g_trial = cost_grad(trial)
-    accept = c < st.c_best
-    alpha = xp.where(accept, trial, st.alpha)
-    c_best = xp.where(accept, c, st.c_best)
-    if opts.variant == "printed":
-        return SearchState(alpha, g_trial, xp.where(accept, st.s, 0.5 * st.s), c_best)
-    return SearchState(
-        alpha,
-        xp.where(accept, g_trial, st.g),
-        xp.where(accept, opts.growth * st.s, 0.5 * st.s),
-        c_best,
-    )
 
 
 class _Search:

@@ -17,11 +17,11 @@ import numpy as np
 
 from forcedist.backend import CASADI
 from forcedist.feasibility import midrange_forces
+from forcedist.formulations.base import Formulation, StiffnessOptions, numeric_params, objective
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
 from forcedist.symbolic import casadi_params, pack_params
-from formulations.base import Formulation, StiffnessOptions, numeric_params, objective
 
 _STATUS = {
     "Solve_Succeeded": Status.SOLVED,

@@ -36,22 +36,20 @@ import casadi as ca
 import numpy as np
 
 from forcedist.backend import CASADI, Expr, Ops
+from forcedist.feasibility import checked_status, minimise_max_abs, repair
+from forcedist.formulations.base import Formulation, StiffnessOptions, numeric_params
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
-from forcedist.solvers._qp import (
+from forcedist.qp import (
     QP_BACKENDS,
     QpBackendKey,
     StiffnessLinearisation,
     build_qp,
-    checked_status,
-    minimise_max_abs,
     model_qp_shape,
-    repair,
     require_norm,
 )
 from forcedist.solvers.registry import Output, register
 from forcedist.symbolic import pack_params
-from formulations.base import Formulation, StiffnessOptions, numeric_params
 
 FIT_SAMPLES = 201
 

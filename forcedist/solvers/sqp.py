@@ -33,22 +33,13 @@ from typing import Any, Literal
 
 import numpy as np
 
-from forcedist.feasibility import midrange_forces
+from forcedist.feasibility import checked_status, exactly_feasible, midrange_forces, repair
+from forcedist.formulations.base import Formulation, StiffnessOptions, numeric_params
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
-from forcedist.solvers._qp import (
-    QP_BACKENDS,
-    StiffnessLinearisation,
-    build_qp,
-    checked_status,
-    exactly_feasible,
-    model_qp_shape,
-    repair,
-    require_norm,
-)
+from forcedist.qp import QP_BACKENDS, StiffnessLinearisation, build_qp, model_qp_shape, require_norm
 from forcedist.solvers.registry import Output, register
 from forcedist.symbolic import pack_params
-from formulations.base import Formulation, StiffnessOptions, numeric_params
 
 Hessian = Literal["convexified", "gauss-newton"]
 

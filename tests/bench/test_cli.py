@@ -5,7 +5,6 @@ import json
 
 import pytest
 
-from forcedist.bench import extras
 from forcedist.bench.metrics import COLUMNS
 from forcedist.cli import main
 
@@ -86,13 +85,9 @@ def test_report_and_summary(out):
         assert title in text
     assert "- CPU: " in text and "ipopt (via casadi)" in text and "interpreter overhead" in text
     assert "Trajectory: every tick" in (out / "trajectory" / "report.md").read_text()
-    # optional sections: the table when the module is in this build, else a note saying why
-    for module, fn, title in (
-        ("codegen", "c_timing", "### Compiled C latency (awiwi-index)"),
-        ("batch", "throughput", "### Batched throughput (awiwi-index)"),
-    ):
-        present, why = extras.provided(module, fn)
-        assert (title in text) if present else (why in text)
+    # the sections other modules provide
+    assert "### Compiled C latency (awiwi-index)" in text
+    assert "### Batched throughput (awiwi-index)" in text
     summary = json.loads((out / "random" / "summary.json").read_text())
     configs = summary["models"]["awiwi-index"]["configs"]
     assert min(c["sgm_norm"] for c in configs) == 1.0

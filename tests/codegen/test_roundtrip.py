@@ -13,11 +13,11 @@ import pytest
 from forcedist.cli import main
 from forcedist.codegen import c_timing, generate
 from forcedist.codegen.build import CompiledLibrary, compile_library
+from forcedist.exported.driver import STATUS_CODES
 from forcedist.models import get_model
 from forcedist.problem import Request, Status
 from forcedist.sampling import random_requests
 from forcedist.solve import make_solver
-from forcedist.solvers.realtime import STATUS_CODES
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler (cc)")
 

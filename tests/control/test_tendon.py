@@ -7,15 +7,8 @@ import numpy as np
 import pytest
 
 from forcedist.control.plant import Friction, TendonSpring
-from forcedist.control.tendon import (
-    ForceSensor,
-    StepTestParams,
-    TendonController,
-    TendonPlant,
-    pd_gains,
-    step_metrics,
-    tendon_study,
-)
+from forcedist.control.tendon import ForceSensor, TendonController, TendonPlant, pd_gains
+from forcedist.control.tendon_study import StepTestParams, step_metrics, tendon_study
 
 OVERSHOOT_BOUND_PCT = 1.0  # the scheduled controller's bound at every step
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from forcedist import Status, make_solver
-from forcedist.solvers._qp import QP_BACKENDS, build_qp, model_qp_shape
+from forcedist.qp import QP_BACKENDS, build_qp, model_qp_shape
 
 BASELINES = [
     "torque-closed-form",

@@ -9,13 +9,13 @@ import pytest
 
 from forcedist.backend import CASADI
 from forcedist.errors import UsageError
+from forcedist.exported.sx import kernel_basis
 from forcedist.feasibility import closest_torque_forces, midrange_forces
 from forcedist.judge import judge
 from forcedist.models import get_model
 from forcedist.problem import Request, Status
 from forcedist.sampling import random_requests
 from forcedist.solve import make_solver
-from forcedist.solvers.realtime import kernel_basis
 
 MODELS = ("awiwi-index", "awiwi-thumb")
 

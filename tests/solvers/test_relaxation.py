@@ -10,8 +10,8 @@ import pytest
 
 from forcedist import Status, judge, make_solver
 from forcedist.errors import UsageError
+from forcedist.qp import QP_BACKENDS
 from forcedist.sampling import random_requests
-from forcedist.solvers._qp import QP_BACKENDS
 from forcedist.solvers.relaxation import AffineSpring, affine_fit
 
 BACKENDS = [

@@ -17,7 +17,7 @@ SQP = [
 
 
 def test_every_qp_backend_has_a_solver() -> None:
-    from forcedist.solvers._qp import QP_BACKENDS
+    from forcedist.qp import QP_BACKENDS
 
     assert {f"sqp-{key}" for key in QP_BACKENDS} == {p.values[0] for p in SQP}
     assert {"sqp-daqp", "sqp-quadprog", "sqp-osqp", "sqp-piqp", "sqp-proxsuite"} <= {

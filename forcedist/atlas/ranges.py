@@ -1,51 +1,12 @@
-"""The achievable-stiffness atlas: which joint stiffness a hand can reach at a given torque.
-
-At a joint position q and a torque tau the feasible forces form the polytope
-
-    F(tau) = { f : P(q)^T f = tau,  f_min <= f <= f_max }          ((7.6)'s constraints, errata 1)
-
-and the stiffness of (7.1) at fixed q is separable in the forces:
-
-    <C, K_q(f)> = sum_i w_i k_t,i(f_i) + d^T f,     w_i = P_i^T C P_i,
-
-with P_i the i-th row of P(q) and d^T f the (linear) derivative term sum_i f_i <C, d^2 h_i/dq^2>.
-For a diagonal entry K_jj (C = e_j e_j^T) every w_i = P_ij^2 >= 0. Which extreme problem is
-easy therefore depends only on the curvature of the spring laws on [f_min, f_max]:
-
-- minimising a sum of concave (or linear) terms over a polytope: the minimum is at a vertex,
-  found *exactly* by enumerating the vertices of F(tau) (``method = "vertices"``);
-- minimising a sum of convex terms (maximising concave ones): a convex program, solved to its
-  global optimum by IPOPT via CasADi from the symbolic model (``method = "convex"``);
-- mixed curvature: IPOPT from the best vertex and from mid-range forces, the best kept; a feasible
-  point, hence an inner bound of the range, not a certificate (``method = "local"``).
-
-The built-in progressive spring k_t = sqrt(k0^2 + 4 c f) is concave, so the minimum of K_jj is
-exact by vertex enumeration and its maximum a convex program. Curvature is read from the second
-derivative of each law sampled on its force range and at its spline breakpoints (exact for the
-piecewise cubic laws, whose k'' is piecewise linear).
-
-Over a torque grid the atlas also reports
-
-- the *maximum uniform stiffness* u(tau) = max_{f in F(tau)} min_j K_jj(f): the largest stiffness
-  every joint can have at once (a convex program for concave springs: min of concave functions);
-- the *stiffness range* of joint j, max K_jj - min K_jj, the span over which the stiffness of joint
-  j can be set at that torque, and its smallest value over the joints.
-
-These are the torque/stiffness workspace quantities of tendon mechanisms with bounded forces.
-:func:`label_achievable` says whether a request's K_des is reachable at its torque (see there);
-:func:`diagonal_in_range` is the necessary condition that its diagonal lies in these ranges.
-Vertex enumeration visits C(m, r) 2^r bound patterns, r = m - n (1120 for 8 tendons, 4 joints);
-P(q) must have full column rank n.
-"""
+"""The maths of the achievable-stiffness atlas (see :mod:`forcedist.atlas`): the feasible-force
+polytope, the exact or convex extreme stiffness problems, the uniform stiffness, the torque grid
+and the achievability labels."""
 
 from __future__ import annotations
 
 import itertools
-import json
 import weakref
-from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Literal
 
 import casadi as ca
@@ -287,7 +248,7 @@ class _Torque:
         return Uniform(value, f, method)
 
 
-def _checked_torque(model: HandModel, tau: Any, q: Any) -> _Torque:
+def checked_torque(model: HandModel, tau: Any, q: Any) -> _Torque:
     tau = np.asarray(tau, float)
     if tau.shape != (model.n,) or not np.all(np.isfinite(tau)):
         raise FieldError("tau", f"must be {model.n} finite numbers")
@@ -303,7 +264,7 @@ def stiffness_ranges(
     model: HandModel, tau: np.ndarray, q: np.ndarray | None = None
 ) -> list[EntryRange]:
     """The range of each diagonal entry K_q[j, j] over F(tau) (see the module docstring)."""
-    t = _checked_torque(model, tau, q)
+    t = checked_torque(model, tau, q)
     return [t.entry_range((j, j)) for j in range(model.n)]
 
 
@@ -312,12 +273,12 @@ def entry_range(
 ) -> EntryRange:
     """The range of one entry K_q[j, l] over F(tau); off-diagonal weights w_i may take both signs,
     so such ranges are usually ``local``."""
-    return _checked_torque(model, tau, q).entry_range(entry)
+    return checked_torque(model, tau, q).entry_range(entry)
 
 
 def uniform_stiffness(model: HandModel, tau: np.ndarray, q: np.ndarray | None = None) -> Uniform:
     """max over F(tau) of min_j K_jj(f)."""
-    return _checked_torque(model, tau, q).uniform()
+    return checked_torque(model, tau, q).uniform()
 
 
 def achievable_samples(
@@ -330,7 +291,7 @@ def achievable_samples(
     """Forces in F(tau) and their stiffness (count x m, count x n x n): the vertices, points on
     segments between vertices and random convex combinations of them. An inner sample of the
     achievable set, for plots."""
-    t = _checked_torque(model, tau, q)
+    t = checked_torque(model, tau, q)
     rng = np.random.default_rng(seed)
     V = t.V
     k = max(count - len(V), 0)
@@ -444,171 +405,3 @@ def diagonal_in_range(model: HandModel, requests: list[Request], tol: float = 1e
             )
         )
     return labels
-
-
-# -- the atlas files -------------------------------------------------------------------------
-
-
-def default_torque(model: HandModel, q: np.ndarray | None = None) -> np.ndarray:
-    """The torque of mid-range forces, the atlas's default request torque."""
-    return model.P(q).T @ (0.5 * (model.f_min + model.f_max))
-
-
-def write_atlas(
-    model: HandModel,
-    out: Path,
-    tau: np.ndarray | None = None,
-    q: np.ndarray | None = None,
-    pairs: Sequence[tuple[Entry, Entry]] | None = None,
-    joints: tuple[int, int] = (0, 1),
-    points: int = 9,
-    samples: int = 2000,
-) -> list[Path]:
-    """Write ranges.png, pairs.png, grid.png, atlas.md and atlas.json into ``out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    q = model.q_nominal if q is None else np.asarray(q, float)
-    tau = default_torque(model, q) if tau is None else np.asarray(tau, float)
-    t = _checked_torque(model, tau, q)
-    ranges = [t.entry_range((j, j)) for j in range(model.n)]
-    if pairs is None:
-        pairs = [((j, j), (j + 1, j + 1)) for j in range(model.n - 1)]
-    grid = torque_grid(model, joints, points, q)
-    out.mkdir(parents=True, exist_ok=True)
-    names = list(model.joints)
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    x = np.arange(model.n)
-    lows, highs = np.array([r.low for r in ranges]), np.array([r.high for r in ranges])
-    ax.bar(x, highs - lows, bottom=lows, color="tab:blue", alpha=0.6)
-    ax.set_xticks(x, [f"K[{j},{j}]\n{names[j]}" for j in range(model.n)])
-    ax.set_ylabel("joint stiffness (Nm/rad)")
-    ax.set_title(f"{model.name}: diagonal stiffness ranges at tau = {np.round(tau, 3).tolist()}")
-    fig.tight_layout()
-    paths = [out / "ranges.png"]
-    fig.savefig(paths[-1], dpi=120, metadata={"Software": None})
-    plt.close(fig)
-
-    _, KS = achievable_samples(model, tau, q, samples)
-    fig, axes = plt.subplots(1, len(pairs), figsize=(4 * len(pairs), 3.8), squeeze=False)
-    for ax, (e1, e2) in zip(axes[0], pairs, strict=True):
-        ax.scatter(KS[:, e1[0], e1[1]], KS[:, e2[0], e2[1]], s=3, alpha=0.4)
-        for e, line in ((e1, ax.axvline), (e2, ax.axhline)):
-            r = t.entry_range(e)
-            for v in (r.low, r.high):
-                line(v, color="k", lw=0.8, ls="--")
-        ax.set_xlabel(f"K[{e1[0]},{e1[1]}] (Nm/rad)")
-        ax.set_ylabel(f"K[{e2[0]},{e2[1]}] (Nm/rad)")
-    fig.suptitle(f"{model.name}: achievable stiffness (samples; dashed: exact ranges)")
-    fig.tight_layout()
-    paths.append(out / "pairs.png")
-    fig.savefig(paths[-1], dpi=120, metadata={"Software": None})
-    plt.close(fig)
-
-    ta = np.array([r["tau"][joints[0]] for r in grid]).reshape(points, points)
-    tb = np.array([r["tau"][joints[1]] for r in grid]).reshape(points, points)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for ax, key, title in (
-        (axes[0], "uniform_max", "max uniform stiffness (Nm/rad)"),
-        (axes[1], "span_min", "smallest stiffness range over joints (Nm/rad)"),
-    ):
-        Z = np.array([r[key] for r in grid], float).reshape(points, points)
-        mesh = ax.pcolormesh(ta, tb, Z, shading="nearest")
-        fig.colorbar(mesh, ax=ax)
-        ax.set_xlabel(f"tau {names[joints[0]]} (Nm)")
-        ax.set_ylabel(f"tau {names[joints[1]]} (Nm)")
-        ax.set_title(title)
-    fig.suptitle(f"{model.name}: torque grid (other torques 0; blank = infeasible)")
-    fig.tight_layout()
-    paths.append(out / "grid.png")
-    fig.savefig(paths[-1], dpi=120, metadata={"Software": None})
-    plt.close(fig)
-
-    data = {
-        "model": model.name,
-        "q": q.tolist(),
-        "tau": tau.tolist(),
-        "joints": names,
-        "ranges": [
-            {
-                "entry": list(r.entry),
-                "low": r.low,
-                "high": r.high,
-                "method_low": r.method_low,
-                "method_high": r.method_high,
-                "f_low": r.f_low.tolist(),
-                "f_high": r.f_high.tolist(),
-            }
-            for r in ranges
-        ],
-        "uniform": _jsonable(t.uniform().__dict__),
-        "grid_joints": [names[j] for j in joints],
-        "grid": grid,
-    }
-    paths.append(out / "atlas.json")
-    paths[-1].write_text(json.dumps(_jsonable(data), indent=1, allow_nan=False) + "\n")
-    paths.append(out / "atlas.md")
-    paths[-1].write_text(_markdown(data))
-    return paths
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, float | np.floating):
-        return float(value) if np.isfinite(value) else None
-    return value
-
-
-def _markdown(d: dict[str, Any]) -> str:
-    names, ga, gb = d["joints"], *d["grid_joints"]
-    lines = [
-        f"# Stiffness atlas: {d['model']}",
-        "",
-        f"q = {[round(x, 6) + 0.0 for x in d['q']]} rad, "
-        f"tau = {[round(x, 6) + 0.0 for x in d['tau']]} Nm.",
-        "",
-        "## Diagonal stiffness ranges at tau",
-        "",
-        "| joint | min (Nm/rad) | max (Nm/rad) | min by | max by |",
-        "|---|---|---|---|---|",
-    ]
-    for r in d["ranges"]:
-        j = r["entry"][0]
-        lines.append(
-            f"| {names[j]} | {r['low']:.6g} | {r['high']:.6g} | {r['method_low']} "
-            f"| {r['method_high']} |"
-        )
-    u = d["uniform"]
-    lines += [
-        "",
-        f"Maximum uniform stiffness at tau: {u['value']:.6g} Nm/rad ({u['method']}).",
-        "",
-        f"## Torque grid over ({ga}, {gb}), other torques 0",
-        "",
-        f"| tau {ga} (Nm) | tau {gb} (Nm) | max uniform (Nm/rad) | smallest range (Nm/rad) | "
-        + " | ".join(f"range {n}" for n in names)
-        + " |",
-        "|---|---|---|---|" + "---|" * len(names),
-    ]
-    ia, ib = names.index(ga), names.index(gb)
-    for r in d["grid"]:
-        tau = r["tau"]
-        if not r["feasible"]:
-            cells = ["infeasible", "", *[""] * len(names)]
-        else:
-            spans = [h - lo for lo, h in zip(r["low"], r["high"], strict=True)]
-            cells = [
-                f"{r['uniform_max']:.4g}",
-                f"{r['span_min']:.4g}",
-                *[f"{s:.4g}" for s in spans],
-            ]
-        lines.append(f"| {tau[ia]:.4g} | {tau[ib]:.4g} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"

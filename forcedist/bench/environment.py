@@ -1,0 +1,73 @@
+"""Where a measurement was made: the CPU, Python, platform and the version of every backend
+(the report headers and the store's machine record)."""
+
+from __future__ import annotations
+
+import datetime
+import importlib.metadata
+import os
+import platform
+from pathlib import Path
+from typing import Any
+
+from forcedist.machine import cpu_name
+from forcedist.solvers import REGISTRY
+
+#: distributions named in the header besides each solver's own backends
+_PACKAGES = (
+    "numpy",
+    "scipy",
+    "casadi",
+    "jax",
+    "jaxlib",
+    "cvxpy",
+    "clarabel",
+    "proxsuite",
+    "qpsolvers",
+    "daqp",
+    "quadprog",
+    "osqp",
+    "piqp",
+    "highspy",
+    "scs",
+    "matplotlib",
+)
+
+
+def ipopt_version() -> str:
+    """IPOPT's version, from the library CasADi bundles (``libipopt.so.X.Y.Z``)."""
+    import casadi
+
+    libs = sorted(Path(casadi.__file__).parent.glob("libipopt.so.*.*.*"))
+    return libs[-1].name.removeprefix("libipopt.so.") if libs else "unknown"
+
+
+def backend_versions() -> dict[str, str]:
+    """Versions of the numeric backends and of every registered solver's required modules."""
+    modules = {m for spec in REGISTRY.values() for m in spec.requires}
+    dists = importlib.metadata.packages_distributions()
+    names = set(_PACKAGES) | {d for m in modules for d in dists.get(m, [m])}
+    out = {}
+    for name in sorted(names, key=str.lower):
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            continue
+    if "casadi" in out:
+        out["ipopt (via casadi)"] = ipopt_version()
+    return out
+
+
+def machine() -> dict[str, Any]:
+    """Where a measurement was made: CPU, Python, platform and every backend's version."""
+    return {
+        "cpu": f"{cpu_name()} ({os.cpu_count()} logical cores)",
+        "python": platform.python_version(),
+        "platform": f"{platform.system()} {platform.machine()}",
+        "versions": backend_versions(),
+    }
+
+
+def environment() -> dict[str, Any]:
+    """:func:`machine` and today's date, for report headers."""
+    return {"date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d"), **machine()}

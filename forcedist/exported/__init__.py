@@ -1,0 +1,131 @@
+"""The exported solvers: sets of CasADi functions with one driver protocol, evaluated in Python
+by the registered solvers and written to C by :mod:`forcedist.codegen`. This layer sits below
+both :mod:`forcedist.solvers` and :mod:`forcedist.codegen` and imports neither.
+
+- :mod:`.sx`: SX building blocks (comparisons, reductions, Cholesky, the kernel basis);
+- :mod:`.interior_point`: the primal-dual interior-point iteration, its options and tolerances;
+- :mod:`.driver`: the driver protocol :class:`Exported`, its loop and the status codes;
+- :mod:`.request`: the input check, per-call data and closest-torque fallback they share;
+- :mod:`.realtime`: (7.6) exactly, :class:`RealtimeFunctions`;
+- :mod:`.gradient`: Algorithm 2 on (7.7), :class:`GradientFunctions` (and its loop body).
+
+:data:`EXPORTS` names them; :func:`resolve_export` turns a solver name and option values into
+what builds them, :func:`build_export` builds them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from forcedist.errors import UsageError
+from forcedist.exported.driver import STATUS_CODES, Exported
+from forcedist.exported.gradient import GradientFunctions, GradientOptions
+from forcedist.exported.interior_point import RealtimeOptions
+from forcedist.exported.realtime import RealtimeFunctions
+from forcedist.formulations import get_formulation
+from forcedist.formulations.base import StiffnessOptions
+from forcedist.model import HandModel
+from forcedist.options import split_options
+
+
+@dataclass(frozen=True)
+class Export:
+    name: str  #: the registered solver that runs the same functions in Python
+    options: type  #: its options dataclass
+    formulation: str
+    builder: Any
+    title: str  #: for the generated files
+    method: str  #: one paragraph for the package README
+    aliases: tuple[str, ...] = field(default=())
+
+
+#: the exportable solvers, by the name ``forcedist codegen --solver`` takes
+EXPORTS: dict[str, Export] = {
+    "realtime": Export(
+        "kernel-interior-point",
+        RealtimeOptions,
+        "7.6",
+        RealtimeFunctions,
+        "the exact real-time solver of (7.6)",
+        "The exact solver of (7.6): the stiffness error 0.5 ||K_q(f) - K_des||_F^2 minimised with "
+        "the torque exact (f = f_0(tau) + W alpha, W a basis of ker P^T) and the force bounds "
+        "hard, by a primal-dual interior point in the kernel coordinates alpha (one small "
+        "Cholesky solve per iteration, a fixed iteration cap).",
+        aliases=("realtime",),
+    ),
+    "gradient": Export(
+        "gradient",
+        GradientOptions,
+        "7.7",
+        GradientFunctions,
+        "the projected gradient search of (7.7) (Algorithm 2)",
+        "Algorithm 2 of the source: a gradient search on (7.7) in the kernel of P^T (exact "
+        "torque) with boundary potentials for the force limits, a fixed number of iterations; "
+        "an answer outside the limits is replaced by the closest-torque forces (status "
+        "iteration limit).",
+    ),
+}
+
+
+def export_key(solver: str) -> str:
+    """``realtime`` or ``gradient`` for a solver name, alias or ``c:<name>``; else a
+    :class:`UsageError` listing what can be exported."""
+    name = solver.removeprefix("c:")
+    for key, spec in EXPORTS.items():
+        if name in (key, spec.name, *spec.aliases):
+            return key
+    raise UsageError(f"solver {solver!r} cannot be exported to C; exportable: {', '.join(EXPORTS)}")
+
+
+@dataclass(frozen=True)
+class ResolvedExport:
+    key: str  #: in :data:`EXPORTS`
+    formulation_options: StiffnessOptions
+    options: Any  #: the solver's options dataclass
+
+
+def resolve_export(solver: str, options: dict[str, Any] | None = None) -> ResolvedExport:
+    """The export of ``solver`` (a name, alias or ``c:<name>``) with ``options`` (the solver's
+    and the formulation's mixed, as for :func:`forcedist.solve.make_solver`) sorted into their
+    dataclasses; a :class:`UsageError` for a solver that is not exported or an unknown option."""
+    key = export_key(solver)
+    spec = EXPORTS[key]
+    solver_opts, form_opts = split_options(
+        spec, get_formulation(spec.formulation), dict(options or {})
+    )
+    return ResolvedExport(key, form_opts, solver_opts)
+
+
+def build_export(
+    model: HandModel, key: str, fopts: StiffnessOptions, options: Any, prefix: str = "fd"
+) -> Exported:
+    """The exported functions of ``EXPORTS[key]`` from option dataclasses."""
+    spec = EXPORTS[key]
+    return spec.builder(model, get_formulation(spec.formulation), fopts, options, prefix)
+
+
+def exported(
+    model: HandModel, solver: str, options: dict[str, Any] | None = None, prefix: str = "fd"
+) -> Exported:
+    """The exported functions of ``solver`` for ``model``; ``options`` as for
+    :func:`resolve_export`."""
+    r = resolve_export(solver, options)
+    return build_export(model, r.key, r.formulation_options, r.options, prefix)
+
+
+__all__ = [
+    "EXPORTS",
+    "STATUS_CODES",
+    "Export",
+    "Exported",
+    "GradientFunctions",
+    "GradientOptions",
+    "RealtimeFunctions",
+    "RealtimeOptions",
+    "ResolvedExport",
+    "build_export",
+    "export_key",
+    "exported",
+    "resolve_export",
+]

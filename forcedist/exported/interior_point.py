@@ -1,0 +1,156 @@
+"""The primal-dual interior-point iteration of the exported solvers (:class:`BoxIP`), written
+once for (7.6) in the kernel coordinates and for the closest-torque fallback, its options and
+its tolerances (see :mod:`forcedist.exported.realtime` for the method)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+
+from forcedist.exported.sx import (
+    cholesky,
+    cholesky_solve,
+    finite,
+    max_step,
+    maximum,
+    minimum,
+    product,
+)
+
+#: primal tolerance (N): the final clip to the bounds moves a force by at most this
+PRIMAL_TOL = 1.0e-9
+#: fraction to the boundary: max(TAU_MIN, 1 - mu), mu = s^T z / 2m (IPOPT's rule)
+TAU_MIN = 0.995
+#: a step that moves the forces by at most this (N, 2-norm) and ends within the gap and
+#: primal tolerances ends the iteration (flag 3)
+STEP_TOL = 1.0e-4
+#: the Armijo test is made on the full step; when it fails the step is cut to this fraction
+SHORT_STEP = 1.0 / 16
+
+
+@dataclass(frozen=True)
+class RealtimeOptions:
+    max_iter: int = 30  #: cap on interior-point iterations: the bounded worst case
+    #: converged when s^T z <= tol (1 + phi), ||dual residual|| <= tol_dual (1 + ||J^T r||) and
+    #: ||primal residual|| <= PRIMAL_TOL (2-norms)
+    tol: float = 1.0e-10
+    tol_dual: float = 1.0e-6
+    fallback_iter: int = 30  #: fixed iteration count of the closest-torque QP
+
+    def __post_init__(self) -> None:
+        if self.max_iter < 1 or self.fallback_iter < 1:
+            raise ValueError("max_iter and fallback_iter must be >= 1")
+        if not (self.tol > 0 and self.tol_dual > 0):
+            raise ValueError("tol and tol_dual must be > 0")
+
+
+class BoxIP:
+    """One interior-point iteration for min 0.5 ||r(g)||^2, g = g0 + G x, s.t. lo <= g <= hi,
+    written once for both uses: (7.6) (x = alpha, g = f) and the closest-torque fallback
+    (x = g = f). State [x, s (2m), z (2m)]."""
+
+    def __init__(self, nx: int, m: int, opts: RealtimeOptions) -> None:
+        self.nx, self.m, self.opts = nx, m, opts
+        self.size = nx + 4 * m
+
+    def split(self, state: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+        nx, m = self.nx, self.m
+        return state[:nx], state[nx : nx + 2 * m], state[nx + 2 * m :]
+
+    def initial(self, x0: ca.SX, c0: ca.SX, margin: ca.SX, mu0: ca.SX) -> ca.SX:
+        s0 = maximum(c0, margin)
+        return ca.vertcat(x0, s0, mu0 / s0)
+
+    def step(
+        self, state: ca.SX, g0: ca.SX, G: ca.SX, lo: ca.DM, hi: ca.DM, residual: Callable
+    ) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """(next, flag, measures); measures = [phi, primal, dual, gap] residuals at ``state``.
+
+        ``residual(g)`` is the residual as a function of the constrained quantity g (the
+        forces). The Hessian model is J^T J + G^T diag(c) G with c the positive part of the
+        diagonal of sum_i r_i d^2 r_i / dg^2: exact Newton where that curvature is >= 0 (the
+        concave spring law under too little stiffness, where plain Gauss-Newton overshoots, as on
+        the thumb), Gauss-Newton where it is not. For K_q of (7.1) this second-order term is
+        diagonal in f (k_t acts per tendon; the derivative term is linear in f)."""
+        x, s, z = self.split(state)
+        m, opts = self.m, self.opts
+        g = g0 + G @ x
+        gs = ca.SX.sym("g", m)
+        r_g = residual(gs)
+        rr = ca.SX.sym("r", r_g.numel())
+        curv_g = ca.diag(ca.hessian(ca.dot(rr, r_g), gs)[0])
+        r = ca.substitute(r_g, gs, g)
+        curv = maximum(ca.substitute(ca.substitute(curv_g, rr, r_g), gs, g), 0.0)
+        J = ca.jacobian(r, x)
+        phi = 0.5 * ca.dot(r, r)
+        grad = J.T @ r
+        rp = ca.vertcat(g - lo, hi - g) - s
+        rd = grad - G.T @ (z[:m] - z[m:])
+        s_inv, z_inv = 1 / s, 1 / z
+        sig = z * s_inv
+        L = cholesky(J.T @ J + G.T @ ca.diag(curv + sig[:m] + sig[m:]) @ G)
+
+        def direction(rc: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+            v = rc * s_inv - sig * rp
+            dx = cholesky_solve(L, -rd + G.T @ (v[:m] - v[m:]))
+            Gd = G @ dx
+            ds = ca.vertcat(Gd, -Gd) + rp
+            return dx, ds, (rc - z * ds) * s_inv
+
+        gap = ca.dot(s, z)
+        mu = gap / (2 * m)
+        _, ds_a, dz_a = direction(-s * z)
+        sa = s + max_step(s_inv, ds_a, 1.0) * ds_a
+        za = z + max_step(z_inv, dz_a, 1.0) * dz_a
+        sigma = minimum(1.0, (ca.dot(sa, za) / (2 * m) / mu) ** 3)
+        # the centring target stays above a tenth of the gap tolerance: driving s_i z_i far
+        # below it (Mehrotra's sigma -> 0) only makes the system ill-conditioned while the
+        # Gauss-Newton stationarity is still converging
+        target = maximum(sigma * mu, 0.1 * opts.tol * (1 + phi) / (2 * m))
+        dx, ds, dz = direction(target - s * z - ds_a * dz_a)
+        frac = maximum(TAU_MIN, 1 - mu)
+        tp = max_step(s_inv, ds, frac)
+        td = max_step(z_inv, dz, frac)
+        # Armijo on the merit phi - mu sum log s + nu ||c - s||_1 (the primal residual c - s
+        # becomes (1 - t) of itself on a step t, so the l1 term lets steps that restore
+        # feasibility pass); the barrier change as one log of a product of factors in
+        # (0.005, inf). The full step passes on ~97% of iterations.
+        ratio = ds * s_inv
+        infeas = ca.sum1(ca.fabs(rp))
+        nu = 2 * ca.sum1(z) + 1e-6  # an exact-penalty weight needs nu > max z
+        slope = minimum(ca.dot(grad, dx) - target * ca.sum1(ratio) - nu * infeas, 0.0)
+        r_full = ca.substitute(r_g, gs, g + tp * (G @ dx))
+        change = (
+            0.5 * ca.dot(r_full, r_full)
+            - phi
+            - target * ca.log(product(1 + tp * ratio))
+            - nu * tp * infeas
+        )
+        tp = ca.if_else(change <= 1e-4 * tp * slope, tp, SHORT_STEP * tp)
+        nxt = ca.vertcat(x + tp * dx, s + tp * ds, z + td * dz)
+        # 2-norms (no comparisons, cheaper in C than max-abs; at most sqrt(2m) times larger)
+        measures = ca.vertcat(
+            phi,
+            ca.norm_2(rp),
+            ca.norm_2(rd) / (1 + ca.norm_2(grad)),
+            gap / (1 + phi),
+        )
+        converged = (
+            (measures[1] <= PRIMAL_TOL)
+            * (measures[2] <= opts.tol_dual)
+            * (measures[3] <= opts.tol)
+            * finite(ca.vertcat(phi, rp, rd))
+        )
+        # or converged at ``next``: the Newton step solved the linearised conditions, moved the
+        # forces by at most STEP_TOL (2-norm) and leaves complementarity and feasibility in
+        # tolerance
+        s_new, z_new = s + tp * ds, z + td * dz
+        settled = (
+            (tp * tp * ca.dot(dx, dx) <= STEP_TOL**2)  # ||G dx|| = ||dx||: G orthonormal
+            * ((1 - tp) * measures[1] <= PRIMAL_TOL)
+            * (ca.dot(s_new, z_new) <= opts.tol * (1 + phi))
+        )
+        flag = ca.if_else(converged, 1, ca.if_else(finite(nxt), ca.if_else(settled, 3, 0), 2))
+        return nxt, flag, measures
