@@ -27,9 +27,9 @@ from typing import Any
 
 import numpy as np
 
-from forcedist.codegen.exporters import build_export
-from forcedist.codegen.package import FILES, VECTORS, Package, write
+from forcedist.codegen.package import Package, package_files, write
 from forcedist.errors import UsageError
+from forcedist.exported import build_export
 from forcedist.model import HandModel
 from forcedist.validate import slug
 
@@ -108,8 +108,7 @@ def compiled_package(
         digest = hashlib.sha256()
         digest.update(compiler_identity(cc).encode() + b"\0")
         digest.update(" ".join((*CFLAGS, "|", *CASADI_CFLAGS)).encode() + b"\0")
-        names = [n.format(prefix=prefix) for n in FILES.values()]
-        for name in sorted([*names, f"{prefix}_casadi.c", f"{prefix}_casadi.h", VECTORS]):
+        for name in package_files(prefix):
             digest.update(name.encode() + b"\0" + (tmp / name).read_bytes())
         final = root / f"{slug(model.name)}-{key}-{digest.hexdigest()[:16]}"
         if not _verified(final, prefix):

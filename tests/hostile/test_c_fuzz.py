@@ -48,8 +48,19 @@ def test_fuzz_under_sanitizers(tmp_path, index, solver):
     flags = ["-std=c99", "-O1", "-g", "-fno-omit-frame-pointer"]
     sanitize = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all"]
     subprocess.run(
-        ["gcc", *flags, *sanitize, f"-I{pkg.directory}", f"-I{tmp_path}", str(HERE / "fuzz.c"),
-         str(pkg.directory / "fd.c"), str(pkg.directory / "fd_casadi.c"), "-lm", "-o", str(exe)],
+        [
+            "gcc",
+            *flags,
+            *sanitize,
+            f"-I{pkg.directory}",
+            f"-I{tmp_path}",
+            str(HERE / "fuzz.c"),
+            str(pkg.directory / "fd.c"),
+            str(pkg.directory / "fd_casadi.c"),
+            "-lm",
+            "-o",
+            str(exe),
+        ],
         check=True,
         capture_output=True,
     )

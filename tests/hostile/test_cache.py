@@ -10,17 +10,18 @@ import pytest
 
 from forcedist.codegen import build
 from forcedist.errors import UsageError
-from forcedist.solvers.realtime import RealtimeOptions
-from formulations.base import StiffnessOptions
+from forcedist.exported.interior_point import RealtimeOptions
+from forcedist.formulations.base import StiffnessOptions
 
 RACER = textwrap.dedent(
     """
     import sys
     from forcedist import get_model
     from forcedist.codegen.build import CompiledLibrary, compiled_package
-    from forcedist.solvers.realtime import RealtimeOptions
-    from formulations.base import StiffnessOptions
-    pkg = compiled_package(get_model("awiwi-index"), "realtime", StiffnessOptions(), RealtimeOptions())
+    from forcedist.exported.interior_point import RealtimeOptions
+    from forcedist.formulations.base import StiffnessOptions
+    model = get_model("awiwi-index")
+    pkg = compiled_package(model, "realtime", StiffnessOptions(), RealtimeOptions())
     CompiledLibrary(pkg)
     print(pkg.directory)
     """
