@@ -4,7 +4,10 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: bench test lint install
+.PHONY: bench test lint install fuzz
+
+#: inputs of the long sanitizer fuzz run of the generated C (make fuzz)
+FUZZ_INPUTS ?= 1000000
 
 $(VENV)/.installed: pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -25,3 +28,8 @@ test: $(VENV)/.installed
 lint: $(VENV)/.installed
 	$(BIN)/ruff check --fix .
 	$(BIN)/ruff format .
+
+# the generated C under gcc -fsanitize=address,undefined, FUZZ_INPUTS hostile inputs (a tenth of
+# them for Algorithm 2, which runs its 1000 iterations on each); make test runs 100,000
+fuzz: $(VENV)/.installed
+	FORCEDIST_FUZZ_INPUTS=$(FUZZ_INPUTS) $(BIN)/python -m pytest -q -s tests/hostile/test_c_fuzz.py

@@ -98,11 +98,15 @@ class BoundSolver:
         claim of an infeasible torque is checked the same way."""
         f, err = closest_torque_forces(self.model, self.model.P(req.q), req.tau_des)
         if err > TORQUE_TOL:
-            if result.status != Status.INFEASIBLE_TORQUE:
+            claimed = result.status == Status.INFEASIBLE_TORQUE
+            if not claimed:
                 result.info["solver_status"] = str(result.status)
             result.status = Status.INFEASIBLE_TORQUE
-            result.f = f
-            result.metrics = judge(self.model, req, f, weight)
+            assert result.metrics is not None
+            if not claimed or result.metrics.bound_violation > TORQUE_TOL:
+                # the solver's own in-bounds closest forces are kept (e.g. realtime's 2-norm)
+                result.f = f
+                result.metrics = judge(self.model, req, f, weight)
         elif result.status == Status.INFEASIBLE_TORQUE:
             result.status = Status.NUMERICAL_FAILURE
             result.error = "the solver reported an infeasible torque, but the torque is feasible"

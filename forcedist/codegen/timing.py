@@ -8,6 +8,7 @@ functions are straight-line code, so these counts depend on the data only throug
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import subprocess
 import tempfile
@@ -20,6 +21,7 @@ from forcedist.codegen.build import compiled_package, compiler
 from forcedist.codegen.package import Package, write_vectors
 from forcedist.errors import UsageError
 from forcedist.exported import resolve_export
+from forcedist.exported.request import INPUT_LIMIT
 from forcedist.machine import cpu_name
 from forcedist.model import HandModel
 from forcedist.problem import Request
@@ -54,6 +56,41 @@ def _callgrind_counts(program: Path, suite: Path, work: Path) -> list[int]:
     return counts
 
 
+#: the documented worst-case bound is the largest instruction count of the forced worst-case
+#: build (every iteration of the cap and the fallback) over the timed requests and
+#: :func:`adversarial_requests`, times this margin: libm's exp, log and sqrt cost depends on
+#: their arguments, so no single run bounds every input (one valid input exceeded a bound
+#: measured on random requests by 9 %)
+WORST_CASE_MARGIN = 1.25
+
+
+def adversarial_requests(model: HandModel, count: int = 64, seed: int = 0) -> list[Request]:
+    """Valid requests at the extremes the input check lets through, for the worst-case count:
+    torques exactly on the boundary of what the force box allows (tau = P^T f, f at a corner
+    or on a face), entries near the input limit, subnormal and tiny entries, zero, huge and
+    indefinite stiffness, joint positions far from nominal (position-dependent couplings)."""
+    rng = np.random.default_rng(seed)
+    n, lo, hi = model.n, model.f_min, model.f_max
+    limit = 0.999 * INPUT_LIMIT
+    out = []
+    for k in range(count):
+        q = model.q_nominal if model.constant_coupling else rng.uniform(-1.5, 1.5, n)
+        f = np.where(rng.random(model.m) < 0.5, lo, hi)
+        if k % 2:
+            face = rng.integers(model.m)
+            f = lo + rng.random(model.m) * (hi - lo)
+            f[face] = lo[face] if rng.random() < 0.5 else hi[face]
+        tau = model.P(q).T @ f
+        A = rng.normal(size=(n, n))
+        K = [A + A.T, np.zeros((n, n)), limit * np.eye(n), 5e-324 * np.eye(n), -(A @ A.T)][k % 5]
+        if k % 7 == 3:
+            tau = np.full(n, limit) * np.sign(rng.normal(size=n))
+        if k % 11 == 5:
+            tau = np.full(n, 1e-310)
+        out.append(Request(tau, 0.5 * (K + K.T), q))
+    return out
+
+
 def c_timing(
     model: HandModel,
     solver_name: str,
@@ -68,7 +105,9 @@ def c_timing(
     (over all calls), iterations_max, max_iter, instructions_max and instructions_median (over
     the requests, of one solve's instruction count; None without valgrind),
     instructions_worst_case (every iteration of the cap plus the fallback, max over the
-    requests and never below instructions_max; None without valgrind) and cflags."""
+    requests and :func:`adversarial_requests`, never below instructions_max; None without
+    valgrind), instructions_bound (that times :data:`WORST_CASE_MARGIN`, the documented bound)
+    and cflags."""
     if not requests:
         raise UsageError("c_timing needs at least one request")
     r = resolve_export(solver_name, options)
@@ -85,11 +124,20 @@ def c_timing(
         )
         stats = json.loads(run.stdout)
         counts: list[int] = []
-        worst = None
+        worst = bound = None
         if shutil.which("valgrind"):
             counts = _callgrind_counts(_make(pkg, "timing_callgrind"), suite, work)
-            # libm's exp/log/sqrt take data-dependent paths (~0.1%): the bound is the larger
-            worst = max(*_callgrind_counts(_make(pkg, "timing_worst"), suite, work), *counts)
+            hard = work / "adversarial.txt"
+            write_vectors(
+                hard, pkg.functions, [(r, None) for r in adversarial_requests(model)], False
+            )
+            forced = _make(pkg, "timing_worst")
+            worst = max(
+                *_callgrind_counts(forced, suite, work),
+                *_callgrind_counts(forced, hard, work),
+                *counts,
+            )
+            bound = math.ceil(WORST_CASE_MARGIN * worst)
     return {
         "solver": f"c:{r.key}",
         "model": model.name,
@@ -103,5 +151,6 @@ def c_timing(
         "instructions_max": max(counts) if counts else None,
         "instructions_median": float(np.median(counts)) if counts else None,
         "instructions_worst_case": worst,
+        "instructions_bound": bound,
         "cflags": "-std=c99 -O2",
     }

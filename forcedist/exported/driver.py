@@ -45,7 +45,8 @@ class Exported:
     is the same loop). Subclasses set ``model``, ``max_iter``, ``state_size``, ``data_size`` and
     the functions ``setup``, ``start(data, f_prev, have_prev) -> state``,
     ``step(state, data) -> (next, flag, ...)`` (flag 0 go on, 1 converged: ``state`` is the
-    answer, 3 converged: ``next`` is the answer, 2 ``next`` not finite),
+    answer, 3 converged: ``next`` is the answer, 2 ``next`` not finite: ``state`` is judged as
+    at the cap),
     ``finish(state, data) -> (f, need_fallback, solved)``
     (``solved``: the solver's own final test, for solvers without an early convergence test)
     and ``fallback(data) -> (f, infeasible, failed)``."""
@@ -80,10 +81,9 @@ class Exported:
             if flag == 1:
                 code = SOLVED
                 break
-            if k == self.max_iter:
+            if k >= self.max_iter:
                 break
-            if flag == 2:
-                code = NUMERICAL_FAILURE
+            if flag == 2:  # the step is not finite: the last finite iterate is judged below
                 break
             state, k = nxt, k + 1
             if flag == 3:
@@ -91,14 +91,28 @@ class Exported:
                 break
         f, need_fallback, solved = self.finish(state, data)
         f, code = self._conclude(
-            data, np.asarray(f).ravel(), code, bool(need_fallback), bool(solved)
+            data,
+            np.asarray(f).ravel(),
+            code,
+            bool(need_fallback),
+            bool(solved),
+            np.asarray(f_safe).ravel(),
         )
         return f, code, k
 
     def _conclude(
-        self, data: ca.DM, f: np.ndarray, code: int, need_fallback: bool, solved: bool
+        self,
+        data: ca.DM,
+        f: np.ndarray,
+        code: int,
+        need_fallback: bool,
+        solved: bool,
+        f_safe: np.ndarray,
     ) -> tuple[np.ndarray, int]:
-        """The status from the loop's code and the final test; the fallback when needed."""
+        """The status from the loop's code and the final test; the fallback when the iterate
+        is not primal feasible. ``numerical_failure`` only when that fails (or the forces are
+        not finite and in bounds), and then the safe forces ``f_safe`` (the C driver's
+        promise); an iterate that stopped early but passes is ``iteration_limit``."""
         if solved and code == ITERATION_LIMIT:
             code = SOLVED
         if need_fallback:
@@ -109,6 +123,10 @@ class Exported:
                 code = INFEASIBLE
             elif code == SOLVED:
                 code = ITERATION_LIMIT
+        model = self.model
+        inside = bool(np.all((f >= model.f_min) & (f <= model.f_max)))
+        if code == NUMERICAL_FAILURE or not inside:
+            return f_safe.copy(), NUMERICAL_FAILURE
         return f, code
 
 

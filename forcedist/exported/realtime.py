@@ -64,7 +64,6 @@ from forcedist.errors import UsageError
 from forcedist.exported.driver import (
     INVALID_INPUT,
     ITERATION_LIMIT,
-    NUMERICAL_FAILURE,
     SOLVED,
     Exported,
     stepper,
@@ -162,16 +161,19 @@ class RealtimeFunctions(Exported):
         aug = np.asarray(iterate(ca.vertcat(state, ca.DM.zeros(2, B)), data))
         size = self.ip.size
         flags, ks = aug[size], aug[size + 1].astype(int)
-        codes = np.where(
-            flags == 1, SOLVED, np.where(flags == 2, NUMERICAL_FAILURE, ITERATION_LIMIT)
-        )
+        # flag 2 (a step not finite) stopped at the last finite iterate, judged like the cap
+        codes = np.where(flags == 1, SOLVED, ITERATION_LIMIT)
         f, need_fallback, _ = self.finish.map(B, "thread", threads)(aug[:size], data)
         F = np.asarray(f).T.copy()
-        data_np = np.asarray(data)
-        for i in np.flatnonzero(np.asarray(need_fallback).ravel()):  # rare: one by one
-            F[i], codes[i] = self._conclude(data_np[:, i], F[i], codes[i], True, False)
+        data_np, safe = np.asarray(data), np.asarray(f_safe).T
+        inside = np.all((self.model.f_min <= F) & (self.model.f_max >= F), axis=1)
+        fallback = np.asarray(need_fallback).ravel() != 0
+        for i in np.flatnonzero(fallback | ~inside):  # rare: one by one
+            F[i], codes[i] = self._conclude(
+                data_np[:, i], F[i], codes[i], bool(fallback[i]), False, safe[i]
+            )
         bad = np.flatnonzero(np.asarray(valid).ravel() == 0)
-        F[bad], codes[bad], ks[bad] = np.asarray(f_safe).T[bad], INVALID_INPUT, 0
+        F[bad], codes[bad], ks[bad] = safe[bad], INVALID_INPUT, 0
         return F, codes, ks
 
 

@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 
+from forcedist.cli import main
 from forcedist.sampling import random_requests
 
 
@@ -182,3 +183,20 @@ def test_sigint_stops_atlas_and_codegen(tmp_path, args):
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["-s", "ipopt", "-o", "weight=[[1,2]]"], "option 'weight': must be 4 x 4"),
+        (["-s", "ipopt", "-o", 'weight=[["a"]]'], "option 'weight': must be a 1 x 1 matrix"),
+        (["-s", "ipopt", "-o", "weight=[[NaN]]"], "option 'weight': must be finite"),
+        (["-s", "ipopt", "-o", "linear_solver=ma27"], "option 'linear_solver': IPOPT cannot"),
+        (["-s", "c:gradient", "-f", "7.7", "-o", "iterations=-5"], "invalid option: iterations"),
+        (["-s", "ipopt", "-f", "7.5", "-o", "beta2=-1000"], "option 'beta2': must be >= 0"),
+    ],
+)
+def test_bad_options_one_line_exit_2(one_request, args, message, capsys):
+    assert main(["solve", *args, "-i", one_request]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"forcedist solve: error: {message}"), lines

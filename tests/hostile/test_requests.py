@@ -257,3 +257,58 @@ def test_solve_batch_fails_only_bad_rows(index):
         assert statuses[0] == statuses[3] == Status.SOLVED
         assert np.all(np.isnan(F[1:3])) and np.all(np.isfinite(F[[0, 3]]))
         assert not any(math.isnan(x) for x in F[0])
+
+
+@pytest.mark.parametrize("name", ["realtime", "c:realtime"])
+def test_entries_beyond_the_limit_name_the_field(index, name):
+    """Once relabelled infeasible_torque with an empty message (the solver's own input check
+    refused what the Python side let through); now refused, named, before any solver runs."""
+    r = make_solver(name, index).run(Request(np.array([1e13, 0, 0, 0]), np.eye(4)))
+    assert r.status == Status.INVALID_INPUT
+    assert r.error == "tau: entries must have magnitude <= 1e+12 (got 1e+13)"
+
+
+def test_stdin_and_file_read_the_same_bytes(tmp_path):
+    """Invalid UTF-8 and a byte order mark: the same per-line results from a file and stdin."""
+    import subprocess
+    import sys
+
+    good = json.dumps({"id": "g", "tau": [0.1, 0, 0, 0], "K_des": EYE}).encode()
+    data = b"\xef\xbb\xbf" + good + b"\n" + b'{"id": "\xff"}\n' + good + b"\n"
+    path = tmp_path / "in.jsonl"
+    path.write_bytes(data)
+    outs = []
+    for args, stdin in ((["-i", str(path)], None), (["-i", "-"], data)):
+        proc = subprocess.run(
+            [sys.executable, "-m", "forcedist", "solve", "-s", "realtime", *args],
+            input=stdin,
+            capture_output=True,
+            timeout=120,
+        )
+        assert proc.returncode == 0, proc.stderr
+        outs.append([json.loads(line) for line in proc.stdout.splitlines()])
+    for rows in outs:
+        assert [r["status"] for r in rows] == ["solved", "invalid_input", "solved"]
+        assert rows[1]["error"] == "line: not UTF-8 (byte 9)"
+    assert [r["f"] for r in outs[0]] == [r["f"] for r in outs[1]]
+
+
+def test_paths_from_model_names_stay_inside(index, tmp_path):
+    import dataclasses
+
+    from forcedist.bench.reference import cache_path
+
+    for name in ("/tmp/evil", "../../up", "a/b"):
+        model = dataclasses.replace(index, name=name)
+        path = cache_path(tmp_path, model, "random")
+        assert path.parent == tmp_path and "/" not in path.name and ".." not in path.name
+
+
+def test_driver_loop_ends_for_any_cap(index):
+    """The loop tested ``k == max_iter``: a negative cap (``iterations=-5``) never ended. Now
+    refused at make time (test_status_options) and, below that, the loop tests ``>=``."""
+    solver = make_solver("realtime", index)
+    fns = solver.impl.functions
+    fns.max_iter = -5
+    f, code, k = fns.run(np.array([0.1, 0, 0, 0]), np.eye(4), index.q_nominal, None)
+    assert k == 0 and code in (2, 0) and np.all(np.isfinite(f))
