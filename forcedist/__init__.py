@@ -6,12 +6,40 @@ The objects a user needs: :func:`get_model` (a :class:`HandModel`), :class:`Requ
 top-level folder ``formulations/``).
 """
 
-from forcedist.judge import judge
-from forcedist.model import HandModel
-from forcedist.models import get_model
-from forcedist.problem import Metrics, Request, Result, Status
-from forcedist.solve import BoundSolver, make_solver
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from forcedist.version import __version__
+
+if TYPE_CHECKING:
+    from forcedist.judge import judge
+    from forcedist.model import HandModel
+    from forcedist.models import get_model
+    from forcedist.problem import Metrics, Request, Result, Status
+    from forcedist.solve import BoundSolver, make_solver
+
+#: where each public name lives; imported on first use, so that ``import forcedist`` (and the
+#: start of the ``forcedist`` command, which installs its Ctrl-C handling first) is quick
+_EXPORTS = {
+    "judge": "forcedist.judge",
+    "HandModel": "forcedist.model",
+    "get_model": "forcedist.models",
+    "Metrics": "forcedist.problem",
+    "Request": "forcedist.problem",
+    "Result": "forcedist.problem",
+    "Status": "forcedist.problem",
+    "BoundSolver": "forcedist.solve",
+    "make_solver": "forcedist.solve",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'forcedist' has no attribute {name!r}")
+
 
 __all__ = [
     "BoundSolver",

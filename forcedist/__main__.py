@@ -1,5 +1,10 @@
-import sys
+"""``python -m forcedist``. A Ctrl-C while the modules are still being imported ends the
+process at once with exit status 130 (:func:`forcedist.interrupt.exit_at_once`)."""
 
-from forcedist.cli import main
+from forcedist.interrupt import exit_at_once
 
-sys.exit(main())
+exit_at_once()
+
+from forcedist.cli import entry  # noqa: E402 (after the handler)
+
+entry()

@@ -22,10 +22,26 @@ import os
 import signal
 import threading
 from collections.abc import Iterator
+from typing import Any
 
 _requested = threading.Event()
 #: seconds between the interrupt and the watchdog's exit
 GRACE_S = 0.8
+
+
+def exit_at_once(message: str = "forcedist: interrupted") -> Any:
+    """Until :func:`handling` replaces it: SIGINT writes ``message`` and ends the process with
+    exit status 130 at once. For start-up (importing the solver libraries takes seconds, with
+    nothing written yet), where an exception raised inside a library's import is swallowed by
+    some and crashes others. Returns the previous handler."""
+
+    def handler(signum: int, frame: object) -> None:
+        os.write(2, (message + "\n").encode())
+        os._exit(130)
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGINT, handler)
 
 
 def requested() -> bool:

@@ -13,6 +13,8 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib
+import os
+import signal
 import sys
 
 from forcedist import interrupt
@@ -41,24 +43,40 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    command = "forcedist"
-    # installed first: the subcommands' imports (JAX, CasADi, ...) take seconds, and a library
-    # that catches every exception while importing would swallow a Ctrl-C
-    with interrupt.handling("forcedist: interrupted"):
-        try:
-            args = build_parser().parse_args(argv)
-            command = f"forcedist {args.command}"
-            return int(args.run(args))
-        except ForcedistError as e:
-            _say(f"{command}: error: {e}")
-            return 2
-        except KeyboardInterrupt:
-            _say(f"{command}: interrupted")
-            return 130
-        except OSError as e:  # an unwritable or full output, a vanished input
-            where = f" {e.filename}" if e.filename else ""
-            _say(f"{command}: error: cannot access{where}: {e.strerror or e}")
-            return 2
+    # the subcommands' imports (JAX, CasADi, ...) take seconds: a Ctrl-C then exits at once
+    previous = interrupt.exit_at_once()
+    try:
+        args = build_parser().parse_args(argv)
+        command = f"forcedist {args.command}"
+        with interrupt.handling(f"{command}: interrupted"):
+            try:
+                return int(args.run(args))
+            except ForcedistError as e:
+                _say(f"{command}: error: {e}")
+                return 2
+            except KeyboardInterrupt:
+                _say(f"{command}: interrupted")
+                return 130
+            except OSError as e:  # an unwritable or full output, a vanished input
+                where = f" {e.filename}" if e.filename else ""
+                _say(f"{command}: error: cannot access{where}: {e.strerror or e}")
+                return 2
+    finally:
+        if previous is not None:  # for callers in the same process (tests)
+            signal.signal(signal.SIGINT, previous)
+
+
+def entry() -> None:
+    """The ``forcedist`` command: :func:`main`, then exit with its status. After an interrupt
+    the process ends at once (``os._exit``, output flushed): the interpreter's teardown of JAX,
+    CasADi and the solver libraries took 3-4 s, longer than a Ctrl-C should."""
+    code = main()
+    if code == 130:
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(OSError, ValueError):
+                stream.flush()
+        os._exit(130)
+    sys.exit(code)
 
 
 def _say(line: str) -> None:
