@@ -2,8 +2,9 @@
 
 Every formulation, spring law and coupling is written once against :class:`Ops` and is then
 built as a CasADi SX expression graph (``CASADI``, for IPOPT and C code generation) or as a JAX
-function (``JAX``, for jit/vmap/grad). Vectors are CasADi column vectors or 1-D JAX arrays; both
-support ``+ - * / @``, ``.T`` and integer indexing, so formulation code uses those directly.
+function (``JAX``, for jit/vmap/grad; JAX is imported on first use of ``JAX``). Vectors are
+CasADi column vectors or 1-D JAX arrays; both support ``+ - * / @``, ``.T`` and integer
+indexing, so formulation code uses those directly.
 """
 
 from __future__ import annotations
@@ -14,10 +15,6 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-
-from forcedist import _jax
-
-jnp = _jax.jnp
 
 Expr = Any  # a CasADi SX/DM or a JAX array
 
@@ -49,6 +46,8 @@ class Ops:
         ``sum_k coeffs[k, j] (x - breaks[j])**(3-k)`` (scipy PPoly layout). Outside, the end pieces
         extend; callers clamp ``x`` to the breakpoints and add their own extension."""
         if self.name == "jax":
+            from forcedist._jax import jnp
+
             idx = jnp.clip(
                 jnp.searchsorted(jnp.asarray(breaks), x, side="right") - 1, 0, len(breaks) - 2
             )
@@ -87,22 +86,12 @@ CASADI = Ops(
     hessian=lambda fn, q: ca.hessian(fn(q), q)[0],
 )
 
-JAX = Ops(
-    name="jax",
-    sqrt=jnp.sqrt,
-    exp=jnp.exp,
-    log=jnp.log,
-    sin=jnp.sin,
-    cos=jnp.cos,
-    abs=jnp.abs,
-    maximum=jnp.maximum,
-    minimum=jnp.minimum,
-    where=jnp.where,
-    sum=jnp.sum,
-    max=jnp.max,
-    diag=jnp.diag,
-    stack=lambda xs: jnp.stack(list(xs)),
-    const=lambda a: jnp.asarray(a, dtype=jnp.float64),
-    jacobian=lambda fn, q: _jax.jax.jacfwd(fn)(q),
-    hessian=lambda fn, q: _jax.jax.hessian(fn)(q),
-)
+
+def __getattr__(name: str) -> Any:
+    """``JAX``, the JAX backend, built (and JAX imported) on first access (see
+    :mod:`forcedist._jax`)."""
+    if name == "JAX":
+        from forcedist import _jax
+
+        return _jax.JAX
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

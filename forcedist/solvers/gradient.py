@@ -24,7 +24,7 @@ import casadi as ca
 import numpy as np
 
 from forcedist import _jax
-from forcedist.backend import CASADI, JAX
+from forcedist.backend import CASADI
 from forcedist.exported.gradient import GradientOptions, SearchState, search_step
 from forcedist.feasibility import midrange_forces
 from forcedist.formulations.base import (
@@ -38,8 +38,6 @@ from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
 from forcedist.symbolic import casadi_params, pack_params
-
-jax, jnp = _jax.jax, _jax.jnp
 
 
 class _Search:
@@ -132,6 +130,7 @@ class GradientSearchJax(_Search):
         options: GradientOptions,
     ) -> None:
         self.model, self.options = model, options
+        jax, jnp, JAX = _jax.jax, _jax.jnp, _jax.JAX  # JAX is imported here, on first use
 
         def cost(alpha, tau, K, q, f0, basis):
             p = Params(tau_des=tau, K_des=K, q=q, f0=f0, basis=basis)
