@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: bench test lint install
+.PHONY: bench test lint install install-check
 
 $(VENV)/.installed: pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -25,3 +25,9 @@ test: $(VENV)/.installed
 lint: $(VENV)/.installed
 	$(BIN)/ruff check --fix .
 	$(BIN)/ruff format .
+
+# pip install . into a fresh venv, then bench/codegen/atlas/simulate from a folder outside the
+# checkout (a few minutes; not part of `make test`)
+install-check:
+	.ci/install-check $(PYTHON)
+

@@ -1,6 +1,7 @@
-"""The package list, which pyproject.toml cannot state: every package under forcedist/, and the
+"""The package list, which pyproject.toml cannot state: every package under forcedist/, the
 top-level folder formulations/ installed as ``forcedist.formulations`` (not as a generic
-top-level package). Everything else is configured in pyproject.toml."""
+top-level package) and the top-level folder benchmarks/ (suite definitions, reference optima)
+as the data package ``forcedist.benchmarks``. Everything else is configured in pyproject.toml."""
 
 from setuptools import find_namespace_packages, setup
 
@@ -8,6 +9,7 @@ setup(
     packages=[
         *find_namespace_packages(include=["forcedist", "forcedist.*"], exclude=["*.__pycache__"]),
         "forcedist.formulations",
+        "forcedist.benchmarks",
     ],
-    package_dir={"forcedist.formulations": "formulations"},
+    package_dir={"forcedist.formulations": "formulations", "forcedist.benchmarks": "benchmarks"},
 )

@@ -3,6 +3,7 @@ feasible requests (forcedist.sampling: torques from forces in [15, 100] N; diago
 1.5 K_q(f) desired stiffness), the ``realtime`` objective of (7.6) against IPOPT's.
 
     .venv/bin/python benchmarks/check_realtime.py [--model awiwi-index] [--n 500] [--seed 0]
+    python -m forcedist.benchmarks.check_realtime ...     (installed: the same script)
 
 Bar: within 1e-6 relative (or 1e-9 absolute) of IPOPT in >= 99% of requests, never worse than
 1e-3 relative (or 1e-9 absolute: K_des achievable, objective ~0), tau_error <= 1e-9 Nm and

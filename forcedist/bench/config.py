@@ -7,6 +7,7 @@ missing or mistyped field is a :class:`~forcedist.errors.FieldError` naming it.
 
 from __future__ import annotations
 
+import importlib.util
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -14,8 +15,19 @@ from typing import Any
 
 from forcedist.errors import FieldError, UsageError
 
-#: the repository's benchmarks/ folder (suite definitions and cached reference optima)
-BENCHMARKS_DIR = Path(__file__).resolve().parents[2] / "benchmarks"
+
+
+def _benchmarks_dir() -> Path:
+    """The suite definitions and cached reference optima: the repository's top-level folder
+    benchmarks/, installed as the data package ``forcedist.benchmarks`` (setup.py), so found in
+    a checkout and in an installed wheel alike."""
+    spec = importlib.util.find_spec("forcedist.benchmarks")
+    if spec is None or not spec.submodule_search_locations:
+        raise UsageError("forcedist.benchmarks (benchmarks/suites.toml) is not installed")
+    return Path(next(iter(spec.submodule_search_locations)))
+
+
+BENCHMARKS_DIR = _benchmarks_dir()
 DEFAULT_CONFIG = BENCHMARKS_DIR / "suites.toml"
 REFERENCE_DIR = BENCHMARKS_DIR / "reference"
 

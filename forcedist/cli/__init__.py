@@ -14,6 +14,7 @@ import importlib
 import sys
 
 from forcedist.errors import ForcedistError
+from forcedist.version import __version__
 
 #: the subcommands, in the order ``--help`` lists them
 COMMANDS = ("solve", "models", "solvers", "bench", "codegen", "simulate", "atlas")
@@ -25,6 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Tendon force distribution for tendon-driven hands with nonlinear springs.",
         epilog="Exit status: 0 done, 2 usage error, 130 interrupted.",
     )
+    parser.add_argument("--version", action="version", version=f"forcedist {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMANDS:
         try:

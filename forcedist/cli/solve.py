@@ -28,10 +28,19 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     add_model_argument(p)
     p.add_argument("--formulation", "-f", default="7.6", help="7.5, 7.6 or 7.7 (default 7.6)")
-    p.add_argument("--solver", "-s", default="ipopt", help="solver name (see forcedist solvers)")
+    p.add_argument(
+        "--solver", "-s", default="ipopt", help="solver name (default ipopt; see forcedist solvers)"
+    )
     add_option_argument(p)
     p.add_argument("--input", "-i", required=True, help="request file (JSON Lines; - for stdin)")
-    p.add_argument("--output", "-O", default="-", help="result file (default: stdout)")
+    p.add_argument(
+        "--out",
+        "--output",
+        "-O",
+        dest="output",
+        default="-",
+        help="result file (default: stdout; --output is the same option)",
+    )
     p.add_argument(
         "--warm-start",
         action="store_true",
