@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: bench test lint install install-check
+.PHONY: bench test lint install install-check results
 
 $(VENV)/.installed: pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -16,6 +16,15 @@ install: $(VENV)/.installed
 
 bench: $(VENV)/.installed
 	$(BIN)/forcedist bench
+
+# everything under results/: the default benchmark, the atlas of each built-in model and the
+# four simulations (the per-row CSVs are not committed; see .gitignore)
+MODELS := awiwi-index awiwi-thumb
+SIMULATIONS := stiffness observer tendon cascade
+results: $(VENV)/.installed
+	$(BIN)/forcedist bench
+	for m in $(MODELS); do $(BIN)/forcedist atlas --model $$m || exit 1; done
+	for s in $(SIMULATIONS); do $(BIN)/forcedist simulate $$s || exit 1; done
 
 test: $(VENV)/.installed
 	$(BIN)/ruff check .
