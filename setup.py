@@ -1,15 +1,15 @@
-"""The package list, which pyproject.toml cannot state: every package under forcedist/, the
-top-level folder formulations/ installed as ``forcedist.formulations`` (not as a generic
-top-level package) and the top-level folder benchmarks/ (suite definitions, reference optima)
-as the data package ``forcedist.benchmarks``. Everything else is configured in pyproject.toml."""
+"""The package list, which pyproject.toml cannot state: every package under forcedist/ (with
+``forcedist.formulations``: the symbolic link forcedist/formulations to the top-level folder
+formulations/, so that it is not a generic top-level package) and the top-level folder
+benchmarks/ (suite definitions, reference optima) as the data package
+``forcedist.benchmarks``. Everything else is configured in pyproject.toml."""
 
 from setuptools import find_namespace_packages, setup
 
 setup(
     packages=[
         *find_namespace_packages(include=["forcedist", "forcedist.*"], exclude=["*.__pycache__"]),
-        "forcedist.formulations",
         "forcedist.benchmarks",
     ],
-    package_dir={"forcedist.formulations": "formulations", "forcedist.benchmarks": "benchmarks"},
+    package_dir={"forcedist.benchmarks": "benchmarks"},
 )

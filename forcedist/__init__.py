@@ -2,8 +2,8 @@
 
 The objects a user needs: :func:`get_model` (a :class:`HandModel`), :class:`Request`,
 :func:`make_solver` (a :class:`BoundSolver` whose ``run`` returns a :class:`Result` judged by
-:func:`judge`), and the formulations of chapter 7 in :mod:`forcedist.formulations` (kept in the
-top-level folder ``formulations/``).
+:func:`judge`), and the formulations of chapter 7 in :mod:`forcedist.formulations` (the
+top-level folder ``formulations/``; ``forcedist/formulations`` links to it).
 """
 
 from forcedist.judge import judge

@@ -1,8 +1,9 @@
 """Problem formulations of chapter 7, one module each, found automatically.
 
-Installed as ``forcedist.formulations`` from the top-level folder ``formulations/``. A module in
-this package that defines ``FORMULATION`` (a :class:`.base.Formulation`) is registered under its
-equation number ("7.6") and its alias ("constrained").
+Imported as ``forcedist.formulations``: the top-level folder ``formulations/``, which
+``forcedist/formulations`` links to. A module in this package that defines ``FORMULATION`` (a
+:class:`.base.Formulation`) is registered under its equation number ("7.6") and its alias
+("constrained").
 """
 
 from __future__ import annotations

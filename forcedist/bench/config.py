@@ -16,7 +16,6 @@ from typing import Any
 from forcedist.errors import FieldError, UsageError
 
 
-
 def _benchmarks_dir() -> Path:
     """The suite definitions and cached reference optima: the repository's top-level folder
     benchmarks/, installed as the data package ``forcedist.benchmarks`` (setup.py), so found in
