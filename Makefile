@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: bench test lint install
+.PHONY: bench test lint install firmware-check
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -21,6 +21,12 @@ test: $(VENV)/.installed
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q
+
+# the generated C on a Cortex-M7: strict gcc/clang builds, the cross build, the test vectors on an
+# emulated board (QEMU), the README footprint (firmware/check.py); installs its tools (apt)
+firmware-check: $(VENV)/.installed
+	firmware/toolchain.sh
+	$(BIN)/python firmware/check.py
 
 lint: $(VENV)/.installed
 	$(BIN)/ruff check --fix .

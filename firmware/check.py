@@ -1,0 +1,230 @@
+"""``make firmware-check``: the generated C packages are firmware-ready (issue 14, item 3).
+
+For every built-in model and every exported solver, the package that ``forcedist codegen``
+writes is checked to
+
+1. compile warning-free, every ``.c`` file, with ``-std=c99 -O2 -Wall -Wextra -Werror -pedantic``
+   on each host compiler (gcc, clang), and match its test vectors on the host (``make run``);
+2. cross-compile with the same flags for an ARM Cortex-M7 with the double-precision FPU
+   (``arm-none-eabi-gcc -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard``), the arithmetic in
+   hardware: f64 instructions in the objects, no soft-float helper (``__aeabi_d*``) among their
+   undefined symbols;
+3. match its test vectors on an emulated board (QEMU ``mps2-an500``, a Cortex-M7; the vectors
+   compiled in, output and exit status over semihosting: ``firmware/board.c``);
+4. state its footprint in its README: the section equals a fresh
+   :func:`forcedist.codegen.firmware.footprint` measurement.
+
+Prints one line per check and a summary; exit status 0 when everything passed, 1 when a check
+failed, 2 when a tool is missing (``firmware/toolchain.sh`` installs them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from forcedist.codegen import EXPORTS, generate
+from forcedist.codegen.firmware import (
+    CORTEX_M7,
+    CROSS_CC,
+    SECTIONS,
+    STRICT_CFLAGS,
+    cross_objects,
+    footprint,
+)
+from forcedist.models import BUILTIN, get_model
+
+HERE = Path(__file__).resolve().parent
+HOST_COMPILERS = ("gcc", "clang")
+TOOLS = (*HOST_COMPILERS, CROSS_CC, "arm-none-eabi-objdump", "qemu-system-arm", "make")
+QEMU = (
+    "qemu-system-arm", "-M", "mps2-an500", "-nographic", "-monitor", "none", "-serial", "none",
+    "-semihosting-config", "enable=on,target=native", "-kernel",
+)  # fmt: skip
+QEMU_TIMEOUT_S = 120
+
+
+def run(cmd: list[str], cwd: Path, timeout: float | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout)
+
+
+def c_literal(value: str) -> str:
+    x = float(value)
+    if x != x:
+        return "NAN"
+    if abs(x) == float("inf"):
+        return "INFINITY" if x > 0 else "-INFINITY"
+    return repr(x)
+
+
+def board_vectors(vectors: Path, n: int, m: int) -> str:
+    """``test_vectors.txt`` (format in the package's ``<prefix>_vectors.h``) as the C
+    initialiser of ``board_vector`` (``firmware/board.c``)."""
+    widths = {"tau": n, "K_des": n * n, "q": n, "have_prev": 1, "f_prev": m, "status": 1}
+    widths["f_expected"] = m
+    rows = []
+    for line in vectors.read_text().split("\n"):
+        values = line.split()
+        if not values:
+            continue
+        if len(values) != sum(widths.values()):
+            raise ValueError(f"{vectors}: a line of {len(values)} numbers")
+        fields, at = {}, 0
+        for name, width in widths.items():
+            fields[name], at = values[at : at + width], at + width
+        arrays = ", ".join(
+            "{" + ", ".join(map(c_literal, fields[k])) + "}"
+            for k in ("tau", "K_des", "q", "f_prev", "f_expected")
+        )
+        flags = f"{int(float(fields['have_prev'][0]))}, {int(float(fields['status'][0]))}"
+        rows.append(f"    {{{arrays}, {flags}}}")
+    return "static const board_vector board_vectors[] = {\n" + ",\n".join(rows) + "\n};\n"
+
+
+class Checks:
+    """Collects pass/fail lines."""
+
+    def __init__(self) -> None:
+        self.failed: list[str] = []
+        self.count = 0
+
+    def record(self, name: str, ok: bool, detail: str = "", output: str = "") -> bool:
+        self.count += 1
+        print(f"{'ok  ' if ok else 'FAIL'} {name}{': ' + detail if detail else ''}", flush=True)
+        if not ok:
+            self.failed.append(name)
+            if output:
+                print("     " + output.strip().replace("\n", "\n     ")[:4000], flush=True)
+        return ok
+
+
+def check_package(model_name: str, solver: str, root: Path, checks: Checks) -> None:
+    model = get_model(model_name)
+    tag = f"{model_name}/{solver}"
+    pkg_dir = root / f"{model_name}-{solver}"
+    pkg = generate(model, solver, pkg_dir, model_arg=model_name)
+    sources = sorted(p.name for p in pkg_dir.glob("*.c"))
+
+    for cc in HOST_COMPILERS:
+        failed, warnings, output = [], 0, ""
+        for src in sources:
+            done = run([cc, *STRICT_CFLAGS, "-c", src, "-o", "/dev/null"], pkg_dir)
+            if done.returncode != 0:
+                # counted without -Werror (which stops clang after 20)
+                lenient = [f for f in STRICT_CFLAGS if f != "-Werror"]
+                again = run([cc, *lenient, "-c", src, "-o", "/dev/null"], pkg_dir)
+                failed.append(src)
+                warnings += again.stderr.count("warning:")
+                output += done.stderr
+        checks.record(
+            f"{tag} {cc} {' '.join(STRICT_CFLAGS)}",
+            not failed,
+            f"{len(sources)} files ({', '.join(sources)}), failing: {', '.join(failed) or 'none'}"
+            f", {warnings} warnings",
+            output,
+        )
+        run(["make", "-s", "clean"], pkg_dir)
+        done = run(["make", "-s", "run", f"CC={cc}"], pkg_dir)
+        checks.record(
+            f"{tag} host test vectors ({cc}, make run)",
+            done.returncode == 0,
+            done.stdout.strip().splitlines()[-1] if done.stdout.strip() else "",
+            done.stdout + done.stderr,
+        )
+
+    work = root / f"{model_name}-{solver}-m7"
+    work.mkdir()
+    try:
+        objects = cross_objects(pkg_dir, pkg.prefix, work)
+    except RuntimeError as e:
+        checks.record(f"{tag} {CROSS_CC} strict cross-compile", False, output=str(e))
+        return
+    checks.record(
+        f"{tag} {CROSS_CC} {' '.join(CORTEX_M7)} strict",
+        True,
+        ", ".join(f"{pkg.prefix}{s}.c" for s in ("", "_casadi")),
+    )
+    disassembly = run(["arm-none-eabi-objdump", "-d", *map(str, objects)], work).stdout
+    f64 = sum(".f64" in line for line in disassembly.splitlines())
+    undefined = run(["arm-none-eabi-nm", "-u", *map(str, objects)], work).stdout.split()
+    soft = sorted({s for s in undefined if s.startswith("__aeabi_d")})
+    checks.record(
+        f"{tag} hardware double",
+        f64 > 0 and not soft,
+        f"{f64} f64 instructions, soft-float helpers: {', '.join(soft) or 'none'}",
+    )
+
+    (work / "board_vectors.h").write_text(
+        board_vectors(pkg_dir / "test_vectors.txt", model.n, model.m)
+    )
+    flags = [*STRICT_CFLAGS, *CORTEX_M7, *SECTIONS]
+    steps = [
+        [CROSS_CC, *flags, f"-I{pkg_dir}", f"-I{work}", "-c", str(HERE / "board.c"), "-o",
+         "board.o"],
+        [CROSS_CC, *CORTEX_M7, "-c", str(HERE / "startup.S"), "-o", "startup.o"],
+        [CROSS_CC, *CORTEX_M7, "-nostartfiles", "--specs=nosys.specs", "-T",
+         str(HERE / "board.ld"), "-Wl,--gc-sections", "startup.o", "board.o",
+         *map(str, objects), "-lm", "-o", "board.elf"],
+    ]  # fmt: skip
+    for cmd in steps:
+        done = run(cmd, work)
+        if done.returncode != 0:
+            checks.record(f"{tag} board build", False, output=done.stderr)
+            return
+    try:
+        done = run([*QEMU, "board.elf"], work, timeout=QEMU_TIMEOUT_S)
+        text, code = done.stdout + done.stderr, done.returncode
+    except subprocess.TimeoutExpired:
+        text, code = f"no answer within {QEMU_TIMEOUT_S} s", -1
+    count = len((pkg_dir / "test_vectors.txt").read_text().splitlines())
+    summary = f"{count}/{count} test vectors match"
+    checks.record(
+        f"{tag} board test vectors (qemu mps2-an500, Cortex-M7)",
+        code == 0 and summary in text,
+        text.strip().splitlines()[-1] if text.strip() else f"exit status {code}",
+        text,
+    )
+
+    measured = footprint(pkg_dir, pkg.prefix)
+    readme = (pkg_dir / "README.md").read_text()
+    checks.record(
+        f"{tag} README footprint",
+        measured.markdown(pkg.prefix) in readme,
+        f"flash {sum(s.flash for s in measured.objects.values())} B, RAM "
+        f"{sum(s.ram for s in measured.objects.values())} B, workspace "
+        f"{measured.workspace_bytes} B, stack {measured.stack_bytes} B, linked +"
+        f"{measured.linked.flash} B flash",
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--models", default=",".join(BUILTIN), help="comma-separated")
+    parser.add_argument("--solvers", default=",".join(EXPORTS), help="comma-separated")
+    parser.add_argument("--keep", help="write the packages and builds here (default: a temp dir)")
+    args = parser.parse_args(argv)
+    missing = [t for t in TOOLS if shutil.which(t) is None]
+    if missing:
+        print(f"missing tools: {', '.join(missing)} (firmware/toolchain.sh installs them)")
+        return 2
+    t0 = time.perf_counter()
+    checks = Checks()
+    with tempfile.TemporaryDirectory(prefix="fd-firmware-") as tmp:
+        root = Path(args.keep) if args.keep else Path(tmp)
+        root.mkdir(parents=True, exist_ok=True)
+        for model_name in args.models.split(","):
+            for solver in args.solvers.split(","):
+                check_package(model_name, solver, root, checks)
+    seconds = time.perf_counter() - t0
+    passed = checks.count - len(checks.failed)
+    print(f"firmware-check: {passed}/{checks.count} checks passed in {seconds:.0f} s")
+    return 1 if checks.failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
