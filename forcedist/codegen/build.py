@@ -1,11 +1,10 @@
 """Compiling a generated package, caching it, and calling it in-process through ctypes.
 
-The driver is compiled with ``cc -std=c99 -O2 -Wall -Wextra -Werror -pedantic``, the
-CasADi-generated file with the same flags plus ``-Wno-unused-parameter`` (its calling convention
-has unused parameters; it is otherwise warning-free). Packages are cached under
-``$FORCEDIST_CACHE`` (default ``~/.cache/forcedist``) in ``c/<model>-<solver>-<hash>``, the hash
-of the generated sources, so a changed model, option or solver yields a new package and an
-unchanged one is compiled once.
+Both files, the driver and the CasADi-generated one, are compiled with ``cc -std=c99 -O2 -Wall
+-Wextra -Werror -pedantic`` (:data:`forcedist.codegen.firmware.STRICT_CFLAGS`). Packages are
+cached under ``$FORCEDIST_CACHE`` (default ``~/.cache/forcedist``) in
+``c/<model>-<solver>-<hash>``, the hash of the generated sources, so a changed model, option or
+solver yields a new package and an unchanged one is compiled once.
 """
 
 from __future__ import annotations
@@ -22,13 +21,11 @@ from typing import Any
 
 import numpy as np
 
+from forcedist.codegen.firmware import STRICT_CFLAGS
 from forcedist.codegen.package import Package, package_files, write
 from forcedist.errors import UsageError
 from forcedist.exported import build_export
 from forcedist.model import HandModel
-
-CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
-CASADI_CFLAGS = (*CFLAGS, "-Wno-unused-parameter")
 
 
 def compiler() -> str:
@@ -48,8 +45,8 @@ def compile_library(pkg: Package) -> Path:
     is a :class:`UsageError` carrying its output."""
     cc, d, p = compiler(), pkg.directory, pkg.prefix
     steps = [
-        [cc, *CASADI_CFLAGS, "-fPIC", "-c", f"{p}_casadi.c", "-o", f"{p}_casadi.pic.o"],
-        [cc, *CFLAGS, "-fPIC", "-c", f"{p}.c", "-o", f"{p}.pic.o"],
+        [cc, *STRICT_CFLAGS, "-fPIC", "-c", f"{p}_casadi.c", "-o", f"{p}_casadi.pic.o"],
+        [cc, *STRICT_CFLAGS, "-fPIC", "-c", f"{p}.c", "-o", f"{p}.pic.o"],
         [cc, "-shared", f"{p}.pic.o", f"{p}_casadi.pic.o", "-lm", "-o", f"lib{p}.so"],
     ]
     for cmd in steps:

@@ -93,10 +93,12 @@ class Footprint:
         ]
         t = Size(*(sum(getattr(s, k) for s in self.objects.values()) for k in Size.__annotations__))
         link = self.linked
+        flags = " ".join((*STRICT_CFLAGS, *CORTEX_M7, *SECTIONS))
         return "\n".join(
             [
                 f"Measured with `{CROSS_SIZE}` for an ARM Cortex-M7 with the double-precision FPU "
-                f"(`{CROSS_CC} {' '.join(STRICT_CFLAGS)} {' '.join(CORTEX_M7)}`; {self.compiler}). "
+                f"(`{CROSS_CC} {flags}`; {self.compiler}; "
+                "`make footprint` repeats it). "
                 "Flash = text + data, RAM = data + bss; the bss is the static workspace of "
                 f"`{prefix}_solve`.",
                 "",

@@ -12,6 +12,7 @@ from string import Template
 import casadi as ca
 import numpy as np
 
+from forcedist.codegen import firmware
 from forcedist.errors import FieldError
 from forcedist.exported import EXPORTS, build_export, resolve_export
 from forcedist.exported.driver import Exported
@@ -34,6 +35,7 @@ FILES = {
     "README.md.tmpl": "README.md",
 }
 VECTORS = "test_vectors.txt"
+README = "README.md.tmpl"
 
 
 def package_files(prefix: str) -> list[str]:
@@ -72,9 +74,12 @@ def generate(
     prefix: str = "fd",
     model_arg: str | None = None,
     vectors: int = 24,
+    footprint: bool = True,
 ) -> Package:
     """Write the package of ``solver`` (``realtime`` or ``gradient``) for ``model`` into
-    ``out``; ``options`` as for :func:`forcedist.solve.make_solver`."""
+    ``out``; ``options`` as for :func:`forcedist.solve.make_solver`. With ``footprint`` and
+    ``arm-none-eabi-gcc`` on the PATH its README states the Cortex-M7 footprint
+    (:mod:`.firmware`)."""
     r = resolve_export(solver, options)
     return write(
         build_export(model, r.key, r.formulation_options, r.options, check_prefix(prefix)),
@@ -83,11 +88,18 @@ def generate(
         prefix,
         model_arg or model.name,
         vectors,
+        footprint,
     )
 
 
 def write(
-    fns: Exported, key: str, out: Path, prefix: str, model_arg: str, vectors: int = 24
+    fns: Exported,
+    key: str,
+    out: Path,
+    prefix: str,
+    model_arg: str,
+    vectors: int = 24,
+    footprint: bool = False,
 ) -> Package:
     """Write the package of already built functions (see :func:`generate`)."""
     model = fns.model
@@ -96,13 +108,27 @@ def write(
     for f in fns.functions():
         cg.add(f)
     cg.generate(f"{out}/")
-    for template, name in FILES.items():
-        text = Template((TEMPLATES / template).read_text()).substitute(
-            _variables(fns, key, prefix, model_arg)
-        )
+    casadi_c = out / f"{prefix}_casadi.c"
+    casadi_c.write_text(firmware.mark_parameters_used(casadi_c.read_text()))
+    variables = _variables(fns, key, prefix, model_arg)
+    # the README last: its footprint is measured on the files written before it
+    for template, name in sorted(FILES.items(), key=lambda item: item[0] == README):
+        if template == README:
+            variables["footprint"] = _footprint_section(out, prefix, footprint)
+        text = Template((TEMPLATES / template).read_text()).substitute(variables)
         (out / name.format(prefix=prefix)).write_text(text)
     write_vectors(out / VECTORS, fns, test_requests(model, vectors))
     return Package(out, prefix, model, key, fns)
+
+
+def _footprint_section(out: Path, prefix: str, measure: bool) -> str:
+    if measure and firmware.cross_compiler_available():
+        return firmware.footprint(out, prefix).markdown(prefix)
+    return (
+        f"Not measured when this package was generated ({firmware.CROSS_CC} was not used). "
+        "`make footprint` prints the `arm-none-eabi-size` of the Cortex-M7 objects (flash = "
+        "text + data, RAM = data + bss, the bss being the static workspace)."
+    )
 
 
 def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str, object]:
