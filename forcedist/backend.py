@@ -8,6 +8,8 @@ support ``+ - * / @``, ``.T`` and integer indexing, so formulation code uses tho
 
 from __future__ import annotations
 
+import functools
+import hashlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -47,7 +49,12 @@ class Ops:
     def piecewise_cubic(self, x: Expr, breaks: np.ndarray, coeffs: np.ndarray) -> Expr:
         """Evaluate a piecewise cubic elementwise: on [breaks[j], breaks[j+1]),
         ``sum_k coeffs[k, j] (x - breaks[j])**(3-k)`` (scipy PPoly layout). Outside, the end pieces
-        extend; callers clamp ``x`` to the breakpoints and add their own extension."""
+        extend; callers clamp ``x`` to the breakpoints and add their own extension.
+
+        Cost O(log knots) per entry and derivative in every backend: a binary search for the
+        segment, then one cubic (JAX: ``searchsorted``; CasADi: a call node to one
+        :func:`_casadi_cubic` function per law, not inlined, so its first and second derivatives
+        are call nodes too and the generated C holds each table once)."""
         if self.name == "jax":
             idx = jnp.clip(
                 jnp.searchsorted(jnp.asarray(breaks), x, side="right") - 1, 0, len(breaks) - 2
@@ -55,12 +62,27 @@ class Ops:
             c = jnp.asarray(coeffs)[:, idx]
             d = x - jnp.asarray(breaks)[idx]
             return ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
-        out = None
-        for j in range(len(breaks) - 1):
-            d = x - breaks[j]
-            piece = ((coeffs[0, j] * d + coeffs[1, j]) * d + coeffs[2, j]) * d + coeffs[3, j]
-            out = piece if out is None else ca.if_else(x >= breaks[j], piece, out)
-        return out
+        fn = _casadi_cubic(np.asarray(breaks, float).tobytes(), np.asarray(coeffs, float).tobytes())
+        if isinstance(x, float | int) or x.numel() == 1:
+            return fn(x)
+        return ca.vertcat(*[fn(x[i]) for i in range(x.numel())])
+
+
+@functools.cache
+def _casadi_cubic(breaks_bytes: bytes, coeffs_bytes: bytes) -> ca.Function:
+    """The scalar piecewise cubic of :meth:`Ops.piecewise_cubic` as a CasADi function that SX
+    graphs call rather than inline: the segment by ``low`` (binary search; at a knot the piece to
+    its right, as scipy's PPoly), its four coefficients by an index into the table."""
+    breaks = np.frombuffer(breaks_bytes)
+    coeffs = np.frombuffer(coeffs_bytes).reshape(4, len(breaks) - 1)
+    x = ca.MX.sym("x")
+    j = ca.fmin(ca.fmax(ca.low(ca.DM(breaks), x), 0), len(breaks) - 2)
+    table = ca.MX(ca.DM(coeffs.T.ravel()))  # segment-major: 4 j .. 4 j + 3
+    c = [table[4 * j + k] for k in range(4)]
+    d = x - ca.MX(ca.DM(breaks))[j]
+    value = ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
+    name = "cubic_" + hashlib.sha256(breaks_bytes + coeffs_bytes).hexdigest()[:12]
+    return ca.Function(name, [x], [value], ["x"], ["y"], {"never_inline": True})
 
 
 def _ca_stack(xs: Sequence[Expr]) -> Expr:

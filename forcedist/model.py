@@ -55,6 +55,36 @@ class LengthCoupling:
 Coupling = ConstantCoupling | LengthCoupling
 
 
+def length_blocks(
+    lengths: Callable[[Ops, Expr], Expr], n: int
+) -> tuple[tuple[tuple[int, ...], tuple[int, ...]], ...]:
+    """The blocks of P(q) = dh/dq for :class:`LengthCoupling`'s ``block_structure``, from the
+    structural sparsity of the symbolic P: tendons that share a joint are one block. Empty (one
+    block) when everything is connected, or when a block has no more tendons than joints."""
+    q = ca.SX.sym("q", n)
+    nz = np.array(ca.DM(ca.jacobian(lengths(CASADI, q), q).sparsity(), 1)) != 0
+    m = nz.shape[0]
+    group = list(range(m))
+
+    def root(i: int) -> int:
+        while group[i] != i:
+            i = group[i]
+        return i
+
+    for j in range(n):
+        rows = np.flatnonzero(nz[:, j])
+        for i in rows[1:]:
+            group[root(i)] = root(rows[0])
+    blocks = []
+    for r in sorted({root(i) for i in range(m)}):
+        tendons = tuple(i for i in range(m) if root(i) == r)
+        joints = tuple(int(j) for j in np.flatnonzero(nz[list(tendons)].any(axis=0)))
+        if len(joints) >= len(tendons):
+            return ()
+        blocks.append((tendons, joints))
+    return tuple(blocks) if len(blocks) > 1 else ()
+
+
 @dataclass(frozen=True, eq=False)
 class HandModel:
     """A tendon-driven finger. ``springs`` holds one law per tendon; ``q_nominal`` is the joint
@@ -70,6 +100,8 @@ class HandModel:
     q_nominal: np.ndarray
     description: str = ""
     source: str = field(default="built-in")
+    #: n x 2 joint ranges (rad; NaN where unlimited) when the model file gives them
+    q_range: np.ndarray | None = None
 
     @property
     def n(self) -> int:

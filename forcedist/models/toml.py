@@ -20,6 +20,12 @@ file = "pip_flexor.csv"      # two columns h,f (a header line is allowed), relat
 # or: points = [[0.0, 0.0], [0.001, 5.0], ...]
 # or: law = "polynomial", coefficients = [a0, a1, ...] of f(h), h_max = 0.01
 ```
+Instead of ``coupling``: ``[routing.<tendon>]`` tables of per-joint pulleys or via points (a
+q-dependent P, :mod:`forcedist.models.routing`), or ``mjcf = "hand.xml"``, an MJCF file whose
+hinge joints and tendons give names and geometry (:mod:`forcedist.models.mjcf`; ``joints`` and
+``tendons`` are then optional and choose and order the MJCF's; ``q_nominal`` defaults to its
+reference position).
+
 Every problem is reported as a :class:`~forcedist.errors.FieldError` naming the field.
 """
 
@@ -32,10 +38,23 @@ from typing import Any
 import numpy as np
 
 from forcedist.errors import FieldError
-from forcedist.model import ConstantCoupling, HandModel
+from forcedist.model import ConstantCoupling, Coupling, HandModel
+from forcedist.models.mjcf import MjcfHand, load_mjcf
+from forcedist.models.routing import Crossing, Pulley, Routing, ViaPoints
 from forcedist.springs import PiecewiseSpring, QuadraticSpring, SpringLaw
 
-_TOP_LEVEL = {"name", "joints", "tendons", "coupling", "f_min", "f_max", "q_nominal", "springs"}
+_TOP_LEVEL = {
+    "name",
+    "joints",
+    "tendons",
+    "coupling",
+    "mjcf",
+    "routing",
+    "f_min",
+    "f_max",
+    "q_nominal",
+    "springs",
+}
 
 
 def load_toml(path: Path) -> HandModel:
@@ -55,36 +74,111 @@ def model_from_dict(data: dict[str, Any], src: str = "<dict>", base: Path = Path
     unknown = sorted(set(data) - _TOP_LEVEL)
     if unknown:
         raise FieldError(unknown[0], f"unknown field (known: {', '.join(sorted(_TOP_LEVEL))})", src)
-    joints = _names(data, "joints", src)
-    tendons = _names(data, "tendons", src)
+    q_range = None
+    if "mjcf" in data:
+        hand = _mjcf(data, src, base)
+        joints, tendons, coupling, q_nominal = hand.joints, hand.tendons, hand.coupling, hand.q_ref
+        q_range, rank_field = hand.q_range, "mjcf"
+    else:
+        joints = _names(data, "joints", src)
+        tendons = _names(data, "tendons", src)
+        q_nominal, rank_field = np.zeros(len(joints)), "coupling"
+        if "routing" in data:
+            if "coupling" in data:
+                raise FieldError("coupling", "give either 'coupling' or 'routing', not both", src)
+            coupling, rank_field = _routing(data["routing"], joints, tendons, src), "routing"
+        else:
+            P = _matrix(
+                _require(data, "coupling", src), (len(tendons), len(joints)), "coupling", src
+            )
+            coupling = ConstantCoupling(P)
     n, m = len(joints), len(tendons)
-    P = _matrix(_require(data, "coupling", src), (m, n), "coupling", src)
-    if np.linalg.matrix_rank(P) < n:
-        raise FieldError(
-            "coupling",
-            f"rank {np.linalg.matrix_rank(P)} < {n} joints: some joint torque cannot be produced",
-            src,
-        )
     f_min = _per_tendon(_require(data, "f_min", src), m, "f_min", src)
     f_max = _per_tendon(_require(data, "f_max", src), m, "f_max", src)
     if np.any(f_min >= f_max):
         raise FieldError("f_max", "must be greater than f_min for every tendon", src)
-    q_nominal = np.zeros(n)
     if "q_nominal" in data:
         q_nominal = _per_tendon(data["q_nominal"], n, "q_nominal", src, scalar=False)
     springs = _springs(data.get("springs"), tendons, src, base)
-    return HandModel(
+    model = HandModel(
         name=str(data.get("name", Path(src).stem)),
         joints=joints,
         tendons=tendons,
         f_min=f_min,
         f_max=f_max,
         springs=springs,
-        coupling=ConstantCoupling(P),
+        coupling=coupling,
         q_nominal=q_nominal,
         description=f"user model from {src}",
         source=src,
+        q_range=q_range,
     )
+    rank = np.linalg.matrix_rank(model.P(q_nominal))
+    if rank < n:
+        raise FieldError(
+            rank_field,
+            f"rank of P at q_nominal is {rank} < {n} joints: some joint torque cannot be produced",
+            src,
+        )
+    return model
+
+
+def _mjcf(data: dict[str, Any], src: str, base: Path) -> MjcfHand:
+    """The coupling, names and reference position from the MJCF file ``mjcf`` names (relative
+    to the TOML file); ``joints`` and ``tendons``, when given, choose and order the MJCF's."""
+    if "coupling" in data:
+        raise FieldError("coupling", "give either 'coupling' or 'mjcf', not both", src)
+    value = data["mjcf"]
+    if not isinstance(value, str) or not value.lower().endswith(".xml") or "\0" in value:
+        raise FieldError("mjcf", "must be the name of an .xml file (relative to this file)", src)
+    path = base / value
+    if not path.is_file():
+        raise FieldError("mjcf", f"cannot read {path} (no such file)", src)
+    chosen = {k: _names(data, k, src) for k in ("joints", "tendons") if k in data}
+    return load_mjcf(path, chosen.get("joints"), chosen.get("tendons"), src)
+
+
+def _routing(table: Any, joints: tuple[str, ...], tendons: tuple[str, ...], src: str) -> Coupling:
+    """[routing.<tendon>] tables: joint = radius (m), or joint = {via = [[a, alpha], [b, beta]]}
+    (see :mod:`forcedist.models.routing`)."""
+    if not isinstance(table, dict):
+        raise FieldError("routing", "must be a table of one table per tendon", src)
+    unknown = sorted(set(table) - set(tendons))
+    if unknown:
+        raise FieldError(f"routing.{unknown[0]}", "is not a tendon name", src)
+    crossings = []
+    for tendon in tendons:
+        field = f"routing.{tendon}"
+        entry = table.get(tendon)
+        if not isinstance(entry, dict) or not entry:
+            raise FieldError(field, "missing: give the joints this tendon crosses", src)
+        crossing: dict[int, Crossing] = {}
+        for joint, spec in entry.items():
+            where = f"{field}.{joint}"
+            if joint not in joints:
+                raise FieldError(where, f"is not a joint name ({', '.join(joints)})", src)
+            if isinstance(spec, dict):
+                if set(spec) != {"via"}:
+                    raise FieldError(
+                        where, "a table here must be {via = [[a, alpha], [b, beta]]}", src
+                    )
+                via = _numbers(spec["via"], f"{where}.via", src)
+                if via.shape != (2, 2):
+                    raise FieldError(
+                        f"{where}.via", "must be [[a, alpha], [b, beta]] (m, rad)", src
+                    )
+                try:
+                    crossing[joints.index(joint)] = ViaPoints(
+                        via[0, 0], via[0, 1], via[1, 0], via[1, 1]
+                    )
+                except ValueError as e:
+                    raise FieldError(f"{where}.via", str(e), src) from e
+            elif isinstance(spec, int | float) and not isinstance(spec, bool):
+                crossing[joints.index(joint)] = Pulley(float(_numbers(spec, where, src)))
+            else:
+                raise FieldError(where, "must be a moment arm (m) or {via = ...}", src)
+        crossings.append(crossing)
+    return Routing(len(joints), tuple(crossings)).coupling()
 
 
 def _require(data: dict[str, Any], key: str, src: str) -> Any:

@@ -1,0 +1,304 @@
+"""Tendon geometry from an MJCF file (MuJoCo's XML format).
+
+MuJoCo compiles the file (defaults, includes, angle units, frames: everything its parser
+handles); forcedist then writes the compiled kinematic tree as symbolic tendon lengths h(q),
+once against :class:`~forcedist.backend.Ops`, so CasADi and JAX both get P(q) = dh/dq and the
+derivative term of (7.1) by automatic differentiation (:class:`~forcedist.model.LengthCoupling`),
+as for the built-in thumb. The kinematics are MuJoCo's ``mj_kinematics`` for hinge joints:
+
+    x_b = x_parent + R_parent p_b,   R_b = R_parent R(quat_b)       (body frame, at q = ref)
+    per hinge j of body b, in order:  anchor = x_b + R_b a_j,  R_b <- R_b Rot(axis_j, q_j - ref_j),
+                                      x_b <- anchor - R_b a_j
+    site s on body b:                 x_s = x_b + R_b p_s
+
+Tendons:
+
+- fixed (``<fixed>``): h_i = sum_j coef_ij q_j, a constant coupling P = [coef_ij];
+- spatial (``<spatial>``) over sites only: h_i = sum_k |x_{s_k+1} - x_{s_k}|, straight segments
+  between consecutive sites.
+
+These are MuJoCo's ``ten_length``, and P(q) its ``ten_moment`` (tests check both to 1e-10).
+Refused, with an error naming the element, rather than approximated: ball, slide and free joints,
+wrapping geoms (spheres, cylinders) and pulleys in spatial tendons, unnamed joints or tendons.
+Joints that the model does not list are held at their reference position.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from forcedist.backend import Expr, Ops
+from forcedist.errors import FieldError
+from forcedist.model import ConstantCoupling, Coupling, LengthCoupling, length_blocks
+
+#: names that may reach reports, file names and generated sources
+NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-]{0,63}")
+
+Scalar = float | Expr
+Vec = tuple[Scalar, Scalar, Scalar]
+Mat = tuple[Vec, Vec, Vec]
+
+
+@dataclass(frozen=True)
+class MjcfHand:
+    """What a model takes from an MJCF file: names, the coupling, the reference joint
+    position (MuJoCo's ``qpos0``) and the joint ranges (NaN where a joint is unlimited)."""
+
+    path: Path
+    joints: tuple[str, ...]
+    tendons: tuple[str, ...]
+    coupling: Coupling
+    q_ref: np.ndarray
+    q_range: np.ndarray  # n x 2
+
+
+def load_mjcf(
+    path: Path,
+    joints: tuple[str, ...] | None = None,
+    tendons: tuple[str, ...] | None = None,
+    src: str = "<mjcf>",
+    field: str = "mjcf",
+) -> MjcfHand:
+    """Compile ``path`` with MuJoCo and read its hinge joints and tendons. ``joints`` and
+    ``tendons`` choose and order them (default: every hinge joint and every tendon, in file
+    order). Every problem is a :class:`FieldError` on ``field``."""
+    import mujoco
+
+    try:
+        mj = mujoco.MjModel.from_xml_path(str(path))
+    except (ValueError, OSError) as e:  # MuJoCo's compiler errors name file, line and element
+        raise FieldError(field, f"MuJoCo cannot compile {path.name}: {e}", src) from e
+    geometry = _Geometry(mj, mujoco, src, field)
+    all_joints = geometry.joint_names
+    all_tendons = geometry.tendon_names
+    joints = all_joints if joints is None else joints
+    tendons = all_tendons if tendons is None else tendons
+    for kind, chosen, known in (("joint", joints, all_joints), ("tendon", tendons, all_tendons)):
+        unknown = [c for c in chosen if c not in known]
+        if unknown:
+            raise FieldError(
+                f"{kind}s", f"{kind} {unknown[0]!r} is not in {path.name} ({', '.join(known)})", src
+            )
+    geometry.select(joints, tendons)
+    return MjcfHand(
+        path=path,
+        joints=tuple(joints),
+        tendons=tuple(tendons),
+        coupling=geometry.coupling(),
+        q_ref=geometry.q_ref,
+        q_range=geometry.q_range,
+    )
+
+
+class _Geometry:
+    """The compiled tree of one MjModel and the symbolic lengths of the chosen tendons."""
+
+    def __init__(self, mj, mujoco, src: str, field: str) -> None:
+        self.mj, self.src, self.field = mj, src, field
+        enum = mujoco.mjtObj
+
+        def name(kind, i: int, what: str) -> str:
+            text = mujoco.mj_id2name(mj, kind, i)
+            if not text:
+                raise FieldError(field, f"{what} number {i} has no name (name every {what})", src)
+            if not NAME.fullmatch(text):
+                raise FieldError(field, f"{what} name {text!r}: use letters, digits, _ . -", src)
+            return text
+
+        hinge = int(mujoco.mjtJoint.mjJNT_HINGE)
+        kinds = {
+            int(v): k.removeprefix("mjJNT_").lower() for k, v in mujoco.mjtJoint.__members__.items()
+        }
+        for j in range(mj.njnt):
+            if int(mj.jnt_type[j]) != hinge:
+                label = mujoco.mj_id2name(mj, enum.mjOBJ_JOINT, j) or f"number {j}"
+                raise FieldError(
+                    field,
+                    f"joint {label!r} is a {kinds[int(mj.jnt_type[j])]} joint: only hinge joints "
+                    "are supported",
+                    src,
+                )
+        self.joint_names = tuple(name(enum.mjOBJ_JOINT, j, "joint") for j in range(mj.njnt))
+        self.tendon_names = tuple(name(enum.mjOBJ_TENDON, t, "tendon") for t in range(mj.ntendon))
+        if not self.tendon_names:
+            raise FieldError(field, "the MJCF file has no tendons", src)
+        wrap = mujoco.mjtWrap
+        self.SITE, self.JOINT = int(wrap.mjWRAP_SITE), int(wrap.mjWRAP_JOINT)
+        refused = {
+            int(wrap.mjWRAP_PULLEY): "a pulley",
+            int(wrap.mjWRAP_SPHERE): "a wrapping geom",
+            int(wrap.mjWRAP_CYLINDER): "a wrapping geom",
+        }
+        for t, tname in enumerate(self.tendon_names):
+            for w in self._wraps(t):
+                kind = int(mj.wrap_type[w])
+                if kind in refused:
+                    what = refused[kind]
+                    if kind != int(wrap.mjWRAP_PULLEY):
+                        geom = mujoco.mj_id2name(mj, enum.mjOBJ_GEOM, int(mj.wrap_objid[w]))
+                        what += f" ({geom or 'unnamed'})"
+                    raise FieldError(
+                        field,
+                        f"tendon {tname!r} has {what}: only straight segments between sites "
+                        "and fixed joint coefficients are supported",
+                        src,
+                    )
+        self.q_ref = np.array([mj.qpos0[mj.jnt_qposadr[j]] for j in range(mj.njnt)])
+        self.q_range = np.where(
+            np.asarray(mj.jnt_limited, bool)[:, None], np.asarray(mj.jnt_range, float), np.nan
+        )
+
+    def _wraps(self, t: int) -> range:
+        start = int(self.mj.tendon_adr[t])
+        return range(start, start + int(self.mj.tendon_num[t]))
+
+    def select(self, joints: tuple[str, ...], tendons: tuple[str, ...]) -> None:
+        self.joint_index = [self.joint_names.index(j) for j in joints]
+        self.tendon_index = [self.tendon_names.index(t) for t in tendons]
+        self.q_ref = self.q_ref[self.joint_index]
+        self.q_range = self.q_range[self.joint_index]
+
+    def coupling(self) -> Coupling:
+        fixed = all(
+            int(self.mj.wrap_type[w]) == self.JOINT
+            for t in self.tendon_index
+            for w in self._wraps(t)
+        )
+        if fixed:
+            P = np.zeros((len(self.tendon_index), len(self.joint_index)))
+            for i, t in enumerate(self.tendon_index):
+                for w in self._wraps(t):
+                    j = int(self.mj.wrap_objid[w])
+                    if j in self.joint_index:
+                        P[i, self.joint_index.index(j)] += float(self.mj.wrap_prm[w])
+            return ConstantCoupling(P)
+        return LengthCoupling(
+            self.lengths, block_structure=length_blocks(self.lengths, len(self.joint_index))
+        )
+
+    # -- the symbolic kinematics ---------------------------------------------------------------
+
+    def lengths(self, ops: Ops, q: Expr) -> Expr:
+        """h(q) of the chosen tendons (m), MuJoCo's ``ten_length``."""
+        mj = self.mj
+        angle: dict[int, Scalar] = {
+            j: float(self.mj.qpos0[mj.jnt_qposadr[j]]) for j in range(mj.njnt)
+        }
+        for k, j in enumerate(self.joint_index):
+            angle[j] = q[k]
+        frames = self._frames(ops, angle)
+        out = []
+        for t in self.tendon_index:
+            total: Scalar = 0.0
+            wraps = list(self._wraps(t))
+            if int(mj.wrap_type[wraps[0]]) == self.JOINT:
+                for w in wraps:
+                    total = _add(total, _mul(float(mj.wrap_prm[w]), angle[int(mj.wrap_objid[w])]))
+            else:
+                points = [self._site(frames, int(mj.wrap_objid[w])) for w in wraps]
+                for a, b in itertools.pairwise(points):
+                    d = _sub3(b, a)
+                    total = _add(total, ops.sqrt(_dot(d, d)))
+            out.append(total if not isinstance(total, float) else ops.const(total))
+        return ops.stack(out)
+
+    def _frames(self, ops: Ops, angle: dict[int, Scalar]) -> list[tuple[Vec, Mat]]:
+        mj = self.mj
+        frames: list[tuple[Vec, Mat]] = [((0.0, 0.0, 0.0), _EYE)]
+        for b in range(1, mj.nbody):
+            x_p, R_p = frames[int(mj.body_parentid[b])]
+            x = _add3(x_p, _matvec(R_p, _const3(mj.body_pos[b])))
+            R = _matmul(R_p, _quat_matrix(mj.body_quat[b]))
+            start = int(mj.body_jntadr[b])
+            for j in range(start, start + int(mj.body_jntnum[b])) if start >= 0 else ():
+                a = _const3(mj.jnt_pos[j])
+                anchor = _add3(x, _matvec(R, a))
+                theta = _sub(angle[j], float(mj.qpos0[mj.jnt_qposadr[j]]))
+                R = _matmul(R, _axis_rotation(ops, _const3(mj.jnt_axis[j]), theta))
+                x = _sub3(anchor, _matvec(R, a))
+            frames.append((x, R))
+        return frames
+
+    def _site(self, frames: list[tuple[Vec, Mat]], s: int) -> Vec:
+        x, R = frames[int(self.mj.site_bodyid[s])]
+        return _add3(x, _matvec(R, _const3(self.mj.site_pos[s])))
+
+
+# -- 3-vectors and 3x3 matrices of scalars, folding the constant zeros and ones --------------
+
+
+def _is(v: Scalar, c: float) -> bool:
+    return isinstance(v, float) and v == c
+
+
+def _add(a: Scalar, b: Scalar) -> Scalar:
+    return b if _is(a, 0.0) else a if _is(b, 0.0) else a + b
+
+
+def _sub(a: Scalar, b: Scalar) -> Scalar:
+    return a if _is(b, 0.0) else a - b
+
+
+def _mul(a: Scalar, b: Scalar) -> Scalar:
+    if _is(a, 0.0) or _is(b, 0.0):
+        return 0.0
+    return b if _is(a, 1.0) else a if _is(b, 1.0) else a * b
+
+
+def _const3(v) -> Vec:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _add3(a: Vec, b: Vec) -> Vec:
+    return (_add(a[0], b[0]), _add(a[1], b[1]), _add(a[2], b[2]))
+
+
+def _sub3(a: Vec, b: Vec) -> Vec:
+    return (_sub(a[0], b[0]), _sub(a[1], b[1]), _sub(a[2], b[2]))
+
+
+def _dot(a: Vec, b: Vec) -> Scalar:
+    return _add(_add(_mul(a[0], b[0]), _mul(a[1], b[1])), _mul(a[2], b[2]))
+
+
+def _matvec(R: Mat, v: Vec) -> Vec:
+    return (_dot(R[0], v), _dot(R[1], v), _dot(R[2], v))
+
+
+def _matmul(A: Mat, B: Mat) -> Mat:
+    cols = [(B[0][k], B[1][k], B[2][k]) for k in range(3)]
+    return tuple(tuple(_dot(A[i], cols[k]) for k in range(3)) for i in range(3))  # type: ignore[return-value]
+
+
+_EYE: Mat = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
+def _quat_matrix(quat) -> Mat:
+    """The rotation of a unit quaternion (w, x, y, z), as MuJoCo's ``mju_quat2Mat``."""
+    w, x, y, z = (float(c) for c in quat)
+    if (w, x, y, z) == (1.0, 0.0, 0.0, 0.0):
+        return _EYE
+    return (
+        (w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y)),
+        (2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x)),
+        (2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z),
+    )
+
+
+def _axis_rotation(ops: Ops, axis: Vec, theta: Scalar) -> Mat:
+    """Rot(axis, theta) = I + sin(theta) [axis]x + (1 - cos(theta)) [axis]x^2 (Rodrigues)."""
+    s, c = ops.sin(theta), ops.cos(theta)
+    v = _sub(1.0, c)
+    ax, ay, az = axis
+
+    def entry(i: int, k: int) -> Scalar:
+        outer = _mul(v, axis[i] * axis[k] - (1.0 if i == k else 0.0))
+        cross = {(0, 1): -az, (1, 0): az, (0, 2): ay, (2, 0): -ay, (1, 2): -ax, (2, 1): ax}
+        return _add(_add(1.0 if i == k else 0.0, outer), _mul(cross.get((i, k), 0.0), s))
+
+    return tuple(tuple(entry(i, k) for k in range(3)) for i in range(3))  # type: ignore[return-value]
