@@ -146,7 +146,7 @@ def test_mjcf_thumb_is_the_builtin_thumb():
 def test_finger_example_is_a_constant_coupling():
     model = get_model(str(EXAMPLES / "mjcf-finger" / "finger.toml"))
     assert model.constant_coupling and model.joints == ("mcp", "pip", "dip")
-    assert model.P()[3].tolist() == [-0.008, -0.006, -0.004]
+    assert model.P()[3].tolist() == [-0.008, -0.011, -0.005]
 
 
 @pytest.mark.parametrize(
@@ -219,5 +219,5 @@ def test_toml_with_mjcf_chooses_and_orders_tendons(tmp_path):
     data = _toml(tmp_path, tendons=["extensor", "fdp", "fds", "interosseus"])
     model = model_from_dict(data, "hand.toml", tmp_path)
     assert model.tendons == ("extensor", "fdp", "fds", "interosseus")
-    np.testing.assert_allclose(model.P()[0], [-0.008, -0.006, -0.004])
+    np.testing.assert_allclose(model.P()[0], [-0.008, -0.011, -0.005])
     assert model.q_range is not None and model.q_range[1].tolist() == [0.0, 1.8]

@@ -21,7 +21,7 @@
     <fixed name="fdp"><joint joint="mcp" coef="0.010"/><joint joint="pip" coef="0.007"/><joint joint="dip" coef="0.005"/></fixed>
     <fixed name="fds"><joint joint="mcp" coef="0.010"/><joint joint="pip" coef="0.007"/></fixed>
     <fixed name="interosseus"><joint joint="mcp" coef="0.010"/></fixed>
-    <fixed name="extensor"><joint joint="mcp" coef="-0.008"/><joint joint="pip" coef="-0.006"/><joint joint="dip" coef="-0.004"/></fixed>
+    <fixed name="extensor"><joint joint="mcp" coef="-0.008"/><joint joint="pip" coef="-0.011"/><joint joint="dip" coef="-0.005"/></fixed>
     <fixed name="mcp_extensor"><joint joint="mcp" coef="-0.008"/></fixed>
   </tendon>
 </mujoco>

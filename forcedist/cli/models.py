@@ -1,8 +1,11 @@
-"""``forcedist models``: the built-in models (and a TOML file's, with --model)."""
+"""``forcedist models``: the built-in models (and a TOML file's, with --model); ``--check FILE``
+checks a model before it is solved (see :mod:`forcedist.models.check`)."""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
 from forcedist.models import BUILTIN, get_model
 
@@ -10,14 +13,27 @@ from forcedist.models import BUILTIN, get_model
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "models",
-        help="list the built-in models",
-        description="List the built-in models, or describe one model file.",
+        help="list the built-in models, describe or check one",
+        description="List the built-in models, or describe one model file. With --check FILE: "
+        "rank and conditioning of P(q) over sampled joint positions, kernel dimension, the "
+        "torque-free pretension inside the force limits, the torque box per joint, the range "
+        "of each diagonal stiffness at zero torque, the spring laws' k_t(f) curves (a PNG) and "
+        "warnings. Exit status 0 when the model can work (warnings or not), 2 when it cannot "
+        "(the reason is printed) or on a usage error.",
     )
     p.add_argument("--model", "-m", default=None, help="describe this model name or TOML file")
+    p.add_argument("--check", default=None, metavar="FILE", help="check this model or TOML file")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="with --check: the k_t(f) plot (default results/check/<model>/k_t.png)",
+    )
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.check:
+        return _check(args.check, args.out)
     names = [args.model] if args.model else list(BUILTIN)
     for name in names:
         model = get_model(name)
@@ -28,4 +44,18 @@ def run(args: argparse.Namespace) -> int:
             f"[{model.f_min.min():g}, {model.f_max.max():g}] N"
         )
         print(f"    {model.description}")
+    return 0
+
+
+def _check(name: str, out: str | None) -> int:
+    from forcedist.models.check import check_model
+
+    model = get_model(name)
+    png = Path(out) if out else Path("results") / "check" / model.name / "k_t.png"
+    report = check_model(model, png)
+    print("\n".join(report.lines(model.joints)))
+    print(f"  k_t(f) curves: {png}")
+    if report.fatal:
+        print(f"forcedist models: {model.name} cannot work: {report.fatal[0]}", file=sys.stderr)
+        return 2
     return 0
