@@ -52,9 +52,10 @@ class Ops:
         extend; callers clamp ``x`` to the breakpoints and add their own extension.
 
         Cost O(log knots) per entry and derivative in every backend: a binary search for the
-        segment, then one cubic (JAX: ``searchsorted``; CasADi: a call node to one
-        :func:`_casadi_cubic` function per law, not inlined, so its first and second derivatives
-        are call nodes too and the generated C holds each table once)."""
+        segment, then one cubic (JAX: ``searchsorted``; CasADi: a call to one
+        :func:`_casadi_segment` function per law, not inlined, so the generated C holds each
+        table once, and the cubic in the caller's graph, so its exact first and second
+        derivatives cost no further lookups)."""
         if self.name == "jax":
             idx = jnp.clip(
                 jnp.searchsorted(jnp.asarray(breaks), x, side="right") - 1, 0, len(breaks) - 2
@@ -62,27 +63,39 @@ class Ops:
             c = jnp.asarray(coeffs)[:, idx]
             d = x - jnp.asarray(breaks)[idx]
             return ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
-        fn = _casadi_cubic(np.asarray(breaks, float).tobytes(), np.asarray(coeffs, float).tobytes())
-        if isinstance(x, float | int) or x.numel() == 1:
-            return fn(x)
-        return ca.vertcat(*[fn(x[i]) for i in range(x.numel())])
+        fn = _casadi_segment(
+            np.asarray(breaks, float).tobytes(), np.asarray(coeffs, float).tobytes()
+        )
+        xs = (
+            [x]
+            if isinstance(x, float | int) or x.numel() == 1
+            else [x[i] for i in range(x.numel())]
+        )
+        out = []
+        for xi in xs:
+            seg = fn(xi)
+            d = xi - seg[4]
+            out.append(((seg[0] * d + seg[1]) * d + seg[2]) * d + seg[3])
+        return out[0] if len(out) == 1 else ca.vertcat(*out)
 
 
 @functools.cache
-def _casadi_cubic(breaks_bytes: bytes, coeffs_bytes: bytes) -> ca.Function:
-    """The scalar piecewise cubic of :meth:`Ops.piecewise_cubic` as a CasADi function that SX
-    graphs call rather than inline: the segment by ``low`` (binary search; at a knot the piece to
-    its right, as scipy's PPoly), its four coefficients by an index into the table."""
+def _casadi_segment(breaks_bytes: bytes, coeffs_bytes: bytes) -> ca.Function:
+    """The segment lookup of :meth:`Ops.piecewise_cubic` as a CasADi function that SX graphs call
+    rather than inline: x -> [the four coefficients of x's segment, its left break, x]. The
+    segment comes from ``low`` (a binary search; at a knot the piece to its right, as scipy's
+    PPoly) and the coefficients by an index into the table: piecewise constant, so their
+    derivatives are structurally zero and the cubic, evaluated in the caller's graph, is
+    differentiated exactly there (the trailing x keeps the function's Jacobian structurally
+    non-empty: CasADi 3.8 returns NaN forward sensitivities for a call whose Jacobian is empty)."""
     breaks = np.frombuffer(breaks_bytes)
     coeffs = np.frombuffer(coeffs_bytes).reshape(4, len(breaks) - 1)
     x = ca.MX.sym("x")
     j = ca.fmin(ca.fmax(ca.low(ca.DM(breaks), x), 0), len(breaks) - 2)
     table = ca.MX(ca.DM(coeffs.T.ravel()))  # segment-major: 4 j .. 4 j + 3
-    c = [table[4 * j + k] for k in range(4)]
-    d = x - ca.MX(ca.DM(breaks))[j]
-    value = ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
-    name = "cubic_" + hashlib.sha256(breaks_bytes + coeffs_bytes).hexdigest()[:12]
-    return ca.Function(name, [x], [value], ["x"], ["y"], {"never_inline": True})
+    out = ca.vertcat(*[table[4 * j + k] for k in range(4)], ca.MX(ca.DM(breaks))[j], x)
+    name = "segment_" + hashlib.sha256(breaks_bytes + coeffs_bytes).hexdigest()[:12]
+    return ca.Function(name, [x], [out], ["x"], ["segment"], {"never_inline": True})
 
 
 def _ca_stack(xs: Sequence[Expr]) -> Expr:
