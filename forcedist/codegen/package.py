@@ -92,7 +92,9 @@ def write(
     """Write the package of already built functions (see :func:`generate`)."""
     model = fns.model
     out.mkdir(parents=True, exist_ok=True)
-    cg = ca.CodeGenerator(f"{prefix}_casadi.c", {"with_header": True})
+    # no comments: an MX function's comments print its constants, a spring law's whole
+    # coefficient table once more (a third of the file for 8 table springs of 129 points)
+    cg = ca.CodeGenerator(f"{prefix}_casadi.c", {"with_header": True, "verbose": False})
     for f in fns.functions():
         cg.add(f)
     cg.generate(f"{out}/")
