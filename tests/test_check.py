@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from forcedist.atlas.check import check_model, pretension
 from forcedist.backend import Expr, Ops
 from forcedist.cli import main
 from forcedist.model import HandModel, LengthCoupling
 from forcedist.models import get_model
-from forcedist.models.check import check_model, pretension
 from forcedist.models.toml import model_from_dict
 from forcedist.springs import PiecewiseSpring, QuadraticSpring
 

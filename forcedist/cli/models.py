@@ -1,5 +1,5 @@
 """``forcedist models``: the built-in models (and a TOML file's, with --model); ``--check FILE``
-checks a model before it is solved (see :mod:`forcedist.models.check`)."""
+checks a model before it is solved (see :mod:`forcedist.atlas.check`)."""
 
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _check(name: str, out: str | None) -> int:
-    from forcedist.models.check import check_model
+    from forcedist.atlas.check import check_model
 
     model = get_model(name)
     png = Path(out) if out else Path("results") / "check" / model.name / "k_t.png"

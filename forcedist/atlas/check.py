@@ -1,4 +1,5 @@
-"""``forcedist models --check``: what a user needs to know about a hand model before solving.
+"""``forcedist models --check``: what a user needs to know about a hand model before solving
+(here, beside the atlas it reuses).
 
 - the rank and condition number of P(q) at q_nominal and over sampled joint positions (the
   model's joint ranges when its file gives them, else q_nominal +- ``SPAN`` rad), hence the
@@ -30,6 +31,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import linprog
 
+from forcedist.atlas.ranges import stiffness_ranges, torque_extent
 from forcedist.backend import CASADI
 from forcedist.errors import FieldError
 from forcedist.model import HandModel
@@ -154,8 +156,6 @@ def _law_curves(model: HandModel, points: int = 400) -> tuple[np.ndarray, np.nda
 
 def check_model(model: HandModel, png: Path | None = None) -> CheckReport:
     """The checks of the module docstring; ``png``: where to draw the k_t(f) curves."""
-    from forcedist.atlas import stiffness_ranges, torque_extent
-
     n, m = model.n, model.m
     warnings, fatal = [], []
     qs = sample_positions(model)
