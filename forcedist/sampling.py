@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from forcedist.errors import FieldError
 from forcedist.model import HandModel
 from forcedist.problem import Request
 
@@ -60,3 +61,24 @@ def random_requests(
             Request(tau_des=tau, K_des=K_des, q=q if q_range else None, id=f"{kind}-{seed}-{i}")
         )
     return requests
+
+
+def _smoothstep(x: np.ndarray) -> np.ndarray:
+    """The quintic smoothstep 6x^5 - 15x^4 + 10x^3 on [0, 1] (C2 joins)."""
+    x = np.clip(x, 0.0, 1.0)
+    return x**3 * (10.0 - 15.0 * x + 6.0 * x * x)
+
+
+def closure(
+    t: np.ndarray, knots: Sequence[Sequence[float]], where: str = "suites.trajectory.profile"
+) -> np.ndarray:
+    """The grasp closure s(t) in [0, 1]: the (time, value) knots joined by smoothsteps (the
+    benchmark's trajectory suite and the closed-loop load); ``where`` names the knots' field in
+    the error for knots that do not increase in time."""
+    times = np.array([k[0] for k in knots], float)
+    values = np.array([k[1] for k in knots], float)
+    if times.size < 2 or np.any(np.diff(times) <= 0):
+        raise FieldError(where, "needs increasing times, two or more")
+    j = np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 2)
+    x = (t - times[j]) / (times[j + 1] - times[j])
+    return values[j] + (values[j + 1] - values[j]) * _smoothstep(x)

@@ -67,5 +67,33 @@ def test_notebook_runs(source):
                 client.execute_cell(cell, index)
             except CellTimeoutError:
                 pytest.fail(f"{source.name}: over {LIMIT_S:.0f} s in cell {index}")
-    errors = [o for c in nb.cells for o in c.get("outputs", []) if o.output_type == "error"]
-    assert not errors
+    outputs = [o for c in nb.cells for o in c.get("outputs", [])]
+    assert not [o for o in outputs if o.output_type == "error"]
+    if any("matplotlib" in c.source for c in nb.cells if c.cell_type == "code"):
+        check_figures_shown(source.name, outputs)
+
+
+def check_figures_shown(name: str, outputs: list) -> None:
+    """A notebook that plots shows images: at least one PNG, and no figure displayed as its
+    text form only (``<Figure size ...>``, what a forced non-interactive backend gives)."""
+    images = [o for o in outputs if "image/png" in o.get("data", {})]
+    text_only = [
+        o
+        for o in outputs
+        if "image/png" not in o.get("data", {})
+        and str(o.get("data", {}).get("text/plain", "")).startswith("<Figure size")
+    ]
+    assert images, f"{name} plots but shows no image"
+    assert not text_only, f"{name}: {len(text_only)} figure(s) shown as text only"
+
+
+def test_the_figure_check_fails_on_text_only_figures():
+    text_only = nbformat.v4.new_output(
+        "display_data", data={"text/plain": "<Figure size 900x1100 with 4 Axes>"}
+    )
+    image = nbformat.v4.new_output("display_data", data={"image/png": "iVBOR", "text/plain": "x"})
+    with pytest.raises(AssertionError, match="shows no image"):
+        check_figures_shown("nb", [text_only])
+    with pytest.raises(AssertionError, match="text only"):
+        check_figures_shown("nb", [image, text_only])
+    check_figures_shown("nb", [image])

@@ -29,7 +29,7 @@ from forcedist.errors import FieldError
 from forcedist.feasibility import TORQUE_TOL, closest_torque_forces
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
-from forcedist.sampling import random_requests
+from forcedist.sampling import closure, random_requests
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,23 +127,6 @@ def random_suite(model: HandModel, params: dict[str, Any], seed: int) -> Suite:
             req = Request(tau_des=tau, K_des=req.K_des, q=req.q, id=f"{req.id}-infeasible")
         cases.append(_label(model, i, req, kind))
     return Suite("random", cases, chained=False)
-
-
-def _smoothstep(x: np.ndarray) -> np.ndarray:
-    """The quintic smoothstep 6x^5 - 15x^4 + 10x^3 on [0, 1] (C2 joins)."""
-    x = np.clip(x, 0.0, 1.0)
-    return x**3 * (10.0 - 15.0 * x + 6.0 * x * x)
-
-
-def closure(t: np.ndarray, knots: list[list[float]]) -> np.ndarray:
-    """The grasp closure s(t) in [0, 1]: the (time, value) knots joined by smoothsteps."""
-    times = np.array([k[0] for k in knots], float)
-    values = np.array([k[1] for k in knots], float)
-    if times.size < 2 or np.any(np.diff(times) <= 0):
-        raise FieldError("suites.trajectory.profile", "needs increasing times, two or more")
-    j = np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 2)
-    x = (t - times[j]) / (times[j + 1] - times[j])
-    return values[j] + (values[j + 1] - values[j]) * _smoothstep(x)
 
 
 def trajectory_suite(model: HandModel, params: dict[str, Any], seed: int) -> Suite:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from forcedist.errors import UsageError
 
-NAMES = ("stiffness", "observer", "tendon", "cascade")
+NAMES = ("stiffness", "observer", "tendon", "cascade", "closed-loop")
 DEFAULT_ROOT = Path("results") / "simulations"
 
 
@@ -19,7 +19,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
             "Run one simulation of the control around the distribution: stiffness (ch. 8, "
             "stiffness correction), observer (ch. 9, friction observer), tendon (ch. 10, "
             "fixed vs scheduled tendon force control), cascade (the whole chain on the finger "
-            "at 1 kHz). Writes metrics.json, metrics.md and PNG figures."
+            "at 1 kHz), closed-loop (the distributions compared inside the cascade on a grasp "
+            "and release, MuJoCo plant, cross-checked against the in-house plant; builds the "
+            "C solvers to time them). Writes metrics.json, metrics.md and PNG figures."
         ),
     )
     p.add_argument("name", choices=NAMES, help="which simulation")
@@ -34,6 +36,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only; never open a window
     from forcedist.control import SIMULATIONS  # matplotlib and the solvers load only here
 
     out = args.out if args.out is not None else DEFAULT_ROOT / args.name

@@ -5,18 +5,21 @@ tendons and links under an external torque, with the K_imp correction of (8.1)."
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from forcedist import BoundSolver, Request, get_model, make_solver
-from forcedist.control.loop import Disturbance, Finger, LoopRun, LoopSettings, simulate_loop
+from forcedist.control.finger import Finger
+from forcedist.control.loop import Disturbance, LoopRun, LoopSettings, simulate_loop
+from forcedist.control.loop_metrics import loop_metrics, measured_stiffness
 from forcedist.control.plant import FloatArray, TendonSpring
-from forcedist.control.report import Row, plt, write_report
+from forcedist.control.report import Row, joint_label, legend_outside, plt, write_report
 from forcedist.control.stiffness import ImpedanceGuard
 from forcedist.control.tendon import TendonPlant
 from forcedist.errors import UnknownNameError, UsageError
+from forcedist.model import HandModel
 from forcedist.solvers import available
 
 
@@ -35,19 +38,25 @@ class CascadeParams:
     )  # diagonal K_eff,des per target, N m/rad
     link_inertia: tuple[float, ...] = (5.0e-4, 5.0e-4, 3.0e-4, 2.0e-4)  # kg m^2
     link_damping: tuple[float, ...] = (0.05, 0.05, 0.03, 0.02)  # N m s/rad
+    # one frequency per joint, so that the stiffness fit of the metrics sees every joint apart
     disturbance: Disturbance = field(
         default_factory=lambda: Disturbance(
             amplitude=(0.06, 0.12, 0.06, 0.02),
-            frequency=1.0,
+            frequency=(0.7, 1.0, 1.3, 1.7),
             phase=(0.0, np.pi / 2, np.pi, 3 * np.pi / 2),
             start=0.1,
         )
     )
+    #: N: the distribution plans within [f_min + margin, f_max - margin], so that the true
+    #: forces, which follow the planned ones within the tendon loops' tracking error (0.11 N
+    #: below f_min at the worst sample without the margin, measured), stay within the limits
+    force_margin: float = 0.25
     # k_max is a stability bound here too: the loop tau_des -> forces -> elongation -> q_m has
-    # gain K_imp / K_mech, and with k_max = 5 N m/rad the stiff run already oscillates
+    # gain K_mech^-1 K_imp; with k_max = 5 N m/rad the stiff run already oscillates, and with
+    # the tendon loops tracking closely (f_dot_des fed) a gain of 4 does: the guard caps it at 3
     loop: LoopSettings = field(
         default_factory=lambda: LoopSettings(
-            duration=1.6, guard=ImpedanceGuard(k_min=0.05, k_max=2.0)
+            duration=1.6, guard=ImpedanceGuard(k_min=0.05, k_max=2.0, loop_gain_max=3.0)
         )
     )
 
@@ -63,11 +72,16 @@ class SolverDistribution:
         self.solver = solver
         self.statuses: Counter[str] = Counter()
         self.kept_previous = 0
+        self.requests: list[Request] = []
+        self.solve_times_us: list[float] = []  # the solver's own call time, per tick
 
     def __call__(
         self, tau_des: FloatArray, K_des: FloatArray, warm: FloatArray | None
     ) -> FloatArray:
-        result = self.solver.run(Request(tau_des=tau_des, K_des=K_des), warm_start=warm)
+        request = Request(tau_des=tau_des, K_des=K_des)
+        result = self.solver.run(request, warm_start=warm)
+        self.requests.append(request)
+        self.solve_times_us.append(result.solve_time_us)
         self.statuses[str(result.status)] += 1
         if not np.all(np.isfinite(result.f)):
             if warm is None:
@@ -77,11 +91,22 @@ class SolverDistribution:
         return result.f
 
 
+def planning_model(name: str, margin: float) -> HandModel:
+    """The model ``name`` with its force limits moved inwards by ``margin`` (N): what the
+    distribution plans with."""
+    model = get_model(name)
+    if not 0.0 <= 2 * margin < float(np.min(model.f_max - model.f_min)):
+        raise UsageError(f"force_margin = {margin} N leaves no force range on {model.name}")
+    return replace(model, f_min=model.f_min + margin, f_max=model.f_max - margin)
+
+
 def choose_solver(params: CascadeParams) -> BoundSolver:
-    """The first of ``params.solvers`` registered (by name or alias), built for the model."""
+    """The first of ``params.solvers`` registered (by name or alias), built for the model with
+    the force margin."""
+    model = planning_model(params.model, params.force_margin)
     for name in params.solvers:
         try:
-            return make_solver(name, get_model(params.model), formulation=params.formulation)
+            return make_solver(name, model, formulation=params.formulation)
         except UnknownNameError:
             continue
     raise UsageError(
@@ -102,6 +127,8 @@ def finger_of(params: CascadeParams) -> Finger:
         link_inertia=params.link_inertia,
         link_damping=params.link_damping,
         tendon=TendonPlant(spring=TendonSpring(spring.k0, spring.c)),
+        joints=model.joints,
+        tendons=model.tendons,
     )
 
 
@@ -114,23 +141,34 @@ class CascadeStudy:
 
 
 def _metrics(
-    name: str, run: LoopRun, target: FloatArray, dist: SolverDistribution, correction: bool
+    name: str,
+    run: LoopRun,
+    finger: Finger,
+    params: CascadeParams,
+    target: FloatArray,
+    dist: SolverDistribution,
+    correction: bool,
 ) -> Row:
+    model = get_model(params.model)
     dev = run.stiffness_deviation(target)
-    err = run.tau_des - run.tau
     k_imp_eigs = np.linalg.eigvalsh(run.K_imp)
+    delivered = loop_metrics(
+        run,
+        finger,
+        target,
+        float(model.f_min.min()),
+        float(model.f_max.max()),
+        params.disturbance.start,
+    )
     return {
         "run": name,
         "correction": "on" if correction else "off",
-        "torque_error_rms_Nm": float(np.sqrt(np.mean(err**2))),
-        "torque_error_max_Nm": float(np.abs(err).max()),
+        **{k: v for k, v in delivered.items() if not k.endswith("_diag")},
         "K_eff_dev_max_pct": 100 * float(dev.max()),
         "K_eff_dev_rms_pct": 100 * float(np.sqrt(np.mean(dev**2))),
         "guard_active_pct": 100 * float(run.projected.mean()),
         "K_imp_eig_min": float(k_imp_eigs.min()),
         "K_imp_eig_max": float(k_imp_eigs.max()),
-        "f_min_N": float(run.f.min()),
-        "f_max_N": float(run.f.max()),
         "solver_statuses": ", ".join(f"{k}: {v}" for k, v in sorted(dist.statuses.items())),
         "kept_previous": dist.kept_previous,
     }
@@ -151,38 +189,60 @@ def cascade_study(params: CascadeParams | None = None) -> CascadeStudy:
         runs[name] = simulate_loop(
             finger, params.loop, dist, target, params.disturbance, correction
         )
-        rows.append(_metrics(name, runs[name], target, dist, correction))
+        rows.append(_metrics(name, runs[name], finger, params, target, dist, correction))
     return CascadeStudy(params, solver_name, runs, rows)
 
 
 def cascade_figures(study: CascadeStudy) -> dict[str, plt.Figure]:
-    """Joint torque error, tendon forces and effective stiffness over time."""
+    """Joint torque error, tendon forces and effective stiffness over time (soft target)."""
+    params = study.params
     main = study.runs["soft, correction on"]
-    fig, axes = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
+    model = get_model(params.model)
+    target = np.diag(params.targets["soft"])
+    finger = finger_of(params)
+    fig, axes = plt.subplots(4, 1, figsize=(10, 12), sharex=True)
     err = main.tau_des - main.tau
     for j in range(err.shape[1]):
-        axes[0].plot(main.t, 1e3 * err[:, j], lw=0.8, label=f"joint {j + 1}")
-    axes[0].set(ylabel="tau_des - P^T f (mN m)", title="Joint torque error (soft target)")
-    axes[0].legend(fontsize=7, ncol=4)
+        axes[0].plot(main.t, 1e3 * err[:, j], lw=0.8, label=joint_label(model, j))
+    axes[0].set(
+        ylabel="torque error (mN m)",
+        title="Delivered torque: tau_des - P^T f_true, soft target, correction on",
+    )
+    legend_outside(axes[0], "joint")
     for i in range(main.f.shape[1]):
-        (line,) = axes[1].plot(main.t, main.f[:, i], lw=0.8)
-        axes[1].plot(main.t, main.f_des[:, i], ":", color=line.get_color(), lw=0.8)
-    axes[1].set(ylabel="tendon force (N)", title="Tendon forces (dotted: distribution output)")
-    target = np.diag(study.params.targets["soft"])
+        (line,) = axes[1].plot(main.t, main.f[:, i], lw=0.9, label=model.tendons[i])
+        axes[1].plot(main.t, main.f_des[:, i], ":", color=line.get_color(), lw=0.9)
+    axes[1].axhline(float(model.f_min.min()), color="k", ls="--", lw=0.8, label="f_min")
+    axes[1].set(
+        ylabel="tendon force (N)",
+        title="True tendon forces (solid) and the distribution's output (dotted)",
+    )
+    legend_outside(axes[1], "tendon")
+    K_fit = measured_stiffness(
+        main, finger.link_inertia, finger.link_damping, params.disturbance.start
+    )
     for j in range(target.shape[0]):
-        (line,) = axes[2].plot(main.t, main.K_eff[:, j, j], lw=1, label=f"K_eff[{j + 1},{j + 1}]")
-        axes[2].axhline(target[j, j], color=line.get_color(), ls=":", lw=0.8)
-    axes[2].set(ylabel="N m/rad", title="Effective stiffness (8.1), diagonal (dotted: target)")
-    axes[2].legend(fontsize=7, ncol=4)
+        ref = target[j, j]
+        (line,) = axes[2].plot(
+            main.t, 100 * (main.K_eff[:, j, j] / ref - 1), lw=1, label=f"{joint_label(model, j)}"
+        )
+        axes[2].axhline(100 * (K_fit[j, j] / ref - 1), color=line.get_color(), ls="--", lw=1)
+    axes[2].axhline(0.0, color="k", lw=0.6)
+    axes[2].set(
+        ylabel="K_eff[j,j] / K_eff,des[j,j] - 1 (%)",
+        title="Effective stiffness, diagonal: (8.1) over time (solid) and measured by the "
+        "fit of the deflection over the run (dashed)",
+    )
+    legend_outside(axes[2], "joint")
     for name, run in study.runs.items():
-        K_des = np.diag(study.params.targets[name.split(",")[0]])
+        K_des = np.diag(params.targets[name.split(",")[0]])
         axes[3].plot(run.t, 100 * run.stiffness_deviation(K_des), lw=1, label=name)
     axes[3].set(
         ylabel="||K_eff - K_eff,des||_F / ||K_eff,des||_F (%)",
         xlabel="time (s)",
-        title=f"Deviation of K_eff from its target (distribution: {study.solver})",
+        title=f"Deviation of K_eff (8.1) from its target (distribution: {study.solver})",
     )
-    axes[3].legend(fontsize=7)
+    legend_outside(axes[3], "run")
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()

@@ -6,6 +6,13 @@ User K_eff,des -> (8.2) K_mech,des -> force distribution -> tendon force control
 The impedance law acts on the motor-side joint position q_m = P^+ (r theta - h_0), which ignores
 the change of tendon elongation since the start: the tendon springs lie outside the impedance
 loop, which is what makes the stiffnesses add in series as in (8.1).
+
+The tendon controllers get f_dot_des from the distribution's successive outputs,
+(f_des[k] - f_des[k-1]) / T, and estimate the tendon force rate from the motor and the joint
+encoders, k_t (r theta_dot - dh/dt) (see :meth:`TendonController.torque`). Measured on the soft
+cascade run (issue 15): with f_dot_des = 0 and the motor-only rate estimate the delivered torque
+missed tau_des by 13.7 mN m RMS (39 mN m max); the joint-side term alone brings that to 1.9 mN m,
+both together to 0.5 mN m.
 """
 
 from __future__ import annotations
@@ -16,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
+from forcedist.control.finger import Finger, make_plant
 from forcedist.control.plant import FloatArray
 from forcedist.control.stiffness import (
     ImpedanceGuard,
@@ -23,36 +31,20 @@ from forcedist.control.stiffness import (
     mechanical_target,
     serial_interconnection,
 )
-from forcedist.control.tendon import ForceSensor, TendonController, TendonPlant
+from forcedist.control.tendon import ForceSensor, TendonController
 
 # (tau_des, K_mech_des, previous f_des or None) -> desired tendon forces
 Distribution = Callable[[FloatArray, FloatArray, FloatArray | None], FloatArray]
 
 
 @dataclass(frozen=True)
-class Finger:
-    """Links and tendon drives: tau = P^T f, every tendon with the same drive (10.1)."""
-
-    coupling: tuple[tuple[float, ...], ...]  # P, m x n, metres
-    link_inertia: tuple[float, ...]  # kg m^2 per joint (diagonal)
-    link_damping: tuple[float, ...]  # N m s/rad per joint (joint viscous friction)
-    tendon: TendonPlant = field(default_factory=TendonPlant)
-
-    @property
-    def P(self) -> FloatArray:
-        return np.asarray(self.coupling, dtype=float)
-
-    def joint_stiffness(self, f: FloatArray) -> FloatArray:
-        """K_mech = P^T diag(k_t(f)) P of the tendon forces ``f`` (joint stiffness, N m/rad)."""
-        return self.P.T @ (self.tendon.spring.stiffness(f)[:, None] * self.P)
-
-
-@dataclass(frozen=True)
 class Disturbance:
-    """External joint torque amplitude_j sin(2 pi frequency t + phase_j), after ``start``."""
+    """External joint torque amplitude_j sin(2 pi frequency_j (t - start) + phase_j) after
+    ``start``; one frequency for every joint or one per joint (distinct frequencies excite the
+    joints independently, which the stiffness fit of the closed-loop metrics needs)."""
 
     amplitude: tuple[float, ...]  # N m per joint
-    frequency: float = 0.5  # Hz
+    frequency: float | tuple[float, ...] = 0.5  # Hz
     phase: tuple[float, ...] | None = None  # rad per joint, zero when None
     start: float = 0.2  # s of rest first
 
@@ -61,8 +53,12 @@ class Disturbance:
         if t < self.start:
             return np.zeros(len(self.amplitude))
         return np.asarray(self.amplitude) * np.sin(
-            2 * np.pi * self.frequency * (t - self.start) + phase
+            2 * np.pi * np.asarray(self.frequency) * (t - self.start) + phase
         )
+
+
+#: an external joint torque as a function of time (s) -> N m per joint
+Load = Callable[[float], FloatArray]
 
 
 @dataclass(frozen=True)
@@ -73,9 +69,10 @@ class LoopSettings:
     guard: ImpedanceGuard = field(default_factory=ImpedanceGuard)
     duration: float = 4.0  # s
     control_period: float = 1.0e-3  # s, 1 kHz for every loop
-    substeps: int = 10
+    substeps: int = 10  # plant steps per control period (MuJoCo's timestep is the same)
     sensor: ForceSensor = field(default_factory=ForceSensor)
     controller: TendonController = field(default_factory=lambda: TendonController(scheduled=True))
+    plant: str = "in-house"  # forcedist.control.finger.PLANTS
     seed: int = 0
 
 
@@ -88,6 +85,7 @@ class LoopRun:
 
     t: FloatArray
     q: FloatArray
+    qd: FloatArray
     tau_ext: FloatArray
     tau_des: FloatArray
     tau: FloatArray  # P^T f of the true forces
@@ -110,50 +108,53 @@ def simulate_loop(
     params: LoopSettings,
     distribute: Distribution,
     K_eff_des: ArrayLike,
-    disturbance: Disturbance,
+    disturbance: Load,
     correction: bool = True,
 ) -> LoopRun:
     """Fixed-step run of the whole loop: controllers at ``control_period`` (zero-order hold),
-    links and motors at ``control_period / substeps`` (semi-implicit Euler). ``K_eff_des`` is
-    the user's target (N m/rad); ``correction=False`` freezes K_imp at its initial value.
+    links and motors at ``control_period / substeps`` in the plant ``params.plant``.
+    ``K_eff_des`` is the user's target (N m/rad); ``disturbance`` the external joint torque;
+    ``correction=False`` freezes K_imp at its initial value.
 
     The desired joint position is 0. K_imp is computed from the previous sample's desired forces,
     since the present ones depend on K_imp through tau_des.
     """
     P, drive = finger.P, finger.tendon
     P_pinv = np.linalg.pinv(P)
-    M, D = np.asarray(finger.link_inertia), np.asarray(finger.link_damping)
     K_eff_des = np.atleast_2d(np.asarray(K_eff_des, dtype=float))
     K_mech_target = mechanical_target(K_eff_des, params.eps)
-    n_joints, n_tendons = P.shape[1], P.shape[0]
-    dt = params.control_period / params.substeps
+    n_joints = P.shape[1]
+    T = params.control_period
     rng = np.random.default_rng(params.seed)
 
-    q, qd = np.zeros(n_joints), np.zeros(n_joints)
+    q0 = np.zeros(n_joints)
     f_des = distribute(np.zeros(n_joints), K_mech_target, None)
-    theta, v = drive.angle(f_des, P @ q), np.zeros(n_tendons)
-    h0 = drive.pulley_radius * theta - P @ q
+    plant = make_plant(params.plant, finger, q0, drive.angle(f_des, P @ q0), T / params.substeps)
+    h0 = drive.pulley_radius * plant.theta - plant.path()
     gain = impedance_gain(K_eff_des, finger.joint_stiffness(f_des), params.guard)
 
-    n = round(params.duration / params.control_period)
-    t = np.arange(n) * params.control_period
+    n = round(params.duration / T)
+    t = np.arange(n) * T
     rec: dict[str, list] = {key: [] for key in LoopRun.__dataclass_fields__ if key != "t"}
     for k in range(n):
-        f_true = drive.force(theta, P @ q)
+        theta, path = plant.theta, plant.path()
+        f_true = drive.force(theta, path)
         f_meas = params.sensor.measure(f_true, rng)
         K_mech_est = finger.joint_stiffness(f_des)
         if correction:
             gain = impedance_gain(K_eff_des, K_mech_est, params.guard)
         q_m = P_pinv @ (drive.pulley_radius * theta - h0)
         tau_des = gain.K_imp @ (-q_m)  # desired position: q = 0
+        f_prev = f_des
         f_des = distribute(tau_des, K_mech_target, f_des)
-        # fdot_des = 0 in (10.2): differencing the distribution's output kicks the motors when
-        # its active set switches (tried: the tendon forces then dipped to 2 N)
-        tau_m = params.controller.torque(drive, f_meas, v, f_des, np.zeros(n_tendons))
+        tau_m = params.controller.torque(
+            drive, f_meas, plant.theta_dot, f_des, (f_des - f_prev) / T, plant.path_rate()
+        )
         tau_ext = disturbance(t[k])
         K_mech = finger.joint_stiffness(f_true)
         for key, value in (
-            ("q", q),
+            ("q", plant.q),
+            ("qd", plant.qd),
             ("tau_ext", tau_ext),
             ("tau_des", tau_des),
             ("tau", P.T @ f_true),
@@ -167,10 +168,5 @@ def simulate_loop(
             ("K_eff", serial_interconnection(K_imp=gain.K_imp, K_mech=K_mech)),
         ):
             rec[key].append(value)
-        for _ in range(params.substeps):
-            path = P @ q
-            tau_links = P.T @ drive.force(theta, path) + tau_ext - D * qd
-            qd = qd + dt * tau_links / M
-            q = q + dt * qd
-            theta, v = drive.step(theta, v, tau_m, dt, path)
+        plant.advance(tau_m, tau_ext, T)
     return LoopRun(t=t, **{key: np.array(values) for key, values in rec.items()})

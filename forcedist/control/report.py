@@ -1,4 +1,9 @@
-"""Writing a simulation's outputs: metrics as JSON and Markdown, figures as PNG."""
+"""Writing a simulation's outputs: metrics as JSON and Markdown, figures as PNG; and the
+labelling every simulation figure shares (joints numbered from 1, legends outside the data).
+
+Importing this module does not choose a matplotlib backend (a notebook keeps its inline one);
+``forcedist simulate`` selects the file-only Agg backend before it loads the simulations.
+"""
 
 from __future__ import annotations
 
@@ -9,13 +14,23 @@ from dataclasses import asdict, is_dataclass
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")  # files only; never open a window
 import matplotlib.pyplot as plt
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from forcedist.model import HandModel
+
 Row = Mapping[str, Any]
+
+
+def joint_label(model: HandModel, j: int) -> str:
+    """Joint ``j`` (0-based index) as every figure names it: 1-based number and name."""
+    return f"joint {j + 1} ({model.joints[j]})"
+
+
+def legend_outside(ax: Axes, title: str | None = None) -> None:
+    """The legend to the right of the axes, outside the data."""
+    ax.legend(title=title, fontsize=7, title_fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1))
 
 
 def _jsonable(value: Any) -> Any:

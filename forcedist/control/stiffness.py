@@ -62,10 +62,17 @@ class ImpedanceGuard:
 
     k_min: float = 0.05
     k_max: float = 50.0
+    #: K_imp <= loop_gain_max K_mech (None: no bound). The loop tau_des -> tendon forces ->
+    #: elongation -> q_m feeds tau_des back with the gain K_mech^-1 K_imp, delayed by the tendon
+    #: force loops: measured on the stiff cascade run (issue 15), a gain up to 7.8 (guard at
+    #: k_max = 2) oscillates once the tendon controllers track closely; 2 does not
+    loop_gain_max: float | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 < self.k_min < self.k_max:
             raise ValueError("ImpedanceGuard needs 0 < k_min < k_max")
+        if self.loop_gain_max is not None and not self.loop_gain_max > 0.0:
+            raise ValueError("ImpedanceGuard needs loop_gain_max > 0 (or None)")
 
 
 @dataclass(frozen=True)
@@ -90,12 +97,23 @@ def impedance_gain(K_eff_des: ArrayLike, K_mech: ArrayLike, guard: ImpedanceGuar
     """
     K_eff_des, K_mech = _matrix(K_eff_des), _matrix(K_mech)
     S = _matrix(np.linalg.inv(K_eff_des) - np.linalg.inv(K_mech))
+    projected = False
+    if guard.loop_gain_max is not None:
+        # K_imp <= g K_mech  <=>  S >= (g K_mech)^-1  <=>  L^T S L >= I / g  (K_mech = L L^T):
+        # raise the eigenvalues of the whitened compliance to 1/g. The clip below can only
+        # raise S further, except where it keeps K_imp >= k_min, which takes precedence
+        L = np.linalg.cholesky(K_mech)
+        w, U = np.linalg.eigh(_matrix(L.T @ S @ L))
+        if np.any(w < 1.0 / guard.loop_gain_max):
+            L_inv = np.linalg.inv(L)
+            S = _matrix(L_inv.T @ ((U * np.maximum(w, 1.0 / guard.loop_gain_max)) @ U.T) @ L_inv)
+            projected = True
     s, V = np.linalg.eigh(S)
     s_clipped = np.clip(s, 1.0 / guard.k_max, 1.0 / guard.k_min)
     K_imp = _matrix((V / s_clipped) @ V.T)
     K_eff = serial_interconnection(K_imp=K_imp, K_mech=K_mech)
     error = np.linalg.norm(K_eff - K_eff_des) / np.linalg.norm(K_eff_des)
-    return ImpedanceGain(K_imp, K_eff, float(error), bool(np.any(s_clipped != s)))
+    return ImpedanceGain(K_imp, K_eff, float(error), projected or bool(np.any(s_clipped != s)))
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from forcedist import get_model
-from forcedist.control.loop import Disturbance, Finger, LoopRun, LoopSettings, simulate_loop
+from forcedist.control.finger import Finger
+from forcedist.control.loop import Disturbance, LoopRun, LoopSettings, simulate_loop
 from forcedist.control.plant import TendonSpring
 from forcedist.control.report import Row, plt, write_report
 from forcedist.control.stiffness import AntagonisticPair, ImpedanceGuard, impedance_gain

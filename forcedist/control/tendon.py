@@ -126,14 +126,18 @@ class TendonController:
         theta_dot: FloatArray,
         f_des: FloatArray,
         fdot_des: FloatArray,
+        path_rate: ArrayLike = 0.0,
     ) -> FloatArray:
         """Motor torque of (10.2), saturated at the plant's limit.
 
-        fdot is estimated as alpha(f_meas) * theta_dot from the motor encoder (errata 12), which
-        avoids differentiating the noisy, quantised force signal.
+        fdot is estimated from the encoders, k_t(f_meas) (r theta_dot - path_rate), which avoids
+        differentiating the noisy, quantised force signal: alpha(f_meas) theta_dot (errata 12)
+        for a tendon with a fixed far end (the step tests), less k_t dh/dt in a finger, where
+        ``path_rate`` = dh/dt = P q_dot comes from the joint encoders. Without that term the
+        D part of (10.2) brakes the motors whenever the finger moves.
         """
         kp, kd = self.gains(plant, f_meas)
-        fdot = plant.alpha(f_meas) * theta_dot
+        fdot = plant.alpha(f_meas) * theta_dot - plant.spring.stiffness(f_meas) * path_rate
         tau = kp * (f_des - f_meas) + kd * (fdot_des - fdot)
         if self.feedforward:
             tau += self.friction_model.estimate(theta_dot, self.friction_smoothing)

@@ -30,7 +30,8 @@ def _row(study, name):
 
 def test_corrected_K_eff_stays_within_one_percent(study) -> None:
     on, off = _row(study, "soft, correction on"), _row(study, "soft, correction off")
-    assert on["guard_active_pct"] == 0
+    # the loop-gain bound binds at rest (all tendons at f_min + margin), for < 1 % of K_eff
+    assert on["guard_active_pct"] < 50
     assert on["K_eff_dev_max_pct"] < 1.0
     assert off["K_eff_dev_max_pct"] > 3 * on["K_eff_dev_max_pct"]
 
@@ -47,13 +48,26 @@ def test_guard_acts_on_the_stiff_target_and_keeps_K_imp_within_bounds(study) -> 
     assert eig.min() >= guard.k_min and eig.max() <= guard.k_max * (1 + 1e-9)
 
 
-def test_the_chain_tracks_the_torque_and_every_request_is_solved(study) -> None:
+def test_the_chain_delivers_the_torque_within_the_force_limits(study) -> None:
+    """f_dot_des fed and the tendon force rate estimated with the joint motion: the delivered
+    torque follows tau_des (13.7 mN m RMS before, 0.5-0.6 now), and with the force margin the
+    true forces never leave [f_min, f_max] (4.24 N before)."""
     for row in study.rows:
         assert row["solver_statuses"].startswith("solved") and "," not in row["solver_statuses"]
         assert row["kept_previous"] == 0
-        # the tendon loops' lag: well under the 0.12 N m disturbance on the MCP joint
-        assert row["torque_error_rms_Nm"] < 0.03
-        assert row["f_min_N"] > 4.0 and row["f_max_N"] < 120.0
+        assert row["torque_error_rms_mNm"] < 1.0
+        assert row["torque_error_max_share_pct"] < 10.0
+        assert row["f_true_min_N"] >= 5.0 and row["f_true_max_N"] <= 120.0
+        assert row["below_f_min_ms"] == 0 and row["slack_events"] == 0
+
+
+def test_the_guard_bounds_the_loop_gain(study) -> None:
+    """K_imp <= loop_gain_max K_mech (the estimate the correction uses) at every sample."""
+    bound = study.params.loop.guard.loop_gain_max
+    for run in study.runs.values():
+        for K_imp, K_mech in zip(run.K_imp, run.K_mech_est, strict=True):
+            gain = np.linalg.eigvals(np.linalg.solve(K_mech, K_imp)).real.max()
+            assert gain <= bound * (1 + 1e-9)
 
 
 def test_solver_preference_list() -> None:

@@ -147,3 +147,29 @@ def test_guard_table_flags_every_infeasible_target(study) -> None:
     for row in study.guard_rows:
         assert row["projected"] == (row["min eig(K_mech - K_eff_des)"] <= 0)
         assert guard.k_min <= row["min eig(K_imp)"] and row["max eig(K_imp)"] <= guard.k_max + 1e-9
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_loop_gain_bound(seed: int) -> None:
+    """K_imp <= g K_mech whenever the bound binds, with k_min and k_max still holding."""
+    rng = np.random.default_rng(seed)
+    g = 2.0
+    guard = ImpedanceGuard(k_min=0.01, k_max=100.0, loop_gain_max=g)
+    K_mech = random_spd(rng, 4, 0.5, 5.0)
+    K_eff_des = random_spd(rng, 4, 0.2, 1.0) @ np.diag(rng.uniform(0.3, 1.0, 4))
+    K_eff_des = 0.5 * (K_eff_des + K_eff_des.T) + 0.5 * np.eye(4)
+    gain = impedance_gain(K_eff_des, K_mech, guard)
+    ratio = np.linalg.eigvals(np.linalg.solve(K_mech, gain.K_imp)).real
+    assert ratio.max() <= g * (1 + 1e-9)
+    eig = np.linalg.eigvalsh(gain.K_imp)
+    assert eig.min() >= guard.k_min * (1 - 1e-9) and eig.max() <= guard.k_max * (1 + 1e-9)
+    free = impedance_gain(K_eff_des, K_mech, ImpedanceGuard(k_min=0.01, k_max=100.0))
+    free_ratio = np.linalg.eigvals(np.linalg.solve(K_mech, free.K_imp)).real.max()
+    assert gain.projected == (free.projected or free_ratio > g * (1 + 1e-12))
+    if free_ratio <= g:  # the bound does not bind: the gain is the unbounded one
+        np.testing.assert_allclose(gain.K_imp, free.K_imp, rtol=1e-9, atol=1e-12)
+
+
+def test_loop_gain_bound_must_be_positive() -> None:
+    with pytest.raises(ValueError, match="loop_gain_max"):
+        ImpedanceGuard(loop_gain_max=0.0)

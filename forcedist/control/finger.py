@@ -1,0 +1,116 @@
+"""The finger under the cascade: links and tendon drives, and the plants that integrate them.
+
+A plant advances the links (joint inertia and viscous friction, tau = P^T f + tau_ext) and the
+eight tendon drives (10.1) by one control period under a zero-order-hold motor torque. The
+tendon spring and the motor (its inertia, friction and saturation) are the models of chapters
+8-10 (:class:`~forcedist.control.tendon.TendonPlant`) in every plant; what differs is who
+integrates the links and computes the tendon path h(q):
+
+- ``in-house`` (:class:`InHouseFinger`): semi-implicit Euler in NumPy, h = P q. Fast; the tests
+  use it.
+- ``mujoco`` (:class:`~forcedist.control.mujoco_finger.MujocoFinger`): the finger as an MJCF
+  model with hinge joints and MuJoCo tendons; the spring force is applied as the tendon force at
+  every MuJoCo step. The default of the committed closed-loop report.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from forcedist.control.plant import FloatArray
+from forcedist.control.tendon import TendonPlant
+
+
+@dataclass(frozen=True)
+class Finger:
+    """Links and tendon drives: tau = P^T f, every tendon with the same drive (10.1)."""
+
+    coupling: tuple[tuple[float, ...], ...]  # P, m x n, metres
+    link_inertia: tuple[float, ...]  # kg m^2 per joint (diagonal)
+    link_damping: tuple[float, ...]  # N m s/rad per joint (joint viscous friction)
+    tendon: TendonPlant = field(default_factory=TendonPlant)
+    joints: tuple[str, ...] = ()  # names (MJCF); j1..jn when empty
+    tendons: tuple[str, ...] = ()  # names (MJCF); t1..tm when empty
+
+    @property
+    def P(self) -> FloatArray:
+        return np.asarray(self.coupling, dtype=float)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return self.joints or tuple(f"j{j + 1}" for j in range(self.P.shape[1]))
+
+    @property
+    def tendon_names(self) -> tuple[str, ...]:
+        return self.tendons or tuple(f"t{i + 1}" for i in range(self.P.shape[0]))
+
+    def joint_stiffness(self, f: FloatArray) -> FloatArray:
+        """K_mech = P^T diag(k_t(f)) P of the tendon forces ``f`` (joint stiffness, N m/rad)."""
+        return self.P.T @ (self.tendon.spring.stiffness(f)[:, None] * self.P)
+
+
+class FingerPlant(Protocol):
+    """What the loop reads from and sends to the simulated finger."""
+
+    q: FloatArray  # joint positions (rad)
+    qd: FloatArray  # joint velocities (rad/s)
+    theta: FloatArray  # motor angles (rad)
+    theta_dot: FloatArray  # motor velocities (rad/s)
+
+    def path(self) -> FloatArray:
+        """Tendon path h(q) taken up by the joints (m); the elongation is r theta - h."""
+        ...
+
+    def path_rate(self) -> FloatArray:
+        """dh/dt = P(q) qd (m/s)."""
+        ...
+
+    def advance(self, tau_m: FloatArray, tau_ext: FloatArray, duration: float) -> None:
+        """Integrate over ``duration`` with the motor torques ``tau_m`` and the external joint
+        torque ``tau_ext`` held."""
+        ...
+
+
+class InHouseFinger:
+    """Semi-implicit Euler on the links and the drives, ``step`` seconds per step, h = P q."""
+
+    def __init__(self, finger: Finger, q0: FloatArray, theta0: FloatArray, step: float) -> None:
+        self.finger, self.step = finger, step
+        self.q, self.qd = np.array(q0, dtype=float), np.zeros(len(q0))
+        self.theta, self.theta_dot = np.array(theta0, dtype=float), np.zeros(len(theta0))
+
+    def path(self) -> FloatArray:
+        return self.finger.P @ self.q
+
+    def path_rate(self) -> FloatArray:
+        return self.finger.P @ self.qd
+
+    def advance(self, tau_m: FloatArray, tau_ext: FloatArray, duration: float) -> None:
+        P, drive, dt = self.finger.P, self.finger.tendon, self.step
+        M, D = np.asarray(self.finger.link_inertia), np.asarray(self.finger.link_damping)
+        for _ in range(round(duration / dt)):
+            path = P @ self.q
+            tau_links = P.T @ drive.force(self.theta, path) + tau_ext - D * self.qd
+            self.qd = self.qd + dt * tau_links / M
+            self.q = self.q + dt * self.qd
+            self.theta, self.theta_dot = drive.step(self.theta, self.theta_dot, tau_m, dt, path)
+
+
+PLANTS = ("in-house", "mujoco")
+
+
+def make_plant(
+    kind: str, finger: Finger, q0: FloatArray, theta0: FloatArray, step: float
+) -> FingerPlant:
+    """The plant ``kind`` (one of :data:`PLANTS`) at rest at (q0, theta0), integrating with
+    steps of ``step`` seconds."""
+    if kind == "in-house":
+        return InHouseFinger(finger, q0, theta0, step)
+    if kind == "mujoco":
+        from forcedist.control.mujoco_finger import MujocoFinger  # mujoco loads only here
+
+        return MujocoFinger(finger, q0, theta0, step)
+    raise ValueError(f"plant {kind!r}: expected one of {', '.join(PLANTS)}")
