@@ -230,8 +230,7 @@ def cascade_figures(study: CascadeStudy) -> dict[str, plt.Figure]:
     axes[2].axhline(0.0, color="k", lw=0.6)
     axes[2].set(
         ylabel="K_eff[j,j] / K_eff,des[j,j] - 1 (%)",
-        title="Effective stiffness, diagonal: (8.1) over time (solid) and measured by the "
-        "fit of the deflection over the run (dashed)",
+        title="K_eff diagonal: (8.1) over time (solid), measured by the deflection fit (dashed)",
     )
     legend_outside(axes[2], "joint")
     for name, run in study.runs.items():

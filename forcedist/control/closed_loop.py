@@ -290,7 +290,8 @@ def closed_loop_figures(study: ClosedLoopStudy) -> dict[str, plt.Figure]:
     panels = [
         ("torque_error_rms_mNm", "delivered torque error, RMS (mN m)", False),
         ("torque_error_max_mNm", "delivered torque error, max (mN m)", False),
-        ("K_eff_measured_error_pct", "measured K_eff error (%)", False),
+        ("K_mech_error_pct", "tendon stiffness K_mech vs (8.2) target, mean error (%)", False),
+        ("K_eff_measured_error_pct", "measured K_eff error, after the K_imp correction (%)", False),
         ("below_f_min_ms", "time with a true force below f_min (ms)", False),
         ("slack_events", "slack events (count)", False),
         ("peak_force_rate_N_per_s", "peak true force rate (N/s)", False),

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from forcedist.control.plant import FloatArray, Friction
-from forcedist.control.report import plt, write_report
+from forcedist.control.report import legend_outside, plt, write_report
 
 
 @dataclass(frozen=True)
@@ -147,29 +147,28 @@ def observer_metrics(run: ObserverRun, params: ObserverParams) -> list[dict[str,
 
 
 def observer_figures(run: ObserverRun, params: ObserverParams) -> dict[str, plt.Figure]:
-    """Figure 9.3a/b, and a zoom on one reversal showing the chattering."""
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5))
+    """Figure 9.3a/b, and a zoom on one reversal; positions and torques on their own axes."""
+    fig, axes = plt.subplots(4, 2, figsize=(12, 10), sharey="row")
     reversal = 1.25 / params.frequency  # the reversal at the top of the second period
+    windows = ((0.0, params.duration), (reversal - 0.4, reversal + 0.4))
     for col, name in enumerate(("without compensation", "with compensation")):
-        for row, (lo, hi) in enumerate(((0.0, params.duration), (reversal - 0.4, reversal + 0.4))):
-            ax = axes[row, col]
+        for w, (lo, hi) in enumerate(windows):
             sel = (run.t >= lo) & (run.t <= hi)
-            ax.plot(run.t[sel], run.q_des[sel], ":", color="tab:blue", label="reference (rad)")
-            ax.plot(run.t[sel], run.q[sel, col], "r-", lw=1, label="joint (rad)")
+            ax = axes[2 * w, col]
+            ax.plot(run.t[sel], run.q_des[sel], ":", color="tab:blue", label="reference")
+            ax.plot(run.t[sel], run.q[sel, col], "r-", lw=1, label="joint")
+            ax.set(ylabel="joint position (rad)")
+            ax.set_title(f"Simulation {name}" + (", zoom on a reversal" if w else ""))
+            ax = axes[2 * w + 1, col]
             ax.plot(
-                run.t[sel],
-                10 * run.tau_fric_hat[sel, col],
-                "g-.",
-                lw=0.8,
-                label="friction estimate x 10 (N m)",
+                run.t[sel], run.tau_fric_hat[sel, col], "g-.", lw=0.9, label="friction estimate"
             )
-            ax.plot(run.t[sel], 10 * run.u[sel, col], color="0.4", lw=0.6, label="u x 10 (N m)")
-            ax.grid(alpha=0.3)
-            if row == 0:
-                ax.set_title(f"Simulation {name}")
-            else:
-                ax.set(title="zoom on a reversal", xlabel="time (s)")
-    axes[0, 0].legend(fontsize=7)
+            ax.plot(run.t[sel], run.u[sel, col], color="0.4", lw=0.7, label="motor torque u")
+            ax.set(ylabel="torque (N m)", xlabel="time (s)")
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+    legend_outside(axes[0, 1])
+    legend_outside(axes[1, 1])
     fig.tight_layout()
     return {"tracking": fig}
 

@@ -13,7 +13,7 @@ from forcedist import get_model
 from forcedist.control.finger import Finger
 from forcedist.control.loop import Disturbance, LoopRun, LoopSettings, simulate_loop
 from forcedist.control.plant import TendonSpring
-from forcedist.control.report import Row, plt, write_report
+from forcedist.control.report import Row, legend_outside, plt, write_report
 from forcedist.control.stiffness import AntagonisticPair, ImpedanceGuard, impedance_gain
 
 
@@ -109,30 +109,34 @@ def stiffness_study(params: StiffnessStudyParams | None = None) -> StiffnessStud
 
 
 def stiffness_figures(study: StiffnessStudy) -> dict[str, plt.Figure]:
-    """Figure 8.3a per target: K_imp, K_mech, K_eff over time, and the uncorrected K_eff."""
+    """Figure 8.3a per target: K_imp, K_mech, K_eff over time and the uncorrected K_eff; the
+    disturbance, the deflection and the tendon forces below, one quantity per axis."""
     targets = study.params.targets
     fig, axes = plt.subplots(
-        2, len(targets), figsize=(5 * len(targets), 6.5), sharex=True, squeeze=False
+        4, len(targets), figsize=(6 * len(targets) + 2, 10), sharex=True, squeeze=False
     )
     for col, target in enumerate(targets):
         run, off = study.runs[target, True], study.runs[target, False]
         ax = axes[0, col]
         ax.plot(run.t, run.K_imp[:, 0, 0], "r-", label="K_imp (corrected)")
         ax.plot(run.t, run.K_mech_est[:, 0, 0], "b:", label="K_mech (desired forces)")
-        ax.plot(run.t, run.K_eff[:, 0, 0], "g-.", label="K_eff (8.1)")
+        ax.plot(run.t, run.K_eff[:, 0, 0], "g-.", lw=2, label="K_eff (8.1), corrected")
         ax.plot(off.t, off.K_eff[:, 0, 0], color="0.5", lw=1, label="K_eff, K_imp frozen")
-        ax.axhline(target, color="k", lw=0.6)
+        ax.axhline(target, color="k", lw=0.6, ls="--", label="K_eff,des")
         ax.set(title=f"K_eff,des = {target:g} N m/rad", ylabel="stiffness (N m/rad)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        ax = axes[1, col]
-        ax.plot(run.t, run.tau_ext[:, 0], "k", label="disturbance (N m)")
-        ax.plot(run.t, run.q[:, 0], "m", label="joint deflection (rad)")
-        ax.plot(run.t, run.f[:, 0] / 100, "c", lw=0.8, label="f1 / 100 N")
-        ax.plot(run.t, run.f[:, 1] / 100, "y", lw=0.8, label="f2 / 100 N")
-        ax.set_xlabel("time (s)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        axes[1, col].plot(run.t, run.tau_ext[:, 0], "k")
+        axes[1, col].set(ylabel="disturbance torque (N m)")
+        axes[2, col].plot(run.t, 1e3 * run.q[:, 0], "m", label="corrected")
+        axes[2, col].plot(off.t, 1e3 * off.q[:, 0], color="0.5", lw=1, label="K_imp frozen")
+        axes[2, col].set(ylabel="joint deflection (mrad)")
+        axes[3, col].plot(run.t, run.f[:, 0], "c", label="t1 (flexor)")
+        axes[3, col].plot(run.t, run.f[:, 1], "y", label="t2 (extensor)")
+        axes[3, col].set(ylabel="true tendon force (N)", xlabel="time (s)")
+        for ax in axes[:, col]:
+            ax.grid(alpha=0.3)
+    legend_outside(axes[0, -1])
+    legend_outside(axes[2, -1])
+    legend_outside(axes[3, -1], "tendon")
     fig.suptitle("Stiffness correction on one joint (Figure 8.3a)")
     fig.tight_layout()
     return {"effective_stiffness": fig}
