@@ -39,7 +39,8 @@ def run(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")  # files only; never open a window
-    from forcedist.control import SIMULATIONS  # matplotlib and the solvers load only here
+    # matplotlib and the solvers load only here
+    from forcedist.control.simulations import SIMULATIONS
 
     out = args.out if args.out is not None else DEFAULT_ROOT / args.name
     if out.exists() and not out.is_dir():

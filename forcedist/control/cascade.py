@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 
-from forcedist import BoundSolver, Request, get_model, make_solver
 from forcedist.control.finger import Finger
 from forcedist.control.loop import Disturbance, LoopRun, LoopSettings, simulate_loop
 from forcedist.control.loop_metrics import loop_metrics, measured_stiffness
@@ -20,6 +19,9 @@ from forcedist.control.stiffness import ImpedanceGuard
 from forcedist.control.tendon import TendonPlant
 from forcedist.errors import UnknownNameError, UsageError
 from forcedist.model import HandModel
+from forcedist.models import get_model
+from forcedist.problem import Request
+from forcedist.solve import BoundSolver, make_solver
 from forcedist.solvers import available
 
 

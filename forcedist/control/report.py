@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, is_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +18,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from forcedist.model import HandModel
+from forcedist.serialize import to_json
 
 Row = Mapping[str, Any]
 
@@ -31,21 +31,6 @@ def joint_label(model: HandModel, j: int) -> str:
 def legend_outside(ax: Axes, title: str | None = None) -> None:
     """The legend to the right of the axes, outside the data."""
     ax.legend(title=title, fontsize=7, title_fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1))
-
-
-def _jsonable(value: Any) -> Any:
-    """Dataclasses, tuples and numpy scalars as plain JSON; NaN as null."""
-    if is_dataclass(value) and not isinstance(value, type):
-        return _jsonable(asdict(value))
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if hasattr(value, "item"):  # numpy scalar
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def _cell(value: Any) -> str:
@@ -80,7 +65,7 @@ def write_report(
     written = []
     payload = {"simulation": name, "summary": summary, "tables": tables, "parameters": params}
     path = out_dir / "metrics.json"
-    path.write_text(json.dumps(_jsonable(payload), indent=2, allow_nan=False) + "\n")
+    path.write_text(json.dumps(to_json(payload), indent=2, allow_nan=False) + "\n")
     written.append(path)
     md = [f"# {title}", ""]
     md += [f"- {key}: {_cell(value)}" for key, value in summary.items()]
