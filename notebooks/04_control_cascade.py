@@ -2,7 +2,7 @@
 # # 04 · The control around the distribution (chapters 8-10)
 #
 # The simulations of `forcedist.control` (also `forcedist simulate stiffness|observer|tendon|
-# cascade`), with their figures and metric tables. Read the errata first: the printed gain
+# cascade|closed-loop`), with their figures and metric tables. Read the errata first: the printed gain
 # formulas (10.10)/(10.11) are swapped (errata 13), and (10.8) uses beta where gamma belongs
 # (errata 12); the code uses the corrected forms.
 
@@ -44,7 +44,9 @@ display(Markdown(markdown_table(stiffness.guard_rows)))
 # %% [markdown]
 # ## Chapter 9: friction observer and compensation
 # A slow sinusoid tracked without and with the compensation u = u_c + tau_fric_hat
-# (Figure 9.3); the chattering near reversal shows in the torque variation.
+# (Figure 9.3). The compensation cuts the tracking error; at each reversal the estimate makes one
+# smooth swing and the motor torque changes faster, but the joint sticks and slips as often as
+# without it: the chattering the chapter reports on the hardware does not appear here.
 
 # %%
 obs_params = ObserverParams()
@@ -67,7 +69,12 @@ for key, value in tendon_summary(tendon).items():
 # %% [markdown]
 # ## The cascade at 1 kHz
 # User K_eff -> (8.2) K_mech,des -> the force distribution (the chosen real-time solver) ->
-# eight tendon force controllers -> the finger under a disturbance, with the K_imp correction.
+# eight tendon force controllers (fed f_dot_des, force rate from motor and joint encoders) ->
+# the finger under a disturbance, with the K_imp correction. The table gives the delivered
+# torque error, the true tendon forces against [f_min, f_max], and K_eff measured from the
+# simulated deflection next to K_eff from (8.1). The closed-loop benchmark (the distributions
+# compared in this loop, MuJoCo plant) is `forcedist simulate closed-loop`; its committed
+# report is `results/simulations/closed-loop/metrics.md`.
 
 # %%
 cascade = cascade_study()

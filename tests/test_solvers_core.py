@@ -94,7 +94,7 @@ def search_requests(index):
     return random_requests(index, 4, seed=21)
 
 
-@pytest.mark.parametrize("variant", ["printed", "corrected"])
+@pytest.mark.parametrize("variant", ["printed", "errata", "corrected"])
 def test_numpy_and_jax_searches_agree(index, search_requests, variant):
     opts = {"variant": variant, "iterations": 300}
     a, b = (
@@ -132,6 +132,36 @@ def test_printed_variant_keeps_the_rejected_gradient(index, search_requests):
     for h in hist.values():
         assert all(b <= a for a, b in itertools.pairwise(h))  # C_best never increases
     assert hist["corrected"][-1] < hist["printed"][-1]
+
+
+def _quadratic(a):
+    """C = 0.5 |a - (1, 2)|^2 and its gradient."""
+    d = a - np.array([1.0, 2.0])
+    return 0.5 * float(d @ d), d
+
+
+@pytest.mark.parametrize(
+    ("variant", "accepted", "expected_alpha", "expected_g", "expected_s"),
+    [
+        # accepted trial: alpha0 - s g0 = (0.1, -0.2), its gradient (-0.9, -2.2)
+        ("printed", True, (0.09, 0.22), (-0.9, -2.2), 0.1),  # alpha0 - s g_trial, literally
+        ("errata", True, (0.1, -0.2), (-0.9, -2.2), 0.1),
+        ("corrected", True, (0.1, -0.2), (-0.9, -2.2), 0.2),
+        # rejected trial (C_best = -inf): only printed overwrites g
+        ("printed", False, (0.0, 0.0), (-0.9, -2.2), 0.05),
+        ("errata", False, (0.0, 0.0), (-1.0, 2.0), 0.05),
+        ("corrected", False, (0.0, 0.0), (-1.0, 2.0), 0.05),
+    ],
+)
+def test_one_step_of_each_variant(variant, accepted, expected_alpha, expected_g, expected_s):
+    """Algorithm 2's loop body on a quadratic, from alpha0 = 0, g0 = (-1, 2), s = 0.1."""
+    from forcedist.exported.gradient import GradientOptions, SearchState, search_step
+
+    st = SearchState(np.zeros(2), np.array([-1.0, 2.0]), 0.1, np.inf if accepted else -np.inf)
+    new = search_step(np, _quadratic, GradientOptions(variant=variant), st)
+    np.testing.assert_allclose(new.alpha, expected_alpha, atol=1e-15)
+    np.testing.assert_allclose(new.g, expected_g, atol=1e-15)
+    assert new.s == pytest.approx(expected_s)
 
 
 def test_batched_jax_search_matches_single(index, search_requests):

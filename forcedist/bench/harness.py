@@ -124,21 +124,37 @@ def run_cases(
 def algorithm2_histories(
     model: HandModel, cases: list[Case], iterations: int
 ) -> dict[str, Any] | None:
-    """Convergence of Algorithm 2 on (7.7), printed vs corrected (errata 7): per request the
-    relative gap (C_best(k) - C*) / |C*| per iteration, C* from IPOPT on (7.7) with the same
-    cost. None when the NumPy ``gradient`` solver is not installed."""
+    """Convergence of Algorithm 2 on (7.7), its three variants (printed, errata, corrected):
+    per request the relative gap (C_best(k) - C*) / |C*| at the iterations ``checkpoints``, C*
+    from IPOPT on (7.7) with the same cost, and whether the result is a success (solved, and
+    the judge's checks pass). None when the NumPy ``gradient`` solver is not installed."""
     if "gradient" not in REGISTRY or not REGISTRY["gradient"].installed:
         return None
     ipopt = make_solver("ipopt", model, "7.7")
     variants = {
         v: make_solver("gradient", model, "7.7", {"variant": v, "record": True, "iterations": n})
-        for v, n in (("printed", iterations), ("corrected", iterations))
+        for v, n in (("printed", iterations), ("errata", iterations), ("corrected", iterations))
     }
+    # the gap at log-spaced iterations (and at 10, 100, 1000 and N, the table's columns): the
+    # summary stays small with 50 requests of 3 variants
+    marks = [k for k in (10, 100, 1000) if k < iterations] + [iterations]
+    log_spaced = np.round(np.logspace(0, np.log10(iterations), 60)).astype(int)
+    checkpoints = sorted({int(k) for k in log_spaced} | set(marks))
     gaps: dict[str, list[list[float]]] = {v: [] for v in variants}
+    success: dict[str, list[bool]] = {v: [] for v in variants}
     for case in cases:
         c_star = ipopt.run(case.request).info["objective"]
         for v, solver in variants.items():
-            history = np.asarray(solver.run(case.request).info["history"])
+            result = solver.run(case.request)
+            history = np.asarray(result.info["history"])
             gap = (history - c_star) / max(abs(c_star), 1e-300)
-            gaps[v].append([float(f"{g:.4g}") for g in gap])  # 4 digits: a figure, not data
-    return {"iterations": iterations, "requests": [c.request.id for c in cases], "gaps": gaps}
+            # 4 digits: a figure, not data
+            gaps[v].append([float(f"{gap[k - 1]:.4g}") for k in checkpoints])
+            success[v].append(bool(result.success))
+    return {
+        "iterations": iterations,
+        "checkpoints": checkpoints,
+        "requests": [c.request.id for c in cases],
+        "gaps": gaps,
+        "success": success,
+    }

@@ -88,21 +88,26 @@ def tradeoff(aggregates: list[dict[str, Any]], title: str, path: Path) -> None:
 
 
 def convergence(conv: dict[str, Any], title: str, path: Path) -> None:
-    """Algorithm 2: relative gap to the (7.7) optimum against iterations, printed vs
-    corrected (one thin line per request, the median thick)."""
-    fig, ax = plt.subplots(figsize=(8, 5))
-    k = np.arange(1, conv["iterations"] + 1)
-    for (variant, gaps), color in zip(sorted(conv["gaps"].items()), ("C0", "C1"), strict=False):
-        G = np.maximum(np.asarray(gaps, float), 1e-16)
+    """Algorithm 2: relative gap to the (7.7) optimum against iterations, for the printed,
+    errata and corrected variants (one thin line per request, the median thick). Gaps at or
+    below 1e-16 (the optimum to round-off) are drawn on the dashed line at 1e-16."""
+    floor = 1e-16
+    fig, ax = plt.subplots(figsize=(9, 5))
+    k = np.asarray(conv["checkpoints"])
+    order = {"printed": 0, "errata": 1, "corrected": 2}
+    items = sorted(conv["gaps"].items(), key=lambda kv: order.get(kv[0], 3))
+    for (variant, gaps), color in zip(items, ("C0", "C2", "C1"), strict=False):
+        G = np.maximum(np.asarray(gaps, float), floor)
         for g in G:
-            ax.plot(k, g, color=color, alpha=0.25, linewidth=0.8)
+            ax.plot(k, g, color=color, alpha=0.15, linewidth=0.6)
         ax.plot(k, np.median(G, axis=0), color=color, linewidth=2, label=f"{variant} (median)")
+    ax.axhline(floor, color="k", ls="--", lw=0.8, label="gap <= 1e-16 drawn here")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("iteration")
-    ax.set_ylabel("(C_best - C*) / |C*|  (7.7)")
+    ax.set_xlabel("iteration (count, log)")
+    ax.set_ylabel("relative gap (C_best - C*) / |C*| of (7.7) (log)")
     ax.set_title(title)
-    ax.legend()
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1))
     fig.tight_layout()
     fig.savefig(path, dpi=110, metadata=_META)
     plt.close(fig)

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from forcedist.bench.config import BenchConfig
 
 # -- formatting ---------------------------------------------------------------------------
@@ -344,23 +346,43 @@ def throughput_table(entries: list[dict[str, Any]], model: str) -> str:
 
 
 def convergence_table(conv: dict[str, Any], model: str) -> str:
-    n = conv["iterations"]
-    marks = [k for k in (10, 100, 1000, n) if k <= n]
-    marks = sorted(set(marks))
+    n, checkpoints = conv["iterations"], conv["checkpoints"]
+    marks = sorted({k for k in (10, 100, 1000, n) if k <= n})
+    order = {"printed": 0, "errata": 1, "corrected": 2}
     rows = []
-    for variant, gaps in sorted(conv["gaps"].items()):
+    for variant, gaps in sorted(conv["gaps"].items(), key=lambda kv: order.get(kv[0], 3)):
         cells = []
         for k in marks:
-            vals = sorted(g[k - 1] for g in gaps)
+            vals = sorted(g[checkpoints.index(k)] for g in gaps)
             cells.append(_sci(vals[len(vals) // 2]))
-        rows.append([f"`{variant}`", "(7.7)", *cells])
+        final = np.array([g[-1] for g in gaps])
+        ok = conv.get("success", {}).get(variant)
+        rows.append(
+            [
+                f"`{variant}`",
+                "(7.7)",
+                *cells,
+                _pct(float(np.mean(final <= 1e-6))),
+                _pct(float(np.mean(ok))) if ok else "—",
+            ]
+        )
     return table(
-        f"Algorithm 2 convergence, printed vs corrected ({model})",
-        ["variant", "formulation", *(f"gap after {k}" for k in marks)],
+        f"Algorithm 2 convergence: printed, errata, corrected ({model})",
+        [
+            "variant",
+            "formulation",
+            *(f"gap after {k}" for k in marks),
+            f"gap <= 1e-6 after {n}",
+            "success",
+        ],
         rows,
         f"Median over {len(conv['requests'])} requests of (C_best - C*) / |C*|, C* from IPOPT "
-        "on the same (7.7) cost (errata 7: the printed variant overwrites g at a rejected trial "
-        "and only halves the step).",
+        "on the same (7.7) cost, from the same start and s_0. `printed`: the literal text of "
+        "Algorithm 2 (g overwritten by the trial's gradient before the test, alpha <- alpha - s g "
+        "with that new g, s only halves); `errata`: errata 7 only (g kept on a rejected trial, "
+        "alpha <- the trial); `corrected`: errata plus s doubled on acceptance. Success: the "
+        "solver's status solved (final |grad C| <= gtol (1 + |C|)) and the judge's torque and "
+        "bound checks.",
     )
 
 

@@ -390,7 +390,7 @@ def _plots(
         if "convergence" in sec:
             plots.convergence(
                 sec["convergence"],
-                f"Algorithm 2 on (7.7), printed vs corrected, {m}",
+                f"Algorithm 2 on (7.7): printed, errata, corrected ({m})",
                 folder / f"convergence_{m}.png",
             )
         if suite.chained and m == model.name:

@@ -58,7 +58,7 @@ class CascadeParams:
     # the tendon loops tracking closely (f_dot_des fed) a gain of 4 does: the guard caps it at 3
     loop: LoopSettings = field(
         default_factory=lambda: LoopSettings(
-            duration=1.6, guard=ImpedanceGuard(k_min=0.05, k_max=2.0, loop_gain_max=3.0)
+            duration=3.0, guard=ImpedanceGuard(k_min=0.05, k_max=2.0, loop_gain_max=3.0)
         )
     )
 

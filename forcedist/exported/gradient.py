@@ -4,12 +4,18 @@ set of CasADi functions (:class:`GradientFunctions`). The NumPy and JAX solvers
 (:mod:`forcedist.solvers.gradient`) and the code generator run the same :func:`search_step`.
 
 Each iteration evaluates the cost C and gradient g of (7.7) at the trial point alpha - s g and
-accepts it if C < C_best. Two variants (errata 7):
+compares C with C_best. Three variants:
 
-- ``printed``: exactly as printed: g is overwritten by the gradient at the trial point *before*
-  the accept test, so a rejected trial still replaces g, and s only ever halves.
-- ``corrected``: g is replaced only when the trial is accepted, and s grows by ``growth`` on
-  acceptance (it halves on rejection), so the step adapts in both directions.
+- ``printed``: the literal text of Algorithm 2. ``C, g <- cost(alpha - s g)`` runs before the
+  test, so g is overwritten by the trial's gradient whether the trial is accepted or not, and on
+  acceptance ``alpha <- alpha - s g`` uses that *new* g: alpha moves to alpha - s g_trial, a
+  point whose cost was never evaluated (C_best holds the trial's cost). s only ever halves.
+- ``errata``: the errata 7 fix only: on acceptance alpha becomes the trial point and g its
+  gradient; on rejection g is kept and s halves. s never grows.
+- ``corrected``: ``errata`` plus step growth: s grows by ``growth`` on acceptance, so the step
+  adapts in both directions; s_0 = ``step`` (1e-3 by default) for every variant.
+
+The bench's convergence table (``forcedist bench``, random suite) shows which change does what.
 """
 
 from __future__ import annotations
@@ -31,13 +37,13 @@ from forcedist.model import HandModel
 
 @dataclass(frozen=True)
 class GradientOptions:
-    variant: Literal["corrected", "printed"] = "corrected"
+    variant: Literal["corrected", "errata", "printed"] = "corrected"
     iterations: int = 1000  #: N of Algorithm 2
     step: float = 1.0e-3  #: s_0
     #: alpha_0: ``midrange`` (the torque-exact forces nearest mid-range) or ``zero`` (f = pinv
     #: tau, as printed); a warm start given to ``run`` replaces either
     start: Literal["midrange", "zero"] = "midrange"
-    growth: float = 2.0  #: corrected variant: step factor on acceptance
+    growth: float = 2.0  #: ``corrected`` variant: step factor on acceptance
     #: solved when the final gradient norm is below this (relative to 1 + C)
     gtol: float = 1.0e-6
     record: bool = False  #: keep C_best per iteration in info["history"]
@@ -51,20 +57,18 @@ class SearchState(NamedTuple):
 
 
 def search_step(xp: Any, cost_grad: Any, opts: GradientOptions, st: SearchState) -> SearchState:
-    """One iteration of Algorithm 2 (either variant), for xp = numpy or jax.numpy."""
+    """One iteration of Algorithm 2 (any variant), for xp = numpy, jax.numpy or CasADi."""
     trial = st.alpha - st.s * st.g
     c, g_trial = cost_grad(trial)
     accept = c < st.c_best
-    alpha = xp.where(accept, trial, st.alpha)
     c_best = xp.where(accept, c, st.c_best)
-    if opts.variant == "printed":
+    if opts.variant == "printed":  # alpha <- alpha - s g with g already the trial's gradient
+        alpha = xp.where(accept, st.alpha - st.s * g_trial, st.alpha)
         return SearchState(alpha, g_trial, xp.where(accept, st.s, 0.5 * st.s), c_best)
-    return SearchState(
-        alpha,
-        xp.where(accept, g_trial, st.g),
-        xp.where(accept, opts.growth * st.s, 0.5 * st.s),
-        c_best,
-    )
+    alpha = xp.where(accept, trial, st.alpha)
+    g = xp.where(accept, g_trial, st.g)
+    grow = opts.growth if opts.variant == "corrected" else 1.0
+    return SearchState(alpha, g, xp.where(accept, grow * st.s, 0.5 * st.s), c_best)
 
 
 #: ``where`` for :func:`search_step` on CasADi expressions

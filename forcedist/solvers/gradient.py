@@ -1,12 +1,9 @@
 """The projected gradient search of Algorithm 2 on (7.7), in NumPy and in JAX.
 
 Each iteration evaluates the cost C and gradient g of (7.7) at the trial point alpha - s g and
-accepts it if C < C_best. Two variants (errata 7):
-
-- ``printed``: exactly as printed: g is overwritten by the gradient at the trial point *before*
-  the accept test, so a rejected trial still replaces g, and s only ever halves.
-- ``corrected``: g is replaced only when the trial is accepted, and s grows by ``growth`` on
-  acceptance (it halves on rejection), so the step adapts in both directions.
+accepts it if C < C_best. Three variants (option ``variant``, documented in
+:mod:`forcedist.exported.gradient`): ``printed`` (the literal text), ``errata`` (errata 7 only:
+g kept on a rejected trial) and ``corrected`` (errata and step growth on acceptance).
 
 The loop body is written once (:func:`forcedist.exported.gradient.search_step`, against
 ``numpy``, ``jax.numpy`` or CasADi expressions, with the options and the variants);

@@ -80,7 +80,7 @@ def test_report_and_summary(out):
         "### Shifted geometric mean of solve time (awiwi-index)",
         "### Suboptimality against the best-known (7.6) optimum (awiwi-index)",
         "### Recommendation (awiwi-index)",
-        "### Algorithm 2 convergence, printed vs corrected (awiwi-index)",
+        "### Algorithm 2 convergence: printed, errata, corrected (awiwi-index)",
     ):
         assert title in text
     assert "- CPU: " in text and "ipopt (via casadi)" in text and "interpreter overhead" in text
@@ -92,6 +92,10 @@ def test_report_and_summary(out):
     configs = summary["models"]["awiwi-index"]["configs"]
     assert min(c["sgm_norm"] for c in configs) == 1.0
     assert summary["timing"]["shift_us"] == 10.0
+    conv = summary["models"]["awiwi-index"]["convergence"]
+    assert set(conv["gaps"]) == set(conv["success"]) == {"printed", "errata", "corrected"}
+    assert conv["checkpoints"][-1] == conv["iterations"]
+    assert all(len(g) == len(conv["checkpoints"]) for g in conv["gaps"]["errata"])
     rec = json.loads((out / "recommendation.json").read_text())["awiwi-index"]
     assert rec["budget"] == "1kHz" and len(rec["ranking"]) == len(configs)
 
