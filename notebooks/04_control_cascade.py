@@ -2,9 +2,9 @@
 # # 04 · The control around the distribution (chapters 8-10)
 #
 # The simulations of `forcedist.control` (also `forcedist simulate stiffness|observer|tendon|
-# cascade|closed-loop`), with their figures and metric tables. Read the errata first: the printed gain
-# formulas (10.10)/(10.11) are swapped (errata 13), and (10.8) uses beta where gamma belongs
-# (errata 12); the code uses the corrected forms.
+# cascade|closed-loop`), with their figures and metric tables. Read the errata first: the
+# printed gain formulas (10.10)/(10.11) are swapped (errata 13), and (10.8) uses beta where
+# gamma belongs (errata 12); the code uses the corrected forms.
 
 # %%
 import matplotlib.pyplot as plt
