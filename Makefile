@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: bench test lint install fuzz
+.PHONY: bench test lint install install-check results firmware-check fuzz
 
 #: inputs of the long sanitizer fuzz run of the generated C (make fuzz)
 FUZZ_INPUTS ?= 1000000
@@ -20,16 +20,37 @@ install: $(VENV)/.installed
 bench: $(VENV)/.installed
 	$(BIN)/forcedist bench
 
+# everything under results/: the default benchmark, the atlas of each built-in model and the
+# four simulations (the per-row CSVs are not committed; see .gitignore)
+MODELS := awiwi-index awiwi-thumb
+SIMULATIONS := stiffness observer tendon cascade
+results: $(VENV)/.installed
+	$(BIN)/forcedist bench
+	for m in $(MODELS); do $(BIN)/forcedist atlas --model $$m || exit 1; done
+	for s in $(SIMULATIONS); do $(BIN)/forcedist simulate $$s || exit 1; done
+
 test: $(VENV)/.installed
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q
 
+# the generated C on a Cortex-M7: strict gcc/clang builds, the cross build, the test vectors on an
+# emulated board (QEMU), the README footprint (firmware/check.py); installs its tools (apt)
+firmware-check: $(VENV)/.installed
+	firmware/toolchain.sh
+	$(BIN)/python firmware/check.py
+
 lint: $(VENV)/.installed
 	$(BIN)/ruff check --fix .
 	$(BIN)/ruff format .
+
+# pip install . into a fresh venv, then bench/codegen/atlas/simulate from a folder outside the
+# checkout (a few minutes; not part of `make test`)
+install-check:
+	.ci/install-check $(PYTHON)
 
 # the generated C under gcc -fsanitize=address,undefined, FUZZ_INPUTS hostile inputs (a tenth of
 # them for Algorithm 2, which runs its 1000 iterations on each); make test runs 100,000
 fuzz: $(VENV)/.installed
 	FORCEDIST_FUZZ_INPUTS=$(FUZZ_INPUTS) $(BIN)/python -m pytest -q -s tests/hostile/test_c_fuzz.py
+

@@ -2,22 +2,21 @@
 
 Every formulation, spring law and coupling is written once against :class:`Ops` and is then
 built as a CasADi SX expression graph (``CASADI``, for IPOPT and C code generation) or as a JAX
-function (``JAX``, for jit/vmap/grad). Vectors are CasADi column vectors or 1-D JAX arrays; both
-support ``+ - * / @``, ``.T`` and integer indexing, so formulation code uses those directly.
+function (``JAX``, for jit/vmap/grad; JAX is imported on first use of ``JAX``). Vectors are
+CasADi column vectors or 1-D JAX arrays; both support ``+ - * / @``, ``.T`` and integer
+indexing, so formulation code uses those directly.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
 import numpy as np
-
-from forcedist import _jax
-
-jnp = _jax.jnp
 
 Expr = Any  # a CasADi SX/DM or a JAX array
 
@@ -47,20 +46,55 @@ class Ops:
     def piecewise_cubic(self, x: Expr, breaks: np.ndarray, coeffs: np.ndarray) -> Expr:
         """Evaluate a piecewise cubic elementwise: on [breaks[j], breaks[j+1]),
         ``sum_k coeffs[k, j] (x - breaks[j])**(3-k)`` (scipy PPoly layout). Outside, the end pieces
-        extend; callers clamp ``x`` to the breakpoints and add their own extension."""
+        extend; callers clamp ``x`` to the breakpoints and add their own extension.
+
+        Cost O(log knots) per entry and derivative in every backend: a binary search for the
+        segment, then one cubic (JAX: ``searchsorted``; CasADi: a call to one
+        :func:`_casadi_segment` function per law, not inlined, so the generated C holds each
+        table once, and the cubic in the caller's graph, so its exact first and second
+        derivatives cost no further lookups)."""
         if self.name == "jax":
+            from forcedist._jax import jnp
+
             idx = jnp.clip(
                 jnp.searchsorted(jnp.asarray(breaks), x, side="right") - 1, 0, len(breaks) - 2
             )
             c = jnp.asarray(coeffs)[:, idx]
             d = x - jnp.asarray(breaks)[idx]
             return ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
-        out = None
-        for j in range(len(breaks) - 1):
-            d = x - breaks[j]
-            piece = ((coeffs[0, j] * d + coeffs[1, j]) * d + coeffs[2, j]) * d + coeffs[3, j]
-            out = piece if out is None else ca.if_else(x >= breaks[j], piece, out)
-        return out
+        fn = _casadi_segment(
+            np.asarray(breaks, float).tobytes(), np.asarray(coeffs, float).tobytes()
+        )
+        xs = (
+            [x]
+            if isinstance(x, float | int) or x.numel() == 1
+            else [x[i] for i in range(x.numel())]
+        )
+        out = []
+        for xi in xs:
+            seg = fn(xi)
+            d = xi - seg[4]
+            out.append(((seg[0] * d + seg[1]) * d + seg[2]) * d + seg[3])
+        return out[0] if len(out) == 1 else ca.vertcat(*out)
+
+
+@functools.cache
+def _casadi_segment(breaks_bytes: bytes, coeffs_bytes: bytes) -> ca.Function:
+    """The segment lookup of :meth:`Ops.piecewise_cubic` as a CasADi function that SX graphs call
+    rather than inline: x -> [the four coefficients of x's segment, its left break, x]. The
+    segment comes from ``low`` (a binary search; at a knot the piece to its right, as scipy's
+    PPoly) and the coefficients by an index into the table: piecewise constant, so their
+    derivatives are structurally zero and the cubic, evaluated in the caller's graph, is
+    differentiated exactly there (the trailing x keeps the function's Jacobian structurally
+    non-empty: CasADi 3.8 returns NaN forward sensitivities for a call whose Jacobian is empty)."""
+    breaks = np.frombuffer(breaks_bytes)
+    coeffs = np.frombuffer(coeffs_bytes).reshape(4, len(breaks) - 1)
+    x = ca.MX.sym("x")
+    j = ca.fmin(ca.fmax(ca.low(ca.DM(breaks), x), 0), len(breaks) - 2)
+    table = ca.MX(ca.DM(coeffs.T.ravel()))  # segment-major: 4 j .. 4 j + 3
+    out = ca.vertcat(*[table[4 * j + k] for k in range(4)], ca.MX(ca.DM(breaks))[j], x)
+    name = "segment_" + hashlib.sha256(breaks_bytes + coeffs_bytes).hexdigest()[:12]
+    return ca.Function(name, [x], [out], ["x"], ["segment"], {"never_inline": True})
 
 
 def _ca_stack(xs: Sequence[Expr]) -> Expr:
@@ -87,22 +121,12 @@ CASADI = Ops(
     hessian=lambda fn, q: ca.hessian(fn(q), q)[0],
 )
 
-JAX = Ops(
-    name="jax",
-    sqrt=jnp.sqrt,
-    exp=jnp.exp,
-    log=jnp.log,
-    sin=jnp.sin,
-    cos=jnp.cos,
-    abs=jnp.abs,
-    maximum=jnp.maximum,
-    minimum=jnp.minimum,
-    where=jnp.where,
-    sum=jnp.sum,
-    max=jnp.max,
-    diag=jnp.diag,
-    stack=lambda xs: jnp.stack(list(xs)),
-    const=lambda a: jnp.asarray(a, dtype=jnp.float64),
-    jacobian=lambda fn, q: _jax.jax.jacfwd(fn)(q),
-    hessian=lambda fn, q: _jax.jax.hessian(fn)(q),
-)
+
+def __getattr__(name: str) -> Any:
+    """``JAX``, the JAX backend, built (and JAX imported) on first access (see
+    :mod:`forcedist._jax`)."""
+    if name == "JAX":
+        from forcedist import _jax
+
+        return _jax.JAX
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,12 +1,12 @@
 """Compiling a generated package, caching it, and calling it in-process through ctypes.
 
-The driver is compiled with ``cc -std=c99 -O2 -Wall -Wextra -Werror -pedantic``, the
-CasADi-generated file with the same flags plus ``-Wno-unused-parameter`` (its calling convention
-has unused parameters; it is otherwise warning-free). Packages are cached under
-``$FORCEDIST_CACHE`` (default ``~/.cache/forcedist``) in ``c/<model>-<solver>-<hash>``, the hash
-of the generated sources, the compiler (path and ``--version``) and the flags, so a changed
-model, option, solver or compiler yields a new package and an unchanged one is compiled once
-(see :func:`compiled_package` for publication, clean-up and the check before loading).
+Both files, the driver and the CasADi-generated one, are compiled with ``cc -std=c99 -O2 -Wall
+-Wextra -Werror -pedantic`` (:data:`forcedist.codegen.firmware.STRICT_CFLAGS`). Packages are
+cached under ``$FORCEDIST_CACHE`` (default ``~/.cache/forcedist``) in
+``c/<model>-<solver>-<hash>``, the hash of the generated sources, the compiler (path and
+``--version``) and the flags, so a changed model, option, solver or compiler yields a new package
+and an unchanged one is compiled once (see :func:`compiled_package` for publication, clean-up
+and the check before loading).
 """
 
 from __future__ import annotations
@@ -27,14 +27,12 @@ from typing import Any
 
 import numpy as np
 
+from forcedist.codegen.firmware import STRICT_CFLAGS
 from forcedist.codegen.package import Package, package_files, write
 from forcedist.errors import UsageError
 from forcedist.exported import build_export
 from forcedist.model import HandModel
 from forcedist.validate import slug
-
-CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
-CASADI_CFLAGS = (*CFLAGS, "-Wno-unused-parameter")
 
 
 def compiler() -> str:
@@ -55,8 +53,8 @@ def compile_library(pkg: Package) -> Path:
     output."""
     cc, d, p = compiler(), pkg.directory, pkg.prefix
     steps = [
-        [cc, *CASADI_CFLAGS, "-fPIC", "-c", f"{p}_casadi.c", "-o", f"{p}_casadi.pic.o"],
-        [cc, *CFLAGS, "-fPIC", "-c", f"{p}.c", "-o", f"{p}.pic.o"],
+        [cc, *STRICT_CFLAGS, "-fPIC", "-c", f"{p}_casadi.c", "-o", f"{p}_casadi.pic.o"],
+        [cc, *STRICT_CFLAGS, "-fPIC", "-c", f"{p}.c", "-o", f"{p}.pic.o"],
         [cc, "-shared", f"{p}.pic.o", f"{p}_casadi.pic.o", "-lm", "-o", f"lib{p}.so"],
     ]
     for cmd in steps:
@@ -107,7 +105,7 @@ def compiled_package(
         cc = compiler()
         digest = hashlib.sha256()
         digest.update(compiler_identity(cc).encode() + b"\0")
-        digest.update(" ".join((*CFLAGS, "|", *CASADI_CFLAGS)).encode() + b"\0")
+        digest.update(" ".join(STRICT_CFLAGS).encode() + b"\0")
         for name in package_files(prefix):
             digest.update(name.encode() + b"\0" + (tmp / name).read_bytes())
         final = root / f"{slug(model.name)}-{key}-{digest.hexdigest()[:16]}"
