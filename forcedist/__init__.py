@@ -9,6 +9,8 @@ top-level folder ``formulations/``; ``forcedist/formulations`` links to it).
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 from typing import TYPE_CHECKING, Any
 
 from forcedist.version import __version__
@@ -39,6 +41,22 @@ def __getattr__(name: str) -> Any:
     if name in _EXPORTS:
         return getattr(importlib.import_module(_EXPORTS[name]), name)
     raise AttributeError(f"module 'forcedist' has no attribute {name!r}")
+
+
+class _Package(types.ModuleType):
+    """``forcedist.judge`` is the function, as ever, although a submodule of the same name is
+    imported lazily (the import system would set the attribute to the module)."""
+
+    @property
+    def judge(self) -> Any:
+        return importlib.import_module("forcedist.judge").judge
+
+    @judge.setter
+    def judge(self, value: Any) -> None:
+        pass
+
+
+sys.modules[__name__].__class__ = _Package
 
 
 __all__ = [

@@ -147,6 +147,8 @@ def _mjcf(data: dict[str, Any], src: str, base: Path) -> MjcfHand:
     if not isinstance(value, str) or not value.lower().endswith(".xml") or "\0" in value:
         raise FieldError("mjcf", "must be the name of an .xml file (relative to this file)", src)
     path = inside(base, value, "mjcf", src)
+    if not path.exists():
+        raise FieldError("mjcf", f"cannot read {path} (no such file)", src)
     text = read_text(path, "mjcf", src)  # a regular UTF-8 file of at most 1 MiB
     if re.search(r"<\s*include\b|\bfile\s*=", text):
         # MuJoCo would open those files itself, past the checks above
@@ -216,8 +218,11 @@ def _names(data: dict[str, Any], key: str, src: str) -> tuple[str, ...]:
 
 
 def _numbers(value: Any, field: str, src: str) -> np.ndarray:
-    """A list of numbers, or a list of equal-length lists of numbers (see the module rules)."""
-    if not isinstance(value, list) or not value:
+    """A number, a list of numbers, or a list of equal-length lists of numbers (see the module
+    rules)."""
+    if not isinstance(value, list):
+        return np.asarray(real(value, field, src))
+    if not value:
         raise FieldError(field, "must be a non-empty list of numbers", src)
     if isinstance(value[0], list):
         if not value[0]:

@@ -312,3 +312,31 @@ def test_driver_loop_ends_for_any_cap(index):
     fns.max_iter = -5
     f, code, k = fns.run(np.array([0.1, 0, 0, 0]), np.eye(4), index.q_nominal, None)
     assert k == 0 and code in (2, 0) and np.all(np.isfinite(f))
+
+
+@pytest.mark.parametrize("solver", ["sqp-quadprog", "sqp-osqp"])
+def test_every_issue_case_through_the_cli(tmp_path, solver):
+    """The issue's killers on one file: each case fails its own line (with the field), the
+    good lines around them are solved, the exit status is 0 (before: the first line, a torque
+    of 1e20, ended the run with a traceback and no output)."""
+    import subprocess
+    import sys
+
+    good = json.dumps({"tau": [0.1, 0, 0, 0], "K_des": EYE})
+    lines = [good]
+    for text, _ in CASES.values():
+        lines += [text, good]
+    path = tmp_path / "in.jsonl"
+    path.write_text("\n".join(lines) + "\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "forcedist", "solve", "-s", solver, "-i", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr
+    rows = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert len(rows) == len(lines) == 2 * len(CASES) + 1
+    assert [r["status"] for r in rows[0::2]] == ["solved"] * (len(CASES) + 1)
+    for r, (_, message) in zip(rows[1::2], CASES.values(), strict=True):
+        assert r["status"] == "invalid_input" and r["error"].startswith(message), r["error"]
