@@ -5,6 +5,7 @@ knot, between knots, at both ends) and the C1 continuations outside it."""
 from __future__ import annotations
 
 import ctypes
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -160,3 +161,16 @@ def test_calibrated_hand_has_eight_distinct_129_point_tables():
     assert (model.n, model.m) == (4, 8)
     assert all(len(s.breaks) == 129 for s in model.springs)
     assert len({s.coeffs.tobytes() for s in model.springs}) == 8
+
+
+def test_calibrated_hand_generated_solver_matches_python(tmp_path, capsys, monkeypatch):
+    """The exported real-time solver of the 8-table hand, built with the package's strict flags,
+    gives the Python driver's forces (1e-9 N) and statuses on its test vectors."""
+    if shutil.which("cc") is None:
+        pytest.skip("needs a C compiler (cc)")
+    from forcedist.cli import main
+
+    monkeypatch.setenv("FORCEDIST_CACHE", str(tmp_path / "cache"))
+    model = str(EXAMPLE / "hand.toml")
+    assert main(["codegen", "--model", model, "--out", str(tmp_path / "c"), "--check"]) == 0
+    assert re.search(r"\b(\d+)/\1 test vectors match", capsys.readouterr().out)
