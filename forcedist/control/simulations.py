@@ -7,6 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from forcedist.control.cascade import run_cascade_simulation
+from forcedist.control.closed_loop import run_closed_loop_simulation
 from forcedist.control.observer import run_observer_simulation
 from forcedist.control.stiffness_study import run_stiffness_simulation
 from forcedist.control.tendon_study import run_tendon_simulation
@@ -16,6 +17,7 @@ SIMULATIONS: dict[str, Callable[[Path], list[Path]]] = {
     "observer": run_observer_simulation,
     "tendon": run_tendon_simulation,
     "cascade": run_cascade_simulation,
+    "closed-loop": run_closed_loop_simulation,
 }
 
 __all__ = ["SIMULATIONS"]
