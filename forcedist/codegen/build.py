@@ -15,6 +15,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -86,10 +87,6 @@ def _slug(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
 
 
-_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
-_INT_P = ctypes.POINTER(ctypes.c_int)
-
-
 class _Info(ctypes.Structure):
     _fields_ = (
         ("status", ctypes.c_int),
@@ -98,76 +95,95 @@ class _Info(ctypes.Structure):
     )
 
 
-def _ptr(a: np.ndarray) -> Any:
-    return a.ctypes.data_as(_DOUBLE_P)
+def _address(a: np.ndarray) -> int:
+    return a.ctypes.data
 
 
 class CompiledLibrary:
-    """A compiled package loaded in-process. :meth:`solve` calls ``<prefix>_solve_ws``;
-    :meth:`solve_batch` calls ``<prefix>_solve_batch`` on ``threads`` slices at once (ctypes
-    releases the GIL during a call; each thread has its own workspace)."""
+    """A compiled package loaded in-process through ctypes.
+
+    :meth:`solve` is the lean single call (issue 14): the argument types are bound once and the
+    inputs are copied into buffers allocated once (tau, K_des column-major, q, f_prev), whose
+    addresses, with those of the forces, info and workspace, are passed as prepared integers.
+    Nothing else is converted per call: the C driver checks the values itself (NaN, Inf, beyond
+    the input limit, an asymmetric K_des: status invalid input, safe forces).
+
+    :meth:`solve_batch` runs ``<prefix>_solve_batch`` on chunks of the batch from a persistent
+    pool of threads (ctypes releases the GIL during a call), each thread on a workspace of its
+    own (``<prefix>_solve_ws`` is reentrant). One instance holds one set of buffers: call it
+    from one thread at a time."""
 
     def __init__(self, pkg: Package) -> None:
         self.package, self.model = pkg, pkg.model
         self.lib = ctypes.CDLL(str(pkg.directory / f"lib{pkg.prefix}.so"))
-        p = pkg.prefix
+        p, n, m = pkg.prefix, pkg.model.n, pkg.model.m
         self._solve = getattr(self.lib, f"{p}_solve_ws")
         self._solve.restype = ctypes.c_int
-        self._solve.argtypes = [*([_DOUBLE_P] * 5), ctypes.POINTER(_Info), ctypes.c_void_p]
+        self._solve.argtypes = [ctypes.c_void_p] * 7
         self._batch = getattr(self.lib, f"{p}_solve_batch")
         self._batch.restype = ctypes.c_int
-        self._batch.argtypes = [ctypes.c_int, *([_DOUBLE_P] * 4), _INT_P, _INT_P, ctypes.c_void_p]
+        self._batch.argtypes = [ctypes.c_int, *([ctypes.c_void_p] * 7)]
         size = getattr(self.lib, f"{p}_workspace_size")
         size.restype = ctypes.c_ulong
         self._ws_size = int(size())
         self._ws = ctypes.create_string_buffer(self._ws_size)
+        self._info = _Info()
+        self._tau, self._q, self._prev, self._f = np.empty(n), np.empty(n), np.empty(m), np.empty(m)
+        self._K = np.empty((n, n), order="F")  # column-major, as the driver reads it
+        inputs = (_address(self._tau), _address(self._K), _address(self._q))
+        outputs = (_address(self._f), ctypes.addressof(self._info), ctypes.addressof(self._ws))
+        self._cold = (*inputs, None, *outputs)
+        self._warm = (*inputs, _address(self._prev), *outputs)
+        self._pool: ThreadPoolExecutor | None = None
+        self._workspaces: list[Any] = []
 
     def solve(
         self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, f_prev: np.ndarray | None
     ) -> tuple[np.ndarray, int, int, bool]:
         """(forces, status code, iterations, used_fallback) of one call."""
-        m = self.model.m
-        tau = np.ascontiguousarray(tau, float)
-        K = np.ascontiguousarray(np.asarray(K_des, float).T)  # column-major
-        q = np.ascontiguousarray(q, float)
-        f = np.empty(m)
-        info = _Info()
-        prev = None if f_prev is None else np.ascontiguousarray(f_prev, float)
-        code = self._solve(
-            _ptr(tau),
-            _ptr(K),
-            _ptr(q),
-            None if prev is None else _ptr(prev),
-            _ptr(f),
-            ctypes.byref(info),
-            self._ws,
-        )
-        return f, int(code), info.iterations, bool(info.used_fallback)
+        self._tau[:] = tau
+        self._K[:] = K_des
+        self._q[:] = q
+        if f_prev is None:
+            code = self._solve(*self._cold)
+        else:
+            self._prev[:] = f_prev
+            code = self._solve(*self._warm)
+        info = self._info
+        return self._f.copy(), code, info.iterations, info.used_fallback != 0
 
     def solve_batch(
-        self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, threads: int = 2
+        self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, threads: int = 2, chunk: int = 64
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Cold solves of B requests (tau, q: B x n, K_des: B x n x n): (F, codes, iterations)."""
+        """Cold solves of B requests (tau, q: B x n, K_des: B x n x n): (F, codes, iterations).
+        ``threads`` workers take chunks of ``chunk`` requests in turn, so that the slow ones
+        (the fallback) do not leave a core idle."""
         B, m = len(tau), self.model.m
-        tau = np.ascontiguousarray(tau, float)
-        K = np.ascontiguousarray(np.transpose(np.asarray(K_des, float), (0, 2, 1)))
-        q = np.ascontiguousarray(q, float)
-        F, codes, its = np.empty((B, m)), np.empty(B, np.intc), np.empty(B, np.intc)
-        bounds = np.linspace(0, B, max(1, min(threads, B)) + 1).astype(int)
+        arrays = (
+            np.ascontiguousarray(tau, float),
+            np.ascontiguousarray(np.transpose(np.asarray(K_des, float), (0, 2, 1))),
+            np.ascontiguousarray(q, float),
+            np.empty((B, m)),
+            np.empty(B, np.intc),
+            np.empty(B, np.intc),
+        )
+        bases = [(_address(a), a.strides[0]) for a in arrays]
+        starts, lock = iter(range(0, B, chunk)), threading.Lock()
 
-        def part(lo: int, hi: int) -> None:
-            ws = ctypes.create_string_buffer(self._ws_size)
-            self._batch(
-                hi - lo,
-                _ptr(tau[lo:hi]),
-                _ptr(K[lo:hi]),
-                _ptr(q[lo:hi]),
-                _ptr(F[lo:hi]),
-                codes[lo:hi].ctypes.data_as(_INT_P),
-                its[lo:hi].ctypes.data_as(_INT_P),
-                ws,
-            )
+        def work(ws: int) -> None:
+            while True:
+                with lock:
+                    lo = next(starts, None)
+                if lo is None:
+                    return
+                self._batch(min(chunk, B - lo), *(a + s * lo for a, s in bases), ws)
 
-        with ThreadPoolExecutor(len(bounds) - 1) as pool:
-            list(pool.map(part, bounds[:-1], bounds[1:]))
+        workers = max(1, min(threads, -(-B // chunk)))
+        if self._pool is None or len(self._workspaces) != workers:
+            if self._pool is not None:
+                self._pool.shutdown()
+            self._pool = ThreadPoolExecutor(workers, thread_name_prefix="fd-batch")
+            self._workspaces = [ctypes.create_string_buffer(self._ws_size) for _ in range(workers)]
+        list(self._pool.map(work, [ctypes.addressof(ws) for ws in self._workspaces]))
+        F, codes, its = arrays[3:]
         return F, codes.astype(int), its.astype(int)

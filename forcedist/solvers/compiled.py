@@ -1,7 +1,9 @@
 """The exported solvers compiled to C and run in-process: ``c:realtime`` ((7.6), the exact
 interior point) and ``c:gradient`` ((7.7), Algorithm 2). Building one generates the package
 (:mod:`forcedist.codegen`), compiles it with the strict C99 flags on first use, caches it, and
-loads it with ctypes; ``solve`` then is one C call (``<prefix>_solve_ws``). The answers are the
+loads it with ctypes; ``solve`` then is one C call (``<prefix>_solve_ws``) on buffers bound
+once (:class:`~forcedist.codegen.build.CompiledLibrary`), ``solve_batch`` a chunked two-thread C
+loop. The answers are the
 Python drivers' (:meth:`forcedist.exported.driver.Exported.run`) to rounding; the C outputs
 are always finite and in bounds (see the package README)."""
 
