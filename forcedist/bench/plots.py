@@ -1,13 +1,12 @@
-"""The report's figures (matplotlib, Agg backend; PNG without a timestamp)."""
+"""The report's figures (matplotlib; PNG without a timestamp). Every figure is saved and
+closed, never shown, so no backend is forced: importing this module (``forcedist bench`` inside
+a notebook) leaves the caller's backend, e.g. a notebook's inline figures, as it was."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
