@@ -29,6 +29,7 @@ results: $(VENV)/.installed
 test: $(VENV)/.installed
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/basedpyright
 	$(BIN)/python -m pytest -q
 
 # the generated C on a Cortex-M7: strict gcc/clang builds, the cross build, the test vectors on an

@@ -23,7 +23,7 @@ from forcedist.solve import make_solver
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--model", default="awiwi-index")
     parser.add_argument("--n", type=int, default=500)
     parser.add_argument("--seed", type=int, default=0)
@@ -35,6 +35,8 @@ def main() -> int:
     excess, tau_err, bound, iters, statuses, ref_objective = [], [], [], [], [], []
     for req in requests:
         ours, ref = ours_solver.run(req), ipopt.run(req)
+        if ours.metrics is None or ref.metrics is None:  # invalid input: none is sampled
+            raise RuntimeError(f"request {req.id}: {ours.error or ref.error}")
         a, b = ours.metrics.objective, ref.metrics.objective
         excess.append((a - b, (a - b) / b if b > 0 else 0.0))
         ref_objective.append(b)

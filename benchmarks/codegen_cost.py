@@ -31,7 +31,10 @@ def _timed(cmd: list[str], cwd: Path | None = None) -> dict[str, float]:
     )
 
     def field(name: str) -> str:
-        return re.search(rf"{re.escape(name)}: (.+)", run.stderr).group(1).strip()
+        found = re.search(rf"{re.escape(name)}: (.+)", run.stderr)
+        if found is None:
+            raise RuntimeError(f"/usr/bin/time -v printed no {name!r}")
+        return found.group(1).strip()
 
     parts = [float(p) for p in field("Elapsed (wall clock) time (h:mm:ss or m:ss)").split(":")]
     wall = sum(p * 60**i for i, p in enumerate(reversed(parts)))
@@ -70,7 +73,7 @@ def measure(model: str, repeats: int, work: Path) -> dict[str, object]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("models", nargs="+", help="model names or TOML files")
     parser.add_argument("--repeats", type=int, default=1000)
     args = parser.parse_args()

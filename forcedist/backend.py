@@ -130,3 +130,10 @@ def __getattr__(name: str) -> Any:
 
         return _jax.JAX
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = [
+    "CASADI",
+    "Expr",
+    "Ops",
+]

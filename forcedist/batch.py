@@ -184,3 +184,11 @@ def _seconds(fn: Any) -> float:
     t0 = time.perf_counter()
     fn()
     return time.perf_counter() - t0
+
+
+__all__ = [
+    "PATHS",
+    "BatchSolver",
+    "solve_batch",
+    "throughput",
+]

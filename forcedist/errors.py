@@ -30,3 +30,12 @@ class FieldError(UsageError):
 
 class SolverUnavailableError(UsageError):
     """The solver's backend package is not installed; the message gives the install command."""
+
+
+__all__ = [
+    "FieldError",
+    "ForcedistError",
+    "SolverUnavailableError",
+    "UnknownNameError",
+    "UsageError",
+]

@@ -141,3 +141,15 @@ def checked_status(
     if claimed == Status.SOLVED and not exactly_feasible(model, P, tau, f):
         return Status.NUMERICAL_FAILURE
     return claimed
+
+
+__all__ = [
+    "TORQUE_TOL",
+    "checked_status",
+    "closest_torque_forces",
+    "exactly_feasible",
+    "fix_saturated",
+    "midrange_forces",
+    "minimise_max_abs",
+    "repair",
+]

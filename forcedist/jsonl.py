@@ -39,7 +39,8 @@ def parse_request(line: str, n: int, default_id: str) -> Request:
         raise FieldError("id", "must be a string or an integer")
     if not isinstance(data["K_des"], list) or not all(isinstance(r, list) for r in data["K_des"]):
         raise FieldError("K_des", f"must be a {n} x {n} list of rows")
-    req = Request(tau_des=data["tau"], K_des=data["K_des"], q=data.get("q"), id=str(rid))
+    # raw JSON values (K_des a list of rows): validated() below converts and checks them
+    req = Request(tau_des=data["tau"], K_des=data["K_des"], q=data.get("q"), id=str(rid))  # pyright: ignore[reportArgumentType]
     return req.validated(n)
 
 
@@ -74,3 +75,10 @@ def result_record(rid: str, line_no: int, result: Result) -> dict[str, Any]:
         "iterations": result.iterations,
         "error": result.error,
     }
+
+
+__all__ = [
+    "parse_request",
+    "request_id",
+    "result_record",
+]

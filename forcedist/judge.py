@@ -31,3 +31,8 @@ def judge(
         stiffness_error_rel=fro / ref if ref > 0 else float("inf") if fro > 0 else 0.0,
         objective=float(0.5 * np.sum((W * E) ** 2)),
     )
+
+
+__all__ = [
+    "judge",
+]

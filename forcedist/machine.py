@@ -15,3 +15,8 @@ def cpu_name() -> str:
     except OSError:
         pass
     return platform.processor() or platform.machine() or "unknown"
+
+
+__all__ = [
+    "cpu_name",
+]

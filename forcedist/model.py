@@ -178,6 +178,7 @@ class HandModel:
 
     @cached_property
     def _constant_basis(self) -> tuple[np.ndarray, np.ndarray]:
+        assert isinstance(self.coupling, ConstantCoupling)  # only called for one
         return _basis(self.coupling.P)
 
     @property
@@ -187,3 +188,12 @@ class HandModel:
 
 def _basis(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.linalg.pinv(P.T), scipy.linalg.null_space(P.T)
+
+
+__all__ = [
+    "ConstantCoupling",
+    "Coupling",
+    "HandModel",
+    "LengthCoupling",
+    "length_blocks",
+]

@@ -79,3 +79,9 @@ def _coerce(key: str, value: Any, owner: type) -> Any:
     if isinstance(value, list):  # a matrix option such as the weight W
         return tuple(tuple(float(x) for x in row) for row in value)
     return value
+
+
+__all__ = [
+    "OptionsOwner",
+    "split_options",
+]

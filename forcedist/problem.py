@@ -99,3 +99,11 @@ class Result:
     def success(self) -> bool:
         """Solved, with the judge confirming exact torque and forces in bounds (1e-6)."""
         return self.status == Status.SOLVED and self.metrics is not None and self.metrics.feasible()
+
+
+__all__ = [
+    "Metrics",
+    "Request",
+    "Result",
+    "Status",
+]

@@ -82,3 +82,10 @@ def closure(
     j = np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 2)
     x = (t - times[j]) / (times[j + 1] - times[j])
     return values[j] + (values[j + 1] - values[j]) * _smoothstep(x)
+
+
+__all__ = [
+    "KINDS",
+    "closure",
+    "random_requests",
+]

@@ -113,3 +113,9 @@ def make_solver(
         )
     solver_opts, form_opts = split_options(spec, form, options or {})
     return BoundSolver(spec, model, form, form_opts, solver_opts)
+
+
+__all__ = [
+    "BoundSolver",
+    "make_solver",
+]

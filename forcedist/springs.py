@@ -122,3 +122,10 @@ class PiecewiseSpring:
         else:
             above = _exp_continuation(ops, f_above, hi, k_hi, s_hi)
         return ops.where(f < lo, below, ops.where(f > hi, above, inside))
+
+
+__all__ = [
+    "PiecewiseSpring",
+    "QuadraticSpring",
+    "SpringLaw",
+]

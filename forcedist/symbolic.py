@@ -37,3 +37,9 @@ def pack_params(p: Params) -> np.ndarray:
             np.ravel(p.basis, order="F"),
         ]
     )
+
+
+__all__ = [
+    "casadi_params",
+    "pack_params",
+]

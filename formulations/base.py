@@ -99,3 +99,15 @@ def numeric_params(
     q = model.q_nominal if q is None else q
     pinv, basis = model.torque_basis(q)
     return Params(tau_des=tau_des, K_des=K_des, q=q, f0=pinv @ tau_des, basis=basis)
+
+
+__all__ = [
+    "Formulation",
+    "Norm",
+    "Params",
+    "StiffnessOptions",
+    "Terms",
+    "numeric_params",
+    "objective",
+    "stiffness_residual",
+]

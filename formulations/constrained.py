@@ -39,3 +39,8 @@ FORMULATION = Formulation(
     options=StiffnessOptions,
     terms=terms,
 )
+
+__all__ = [
+    "FORMULATION",
+    "terms",
+]

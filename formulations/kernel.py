@@ -90,3 +90,13 @@ FORMULATION = Formulation(
     options=Options,
     terms=terms,
 )
+
+__all__ = [
+    "FORMULATION",
+    "POTENTIALS",
+    "Options",
+    "Potential",
+    "boundary_potential",
+    "forces",
+    "terms",
+]

@@ -48,3 +48,9 @@ FORMULATION = Formulation(
     options=Options,
     terms=terms,
 )
+
+__all__ = [
+    "FORMULATION",
+    "Options",
+    "terms",
+]

@@ -260,3 +260,16 @@ def _plot(model: HandModel, F: np.ndarray, K: np.ndarray, png: Path) -> None:
     png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(png, dpi=120)
     plt.close(fig)
+
+
+__all__ = [
+    "COND_WARN",
+    "RANK_TOL",
+    "ROOM_WARN",
+    "SAMPLES",
+    "SPAN",
+    "CheckReport",
+    "check_model",
+    "pretension",
+    "sample_positions",
+]

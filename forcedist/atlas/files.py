@@ -170,3 +170,9 @@ def _markdown(d: dict[str, Any]) -> str:
             ]
         lines.append(f"| {tau[ia]:.4g} | {tau[ib]:.4g} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+__all__ = [
+    "default_torque",
+    "write_atlas",
+]

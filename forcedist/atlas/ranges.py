@@ -180,8 +180,9 @@ class _Torque:
         self.q = model.q_nominal if q is None else np.asarray(q, float)
         self.tau = np.asarray(tau, float)
         _, err = closest_torque_forces(model, model.P(self.q), self.tau)
-        self.V = feasible_vertices(model, self.tau, self.q) if err <= TORQUE_TOL else None
-        self.feasible = self.V is not None and len(self.V) > 0
+        feasible = err <= TORQUE_TOL
+        self.V = feasible_vertices(model, self.tau, self.q) if feasible else np.empty((0, model.m))
+        self.feasible = len(self.V) > 0
         if self.feasible:
             self.KV = self.probs.stiffness(self.V, self.q)
 
@@ -405,3 +406,21 @@ def diagonal_in_range(model: HandModel, requests: list[Request], tol: float = 1e
             )
         )
     return labels
+
+
+__all__ = [
+    "Entry",
+    "EntryRange",
+    "Method",
+    "Uniform",
+    "achievable_samples",
+    "checked_torque",
+    "diagonal_in_range",
+    "entry_range",
+    "feasible_vertices",
+    "label_achievable",
+    "stiffness_ranges",
+    "torque_extent",
+    "torque_grid",
+    "uniform_stiffness",
+]

@@ -226,3 +226,13 @@ def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
         for name in suites:
             config.suite(name)
     return config
+
+
+__all__ = [
+    "BENCHMARKS_DIR",
+    "DEFAULT_CONFIG",
+    "REFERENCE_DIR",
+    "BenchConfig",
+    "Profile",
+    "load_config",
+]

@@ -71,3 +71,11 @@ def machine() -> dict[str, Any]:
 def environment() -> dict[str, Any]:
     """:func:`machine` and today's date, for report headers."""
     return {"date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d"), **machine()}
+
+
+__all__ = [
+    "backend_versions",
+    "environment",
+    "ipopt_version",
+    "machine",
+]

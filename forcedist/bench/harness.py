@@ -158,3 +158,12 @@ def algorithm2_histories(
         "gaps": gaps,
         "success": success,
     }
+
+
+__all__ = [
+    "algorithm2_histories",
+    "build",
+    "gc_paused",
+    "profiles",
+    "run_cases",
+]

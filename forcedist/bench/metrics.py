@@ -29,7 +29,7 @@ from forcedist.bench.suites import Case
 from forcedist.problem import Result
 
 #: the long-format table, one row per request x solver x formulation (CSV column order)
-COLUMNS = (
+COLUMNS: tuple[str, ...] = (
     "suite",
     "model",
     "index",
@@ -309,3 +309,18 @@ def make_row(
         "request_hash": case.fingerprint,
         "f": [float(x) for x in result.f],
     }
+
+
+__all__ = [
+    "COLUMNS",
+    "aggregate",
+    "is_success",
+    "make_row",
+    "max_step",
+    "normalise",
+    "penalised_times",
+    "recommend",
+    "shifted_geomean",
+    "suboptimality",
+    "summarise",
+]

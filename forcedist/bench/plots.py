@@ -10,6 +10,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.colors import Normalize
+from matplotlib.lines import Line2D
 
 _META = {"Software": None}
 
@@ -65,9 +67,9 @@ def tradeoff(aggregates: list[dict[str, Any]], title: str, path: Path) -> None:
             str(i), (s["median_us"], y), fontsize=7, xytext=(3, 3), textcoords="offset points"
         )
         handles.append(
-            plt.Line2D([], [], linestyle="", label=f"{i}  {_label(s['solver'], s['formulation'])}")
+            Line2D([], [], linestyle="", label=f"{i}  {_label(s['solver'], s['formulation'])}")
         )
-    sm = plt.cm.ScalarMappable(cmap="viridis", norm=plt.Normalize(0.0, 1.0))
+    sm = plt.cm.ScalarMappable(cmap="viridis", norm=Normalize(0.0, 1.0))
     fig.colorbar(sm, ax=ax, label="success rate", pad=0.01)
     ax.legend(
         handles=handles,
@@ -136,3 +138,11 @@ def forces(
     fig.tight_layout()
     fig.savefig(path, dpi=110, metadata=_META)
     plt.close(fig)
+
+
+__all__ = [
+    "convergence",
+    "forces",
+    "latency",
+    "tradeoff",
+]

@@ -57,7 +57,7 @@ def multistart(model: HandModel, case: Case, starts: int, max_iter: int, seed: i
     for k in range(starts):
         start = None if k == 0 else rng.uniform(model.f_min, model.f_max)
         result = solver.run(case.request, start)
-        if result.success:
+        if result.success and result.metrics is not None:
             objectives.append(result.metrics.objective)
             forces.append(result.f)
     if not objectives:
@@ -121,3 +121,14 @@ def best_known(
         }
         path.write_text(json.dumps(document, indent=1, sort_keys=True) + "\n")
     return out
+
+
+__all__ = [
+    "AGREE_ATOL",
+    "AGREE_RTOL",
+    "Optimum",
+    "best_known",
+    "cache_path",
+    "load_cache",
+    "multistart",
+]

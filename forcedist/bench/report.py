@@ -428,3 +428,19 @@ def header(suite: str, env: dict[str, Any], command: str, suite_params: dict[str
 
 def write_report(path: Path, parts: list[str]) -> None:
     path.write_text("\n".join(p.rstrip() + "\n" for p in parts))
+
+
+__all__ = [
+    "METRIC_TABLES",
+    "Cell",
+    "Columns",
+    "MetricTable",
+    "compiled_table",
+    "convergence_table",
+    "header",
+    "metric_tables",
+    "recommendation_text",
+    "table",
+    "throughput_table",
+    "write_report",
+]

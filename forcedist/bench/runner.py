@@ -491,3 +491,12 @@ def _codegen_name(chosen: dict[str, Any] | None) -> str | None:
     if chosen is None:
         return None
     return chosen["registry_solver"].removeprefix("c:")
+
+
+__all__ = [
+    "PROGRESS_DELAY_S",
+    "SuiteRun",
+    "make_reference",
+    "run_bench",
+    "run_suite",
+]

@@ -155,7 +155,10 @@ class Store:
         text = format_row(row)
         self._writer.writerow(text)
         self._file.flush()
-        self.rows.append(parse_row(text))
+        parsed = parse_row(text)
+        if parsed is None:  # format_row writes every column
+            raise RuntimeError(f"a row written to {self.path} does not read back")
+        self.rows.append(parsed)
 
     def close(self) -> None:
         """Close, and rewrite the CSV sorted (model, solver, formulation, request) so that
@@ -170,3 +173,10 @@ def _difference(recorded: dict[str, Any] | None, machine: dict[str, Any]) -> str
         return "no machine record"
     keys = sorted(k for k in machine if recorded.get(k) != machine[k])
     return "differs in " + ", ".join(keys) if keys else "other record"
+
+
+__all__ = [
+    "Store",
+    "format_row",
+    "parse_row",
+]

@@ -210,3 +210,15 @@ def make_suite(name: str, model: HandModel, params: dict[str, Any], seed: int) -
     if name not in SUITES:
         raise FieldError("suite", f"unknown suite {name!r}; known: {', '.join(SUITES)}")
     return SUITES[name](model, params, seed)
+
+
+__all__ = [
+    "SUITES",
+    "Case",
+    "Suite",
+    "make_suite",
+    "max_torque_along",
+    "random_suite",
+    "stress_suite",
+    "trajectory_suite",
+]

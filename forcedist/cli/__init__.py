@@ -50,3 +50,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"forcedist {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+__all__ = [
+    "COMMANDS",
+    "build_parser",
+    "main",
+]

@@ -43,9 +43,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def _numbers(text: str | None, field: str, count: int, kind: type = float) -> list | None:
-    if text is None:
-        return None
+def _numbers(text: str, field: str, count: int, kind: type = float) -> list:
     try:
         values = [kind(x) for x in text.split(",")]
     except ValueError as e:
@@ -57,8 +55,8 @@ def _numbers(text: str | None, field: str, count: int, kind: type = float) -> li
 
 def run(args: argparse.Namespace) -> int:
     model = get_model(args.model)
-    tau = _numbers(args.tau, "--tau", model.n)
-    q = _numbers(args.q, "--q", model.n)
+    tau = None if args.tau is None else _numbers(args.tau, "--tau", model.n)
+    q = None if args.q is None else _numbers(args.q, "--q", model.n)
     joints = tuple(_numbers(args.joints, "--joints", 2, int))
     if args.points < 2:
         raise FieldError("--points", "must be at least 2")
@@ -83,3 +81,9 @@ def run(args: argparse.Namespace) -> int:
     for path in paths:
         print(path)
     return 0
+
+
+__all__ = [
+    "add_parser",
+    "run",
+]

@@ -158,3 +158,10 @@ def _print_recommendation(run: SuiteRun, model: str, budget: str, out: str) -> N
     else:
         print(f"\nthe chosen solver: {c['solver']} ({c['formulation']})")
     print(f"recorded in {out}/recommendation.json")
+
+
+__all__ = [
+    "DEFAULT_MODEL",
+    "add_parser",
+    "run",
+]

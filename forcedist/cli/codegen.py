@@ -58,3 +58,9 @@ def run(args: argparse.Namespace) -> int:
                 raise UsageError(f"{' '.join(cmd)} in {out} failed:\n{done.stdout}{done.stderr}")
         print(done.stdout.strip())
     return 0
+
+
+__all__ = [
+    "add_parser",
+    "run",
+]

@@ -39,3 +39,10 @@ def parse_options(pairs: list[str]) -> dict[str, Any]:
             raise UsageError(f"option {pair!r} is not KEY=VALUE")
         options[key.strip()] = value.strip()
     return options
+
+
+__all__ = [
+    "add_model_argument",
+    "add_option_argument",
+    "parse_options",
+]

@@ -59,3 +59,9 @@ def _check(name: str, out: str | None) -> int:
         print(f"forcedist models: {model.name} cannot work: {report.fatal[0]}", file=sys.stderr)
         return 2
     return 0
+
+
+__all__ = [
+    "add_parser",
+    "run",
+]

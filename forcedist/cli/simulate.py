@@ -52,3 +52,11 @@ def run(args: argparse.Namespace) -> int:
     for path in written:
         print(path)
     return 0
+
+
+__all__ = [
+    "DEFAULT_ROOT",
+    "NAMES",
+    "add_parser",
+    "run",
+]

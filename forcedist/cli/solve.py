@@ -96,3 +96,9 @@ def _open_output(path: str):
         return open(path, "w")
     except OSError as e:
         raise UsageError(f"cannot write --output {path}: {e.strerror}") from e
+
+
+__all__ = [
+    "add_parser",
+    "run",
+]

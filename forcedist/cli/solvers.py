@@ -46,3 +46,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"{name:<{width}}  {forms:<12}  {state:<10}  {spec.summary}{alias}")
         print(f"{'':<{width}}  options: {options_line(spec)}")
     return 0
+
+
+__all__ = [
+    "HEADER",
+    "add_parser",
+    "options_line",
+    "run",
+]

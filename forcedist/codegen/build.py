@@ -171,3 +171,12 @@ class CompiledLibrary:
         with ThreadPoolExecutor(len(bounds) - 1) as pool:
             list(pool.map(part, bounds[:-1], bounds[1:]))
         return F, codes.astype(int), its.astype(int)
+
+
+__all__ = [
+    "CompiledLibrary",
+    "cache_root",
+    "compile_library",
+    "compiled_package",
+    "compiler",
+]

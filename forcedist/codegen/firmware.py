@@ -242,3 +242,20 @@ def worst_stack(graphs: list[Path], root: str) -> tuple[int, tuple[str, ...]]:
     if root not in frames:
         raise RuntimeError(f"{root} not in the call graphs")
     return deepest(root), tuple(sorted(leaves))
+
+
+__all__ = [
+    "CORTEX_M7",
+    "CROSS_CC",
+    "CROSS_NM",
+    "CROSS_SIZE",
+    "SECTIONS",
+    "STRICT_CFLAGS",
+    "Footprint",
+    "Size",
+    "cross_compiler_available",
+    "cross_objects",
+    "footprint",
+    "mark_parameters_used",
+    "worst_stack",
+]

@@ -212,3 +212,18 @@ def write_vectors(
         row = [*req.tau_des, *K.ravel(order="F"), *q, float(prev is not None), *prev_row]
         lines.append(" ".join(f"{v:.17g}" for v in [*row, code, *f]))
     path.write_text("\n".join(lines) + "\n")
+
+
+__all__ = [
+    "FILES",
+    "README",
+    "TEMPLATES",
+    "VECTORS",
+    "Package",
+    "check_prefix",
+    "generate",
+    "package_files",
+    "test_requests",
+    "write",
+    "write_vectors",
+]

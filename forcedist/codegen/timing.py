@@ -105,3 +105,8 @@ def c_timing(
         "instructions_worst_case": worst,
         "cflags": "-std=c99 -O2",
     }
+
+
+__all__ = [
+    "c_timing",
+]

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from forcedist.control.finger import Finger
 from forcedist.control.loop import Disturbance, LoopRun, LoopSettings, simulate_loop
@@ -23,6 +24,7 @@ from forcedist.models import get_model
 from forcedist.problem import Request
 from forcedist.solve import BoundSolver, make_solver
 from forcedist.solvers import available
+from forcedist.springs import QuadraticSpring
 
 
 @dataclass(frozen=True)
@@ -120,7 +122,7 @@ def finger_of(params: CascadeParams) -> Finger:
     """The plant of ``params.model``: its coupling and spring, the chapter 10 tendon drives."""
     model = get_model(params.model)
     spring = model.springs[0]
-    if any(s != spring for s in model.springs) or not hasattr(spring, "c"):
+    if any(s != spring for s in model.springs) or not isinstance(spring, QuadraticSpring):
         raise UsageError(
             f"the cascade plant needs one quadratic spring for every tendon of {model.name}"
         )
@@ -195,7 +197,7 @@ def cascade_study(params: CascadeParams | None = None) -> CascadeStudy:
     return CascadeStudy(params, solver_name, runs, rows)
 
 
-def cascade_figures(study: CascadeStudy) -> dict[str, plt.Figure]:
+def cascade_figures(study: CascadeStudy) -> dict[str, Figure]:
     """Joint torque error, tendon forces and effective stiffness over time (soft target)."""
     params = study.params
     main = study.runs["soft, correction on"]
@@ -263,3 +265,16 @@ def run_cascade_simulation(out_dir: Path, params: CascadeParams | None = None) -
         summary,
         cascade_figures(study),
     )
+
+
+__all__ = [
+    "CascadeParams",
+    "CascadeStudy",
+    "SolverDistribution",
+    "cascade_figures",
+    "cascade_study",
+    "choose_solver",
+    "finger_of",
+    "planning_model",
+    "run_cascade_simulation",
+]

@@ -27,6 +27,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 
 from forcedist.control.cascade import CascadeParams as _Cascade
 from forcedist.control.cascade import SolverDistribution, finger_of, planning_model
@@ -283,7 +285,7 @@ def closed_loop_study(
     return ClosedLoopStudy(params, finger, runs, rows, cross, env)
 
 
-def closed_loop_figures(study: ClosedLoopStudy) -> dict[str, plt.Figure]:
+def closed_loop_figures(study: ClosedLoopStudy) -> dict[str, Figure]:
     """The table as bars (one quantity per axis) and the runs over time."""
     rows, labels = study.rows, [r["distribution"] for r in study.rows]
     y = np.arange(len(rows))
@@ -317,8 +319,8 @@ def closed_loop_figures(study: ClosedLoopStudy) -> dict[str, plt.Figure]:
         ax.grid(axis="x", alpha=0.3)
     axes[-1].legend(
         handles=[
-            plt.Rectangle((0, 0), 1, 1, color="tab:blue", label="timed in C"),
-            plt.Rectangle((0, 0), 1, 1, color="tab:orange", label="Python call time"),
+            Rectangle((0, 0), 1, 1, color="tab:blue", label="timed in C"),
+            Rectangle((0, 0), 1, 1, color="tab:orange", label="Python call time"),
         ],
         fontsize=7,
         loc="upper left",
@@ -394,3 +396,17 @@ def run_closed_loop_simulation(out_dir: Path, params: ClosedLoopParams | None = 
         _summary(study),
         closed_loop_figures(study),
     )
+
+
+__all__ = [
+    "ALGORITHM2_ITERATIONS",
+    "GRASP_PROFILE",
+    "ClosedLoopParams",
+    "ClosedLoopStudy",
+    "Distribution",
+    "GraspLoad",
+    "closed_loop_figures",
+    "closed_loop_study",
+    "default_distributions",
+    "run_closed_loop_simulation",
+]

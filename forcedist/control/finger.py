@@ -55,10 +55,15 @@ class Finger:
 class FingerPlant(Protocol):
     """What the loop reads from and sends to the simulated finger."""
 
-    q: FloatArray  # joint positions (rad)
-    qd: FloatArray  # joint velocities (rad/s)
-    theta: FloatArray  # motor angles (rad)
-    theta_dot: FloatArray  # motor velocities (rad/s)
+    # read by the loop, set only by ``advance`` (read-only here: a plant may compute them)
+    @property
+    def q(self) -> FloatArray: ...  # joint positions (rad)
+    @property
+    def qd(self) -> FloatArray: ...  # joint velocities (rad/s)
+    @property
+    def theta(self) -> FloatArray: ...  # motor angles (rad)
+    @property
+    def theta_dot(self) -> FloatArray: ...  # motor velocities (rad/s)
 
     def path(self) -> FloatArray:
         """Tendon path h(q) taken up by the joints (m); the elongation is r theta - h."""
@@ -114,3 +119,12 @@ def make_plant(
 
         return MujocoFinger(finger, q0, theta0, step)
     raise ValueError(f"plant {kind!r}: expected one of {', '.join(PLANTS)}")
+
+
+__all__ = [
+    "PLANTS",
+    "Finger",
+    "FingerPlant",
+    "InHouseFinger",
+    "make_plant",
+]

@@ -170,3 +170,13 @@ def simulate_loop(
             rec[key].append(value)
         plant.advance(tau_m, tau_ext, T)
     return LoopRun(t=t, **{key: np.array(values) for key, values in rec.items()})
+
+
+__all__ = [
+    "Distribution",
+    "Disturbance",
+    "Load",
+    "LoopRun",
+    "LoopSettings",
+    "simulate_loop",
+]

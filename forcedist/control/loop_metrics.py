@@ -21,6 +21,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from forcedist.control.finger import Finger
 from forcedist.control.loop import LoopRun
@@ -34,7 +35,7 @@ def _onsets(flags: np.ndarray) -> int:
 
 
 def measured_stiffness(
-    run: LoopRun, inertia: FloatArray, damping: FloatArray, start: float
+    run: LoopRun, inertia: ArrayLike, damping: ArrayLike, start: float
 ) -> FloatArray:
     """K_eff (n x n, N m/rad) fitted to the samples at t >= ``start`` (see the module doc);
     ``inertia`` and ``damping`` are the links' diagonal M and D.
@@ -93,3 +94,9 @@ def loop_metrics(
         "K_eff_measured_diag": [float(v) for v in np.diag(K_fit)],
         "K_eff_8_1_diag": [float(v) for v in np.diag(K_81)],
     }
+
+
+__all__ = [
+    "loop_metrics",
+    "measured_stiffness",
+]

@@ -16,13 +16,18 @@ with a negligible mass (1 mg); there is no gravity and no contact.
 
 from __future__ import annotations
 
+from typing import Any
 from xml.sax.saxutils import quoteattr
 
-import mujoco
+import mujoco as mujoco_module
 import numpy as np
 
 from forcedist.control.finger import Finger
 from forcedist.control.plant import FloatArray
+
+#: MuJoCo's compiled bindings, which pyright cannot see into (their names come from a star
+#: import of extension modules): typed as what they are, a module
+mujoco: Any = mujoco_module
 
 #: phalanx lengths (m) drawn for each joint after the first (index finger: proximal, middle,
 #: distal); geometry for viewing only, it has no mass
@@ -124,3 +129,12 @@ class MujocoFinger:
             )
         mujoco.mj_fwdPosition(model, data)  # tendon lengths and velocities at the new state
         mujoco.mj_fwdVelocity(model, data)
+
+
+__all__ = [
+    "BODY_INERTIA",
+    "BODY_MASS",
+    "PHALANX_LENGTHS",
+    "MujocoFinger",
+    "finger_mjcf",
+]

@@ -15,8 +15,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from forcedist.control.plant import FloatArray, Friction
 from forcedist.control.report import legend_outside, plt, write_report
@@ -119,7 +121,7 @@ def simulate_observer(params: ObserverParams) -> ObserverRun:
     return ObserverRun(t=t, q_des=p.amplitude * np.sin(w * t), **rec)
 
 
-def observer_metrics(run: ObserverRun, params: ObserverParams) -> list[dict[str, float | str]]:
+def observer_metrics(run: ObserverRun, params: ObserverParams) -> list[dict[str, Any]]:
     """Tracking error (RMS, max) of the link; chattering of the motor torque (its mean rate of
     change near the reversals of the reference and elsewhere); stick-to-slip transitions."""
     err = run.q - run.q_des[:, None]
@@ -146,7 +148,7 @@ def observer_metrics(run: ObserverRun, params: ObserverParams) -> list[dict[str,
     return rows
 
 
-def observer_figures(run: ObserverRun, params: ObserverParams) -> dict[str, plt.Figure]:
+def observer_figures(run: ObserverRun, params: ObserverParams) -> dict[str, Figure]:
     """Figure 9.3a/b, and a zoom on one reversal; positions and torques on their own axes."""
     fig, axes = plt.subplots(4, 2, figsize=(12, 10), sharey="row")
     reversal = 1.25 / params.frequency  # the reversal at the top of the second period
@@ -194,3 +196,14 @@ def run_observer_simulation(out_dir: Path, params: ObserverParams | None = None)
         summary,
         observer_figures(run, params),
     )
+
+
+__all__ = [
+    "FrictionObserver",
+    "ObserverParams",
+    "ObserverRun",
+    "observer_figures",
+    "observer_metrics",
+    "run_observer_simulation",
+    "simulate_observer",
+]

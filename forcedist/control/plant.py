@@ -8,11 +8,12 @@ smooth on the whole real line; the plant needs the physical one.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-FloatArray = NDArray[np.float64]
+FloatArray = NDArray[np.floating[Any]]
 
 
 @dataclass(frozen=True)
@@ -88,6 +89,7 @@ class Friction:
         ``tau_fric`` is the torque friction exerts on the axis (opposite to the motion).
         """
         v = np.asarray(v, dtype=float)
+        inertia = np.asarray(inertia, dtype=float)
         z = v + dt * np.asarray(tau, dtype=float) / inertia  # velocity without friction
         dry_max = dt * self.dry_limit(v) / inertia
         sticks = np.abs(z) <= dry_max
@@ -96,3 +98,10 @@ class Friction:
         )
         tau_fric = inertia * (v_new - z) / dt
         return v_new, tau_fric
+
+
+__all__ = [
+    "FloatArray",
+    "Friction",
+    "TendonSpring",
+]

@@ -81,3 +81,12 @@ def write_report(
         plt.close(fig)
         written.append(path)
     return written
+
+
+__all__ = [
+    "Row",
+    "joint_label",
+    "legend_outside",
+    "markdown_table",
+    "write_report",
+]

@@ -150,5 +150,17 @@ class AntagonisticPair:
         elif excess(high) <= 0.0:
             f2 = high
         else:
-            f2 = brentq(excess, low, high, xtol=1e-9)
+            root = brentq(excess, low, high, xtol=1e-9)
+            assert isinstance(root, float)  # the root alone (full_output is off)
+            f2 = root
         return np.array([f2 + diff, f2])
+
+
+__all__ = [
+    "AntagonisticPair",
+    "ImpedanceGain",
+    "ImpedanceGuard",
+    "impedance_gain",
+    "mechanical_target",
+    "serial_interconnection",
+]

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from forcedist.control.finger import Finger
 from forcedist.control.loop import Disturbance, LoopRun, LoopSettings, simulate_loop
@@ -15,6 +16,7 @@ from forcedist.control.plant import TendonSpring
 from forcedist.control.report import Row, legend_outside, plt, write_report
 from forcedist.control.stiffness import AntagonisticPair, ImpedanceGuard, impedance_gain
 from forcedist.models import get_model
+from forcedist.springs import QuadraticSpring
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,7 @@ def guard_table(params: StiffnessStudyParams, guard: ImpedanceGuard) -> list[Row
     model = get_model("awiwi-index")
     P = model.P()
     spring = model.springs[0]
+    assert isinstance(spring, QuadraticSpring)  # awiwi-index's progressive law
     rows = []
     for force, kappa in itertools.product(params.guard_forces, params.guard_targets):
         k_t = TendonSpring(spring.k0, spring.c).stiffness(np.full(model.m, force))
@@ -108,7 +111,7 @@ def stiffness_study(params: StiffnessStudyParams | None = None) -> StiffnessStud
     return StiffnessStudy(params, runs, rows, guard_table(params, params.loop.guard))
 
 
-def stiffness_figures(study: StiffnessStudy) -> dict[str, plt.Figure]:
+def stiffness_figures(study: StiffnessStudy) -> dict[str, Figure]:
     """Figure 8.3a per target: K_imp, K_mech, K_eff over time and the uncorrected K_eff; the
     disturbance, the deflection and the tendon forces below, one quantity per axis."""
     targets = study.params.targets
@@ -168,3 +171,13 @@ def run_stiffness_simulation(
         _summary(study),
         stiffness_figures(study),
     )
+
+
+__all__ = [
+    "StiffnessStudy",
+    "StiffnessStudyParams",
+    "guard_table",
+    "run_stiffness_simulation",
+    "stiffness_figures",
+    "stiffness_study",
+]

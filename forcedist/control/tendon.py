@@ -43,11 +43,12 @@ class TendonPlant:
     def force(self, theta: ArrayLike, path: ArrayLike = 0.0) -> FloatArray:
         """Tendon force f_t (N) at motor angle ``theta``; ``path`` (m) is the length the joints
         take up (P q in a finger), so the elongation is r theta - path."""
-        return self.spring.force(self.pulley_radius * np.asarray(theta, dtype=float) - path)
+        elongation = self.pulley_radius * np.asarray(theta, dtype=float) - np.asarray(path, float)
+        return self.spring.force(elongation)
 
     def angle(self, f: ArrayLike, path: ArrayLike = 0.0) -> FloatArray:
         """Motor angle at which the tendon carries force ``f`` (the equilibrium theta_eq)."""
-        return (self.spring.elongation(f) + path) / self.pulley_radius
+        return (self.spring.elongation(f) + np.asarray(path, float)) / self.pulley_radius
 
     def alpha(self, f: ArrayLike) -> FloatArray:
         """alpha = df_t/dtheta = r k_t(f) (N/rad), the scheduling variable of (10.6)."""
@@ -137,9 +138,19 @@ class TendonController:
         D part of (10.2) brakes the motors whenever the finger moves.
         """
         kp, kd = self.gains(plant, f_meas)
-        fdot = plant.alpha(f_meas) * theta_dot - plant.spring.stiffness(f_meas) * path_rate
+        rate = np.asarray(path_rate, float)
+        fdot = plant.alpha(f_meas) * theta_dot - plant.spring.stiffness(f_meas) * rate
         tau = kp * (f_des - f_meas) + kd * (fdot_des - fdot)
         if self.feedforward:
             tau += self.friction_model.estimate(theta_dot, self.friction_smoothing)
             tau += plant.pulley_radius * f_meas
         return np.clip(tau, -plant.torque_limit, plant.torque_limit)
+
+
+__all__ = [
+    "ForceSensor",
+    "Gains",
+    "TendonController",
+    "TendonPlant",
+    "pd_gains",
+]

@@ -8,6 +8,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from forcedist.control.plant import FloatArray
@@ -101,7 +103,7 @@ def step_metrics(
 
     def first_time(level: float) -> float:
         hit = np.nonzero(progress >= level)[0]
-        return ta[hit[0]] if hit.size else np.nan
+        return float(ta[hit[0]]) if hit.size else np.nan
 
     return {
         "overshoot_pct": float(max(0.0, 100.0 * (progress.max() - 1.0))),
@@ -165,7 +167,7 @@ def tendon_study(params: StepTestParams | None = None) -> TendonStudy:
     return TendonStudy(params=params, steps=steps, runs=runs, rows=rows)
 
 
-def _plot_steps(ax: plt.Axes, study: TendonStudy, name: str, indices: list[int]) -> None:
+def _plot_steps(ax: Axes, study: TendonStudy, name: str, indices: list[int]) -> None:
     """Normalised responses (f - f0) / (f1 - f0), so that overshoot and the band are visible."""
     run, p = study.runs[name], study.params
     for j in indices:
@@ -184,7 +186,7 @@ def _plot_steps(ax: plt.Axes, study: TendonStudy, name: str, indices: list[int])
     ax.legend(fontsize=7, ncol=2, loc="lower right")
 
 
-def tendon_figures(study: TendonStudy) -> dict[str, plt.Figure]:
+def tendon_figures(study: TendonStudy) -> dict[str, Figure]:
     """Figure 10.2/10.3a (10 N steps), 10.3 (5 N steps, with the motor torque) and 10.1."""
     p, steps = study.params, study.steps
     large = list(range(len(p.large_steps)))
@@ -236,9 +238,9 @@ def tendon_figures(study: TendonStudy) -> dict[str, plt.Figure]:
     return figures
 
 
-def tendon_summary(study: TendonStudy) -> dict[str, float]:
+def tendon_summary(study: TendonStudy) -> dict[str, float | str]:
     """The headline numbers: worst overshoot and spread of settling times per controller."""
-    summary: dict[str, float] = {}
+    summary: dict[str, float | str] = {}
     for name in ("fixed", "scheduled"):
         os = [study.metric(name, s, "overshoot_pct") for s in study.steps]
         ts = [study.metric(name, s, "settling_time_ms") for s in study.steps]
@@ -264,3 +266,16 @@ def run_tendon_simulation(out_dir: Path, params: StepTestParams | None = None) -
         tendon_summary(study),
         tendon_figures(study),
     )
+
+
+__all__ = [
+    "StepTestParams",
+    "TendonRun",
+    "TendonStudy",
+    "run_tendon_simulation",
+    "simulate_steps",
+    "step_metrics",
+    "tendon_figures",
+    "tendon_study",
+    "tendon_summary",
+]

@@ -96,7 +96,7 @@ class Exported:
         return f, code, k
 
     def _conclude(
-        self, data: ca.DM, f: np.ndarray, code: int, need_fallback: bool, solved: bool
+        self, data: ca.DM | np.ndarray, f: np.ndarray, code: int, need_fallback: bool, solved: bool
     ) -> tuple[np.ndarray, int]:
         """The status from the loop's code and the final test; the fallback when needed."""
         if solved and code == ITERATION_LIMIT:
@@ -123,3 +123,16 @@ def batch_arrays(
         np.stack([r.K_des for r in requests]),
         np.stack([q0 if r.q is None else r.q for r in requests]),
     )
+
+
+__all__ = [
+    "INFEASIBLE",
+    "INVALID_INPUT",
+    "ITERATION_LIMIT",
+    "NUMERICAL_FAILURE",
+    "SOLVED",
+    "STATUS_CODES",
+    "Exported",
+    "batch_arrays",
+    "stepper",
+]

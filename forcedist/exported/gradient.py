@@ -137,3 +137,11 @@ class GradientFunctions(Exported):
             ["f", "need_fallback", "solved"],
         )
         self.fallback = rd.fallback(fallback or RealtimeOptions())
+
+
+__all__ = [
+    "GradientFunctions",
+    "GradientOptions",
+    "SearchState",
+    "search_step",
+]

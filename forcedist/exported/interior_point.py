@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from forcedist.exported.sx import (
+    Sym,
     cholesky,
     cholesky_solve,
     finite,
@@ -59,12 +60,18 @@ class BoxIP:
         nx, m = self.nx, self.m
         return state[:nx], state[nx : nx + 2 * m], state[nx + 2 * m :]
 
-    def initial(self, x0: ca.SX, c0: ca.SX, margin: ca.SX, mu0: ca.SX) -> ca.SX:
+    def initial(self, x0: Sym, c0: Sym, margin: Sym, mu0: Sym) -> ca.SX:
         s0 = maximum(c0, margin)
         return ca.vertcat(x0, s0, mu0 / s0)
 
     def step(
-        self, state: ca.SX, g0: ca.SX, G: ca.SX, lo: ca.DM, hi: ca.DM, residual: Callable
+        self,
+        state: ca.SX,
+        g0: ca.SX | ca.DM,
+        G: ca.SX | ca.DM,
+        lo: ca.DM,
+        hi: ca.DM,
+        residual: Callable,
     ) -> tuple[ca.SX, ca.SX, ca.SX]:
         """(next, flag, measures); measures = [phi, primal, dual, gap] residuals at ``state``.
 
@@ -154,3 +161,13 @@ class BoxIP:
         )
         flag = ca.if_else(converged, 1, ca.if_else(finite(nxt), ca.if_else(settled, 3, 0), 2))
         return nxt, flag, measures
+
+
+__all__ = [
+    "PRIMAL_TOL",
+    "SHORT_STEP",
+    "STEP_TOL",
+    "TAU_MIN",
+    "BoxIP",
+    "RealtimeOptions",
+]

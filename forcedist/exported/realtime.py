@@ -191,3 +191,13 @@ def stiffness_residual(
         return factor * ca.vertcat(*[E[i, j] for i, j in pairs])
 
     return residual
+
+
+__all__ = [
+    "COLD_MARGIN",
+    "COLD_MU",
+    "WARM_MARGIN",
+    "WARM_MU",
+    "RealtimeFunctions",
+    "stiffness_residual",
+]

@@ -21,7 +21,7 @@ from forcedist.exported.sx import (
 )
 from forcedist.feasibility import TORQUE_TOL
 from forcedist.formulations.base import Params
-from forcedist.model import HandModel
+from forcedist.model import ConstantCoupling, HandModel
 
 #: an input entry of larger magnitude (or NaN/Inf) is invalid input
 INPUT_LIMIT = 1.0e12
@@ -46,13 +46,12 @@ class RequestData:
         #: the previous forces are used (warm start, safe output) only when in bounds
         self.prev_ok = (self.have_prev != 0) * in_box(self.f_prev, self.lo, self.hi, 0.0)
         parts = [tau, ca.vec(0.5 * (Km + Km.T)), q]
-        if model.constant_coupling:
+        coupling = model.coupling
+        if isinstance(coupling, ConstantCoupling):
             pinv, W = (ca.DM(a) for a in model.torque_basis())
             parts.append(pinv @ tau)
         else:
-            pinv_q, W_q = kernel_basis(
-                model.coupling_matrix(CASADI, q), model.coupling.block_structure
-            )
+            pinv_q, W_q = kernel_basis(model.coupling_matrix(CASADI, q), coupling.block_structure)
             parts += [pinv_q @ tau, ca.vec(W_q)]
         data = ca.vertcat(*parts)
         self.size = data.numel()
@@ -121,7 +120,13 @@ class RequestData:
         return ca.Function(
             f"{self.prefix}_fallback",
             [d_mx],
-            post(aug[:m], d_mx),
+            post.call([aug[:m], d_mx]),
             ["data"],
             ["f", "infeasible", "failed"],
         )
+
+
+__all__ = [
+    "INPUT_LIMIT",
+    "RequestData",
+]

@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import casadi as ca
 
+#: what the helpers take: an SX expression, a numeric DM or a number
+Sym = ca.SX | ca.DM | float
+
 
 def broadcast(a, b) -> tuple[ca.SX, ca.SX]:
     a, b = ca.SX(a), ca.SX(b)
@@ -59,7 +62,7 @@ def clip(f: ca.SX, lo: ca.DM, hi: ca.DM) -> ca.SX:
     return minimum(maximum(f, lo), hi)
 
 
-def max_step(x_inv: ca.SX, dx: ca.SX, frac: ca.SX) -> ca.SX:
+def max_step(x_inv: ca.SX, dx: ca.SX, frac: Sym) -> ca.SX:
     """Largest t in (0, 1] with x + t dx >= (1 - frac) x, for x > 0 given as 1/x."""
     return frac / maximum(frac, vmax(-dx * x_inv))
 
@@ -86,10 +89,18 @@ def cholesky_solve(L: list[list[ca.SX]], b: ca.SX) -> ca.SX:
     return ca.vertcat(*x)
 
 
-def function(name: str, inputs: list, outputs: list, *names: list[str]) -> ca.Function:
+def function(
+    name: str,
+    inputs: list,
+    outputs: list,
+    names_in: list[str] | None = None,
+    names_out: list[str] | None = None,
+) -> ca.Function:
     """A CasADi Function with common subexpressions merged (each residual evaluation rebuilds
     the model's P(q) and derivative term; ``cse`` shares them)."""
-    return ca.Function(name, inputs, outputs, *names, {"cse": True})
+    if names_in is None or names_out is None:
+        return ca.Function(name, inputs, outputs, {"cse": True})
+    return ca.Function(name, inputs, outputs, names_in, names_out, {"cse": True})
 
 
 def kernel_basis(P: ca.SX, blocks: tuple) -> tuple[ca.SX, ca.SX]:
@@ -122,3 +133,22 @@ def kernel_basis(P: ca.SX, blocks: tuple) -> tuple[ca.SX, ca.SX]:
                 full[i] = w[a]
             cols.append(full)
     return pinv, ca.horzcat(*cols)
+
+
+__all__ = [
+    "Sym",
+    "broadcast",
+    "cholesky",
+    "cholesky_solve",
+    "clip",
+    "finite",
+    "function",
+    "in_box",
+    "kernel_basis",
+    "max_step",
+    "maximum",
+    "minimum",
+    "product",
+    "vmax",
+    "within",
+]

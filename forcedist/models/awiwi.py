@@ -99,3 +99,19 @@ def awiwi_thumb() -> HandModel:
         "Awiwi-like thumb, position-dependent block-diagonal coupling "
         "(representative numbers, not DLR data)",
     )
+
+
+__all__ = [
+    "AWIWI_SPRING",
+    "F_MAX",
+    "F_MIN",
+    "INDEX_COUPLING",
+    "THUMB_D",
+    "THUMB_L",
+    "THUMB_R2",
+    "THUMB_R3",
+    "THUMB_RHO",
+    "awiwi_index",
+    "awiwi_thumb",
+    "thumb_lengths",
+]

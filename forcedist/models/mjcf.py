@@ -70,7 +70,7 @@ def load_mjcf(
     import mujoco
 
     try:
-        mj = mujoco.MjModel.from_xml_path(str(path))
+        mj = mujoco.MjModel.from_xml_path(str(path))  # pyright: ignore[reportAttributeAccessIssue]  (compiled bindings)
     except (ValueError, OSError) as e:  # MuJoCo's compiler errors name file, line and element
         raise FieldError(field, f"MuJoCo cannot compile {path.name}: {e}", src) from e
     geometry = _Geometry(mj, mujoco, src, field)
@@ -302,3 +302,13 @@ def _axis_rotation(ops: Ops, axis: Vec, theta: Scalar) -> Mat:
         return _add(_add(1.0 if i == k else 0.0, outer), _mul(cross.get((i, k), 0.0), s))
 
     return tuple(tuple(entry(i, k) for k in range(3)) for i in range(3))  # type: ignore[return-value]
+
+
+__all__ = [
+    "NAME",
+    "Mat",
+    "MjcfHand",
+    "Scalar",
+    "Vec",
+    "load_mjcf",
+]

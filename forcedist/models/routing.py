@@ -115,6 +115,15 @@ class Routing:
             P = np.zeros((len(self.crossings), self.n))
             for i, t in enumerate(self.crossings):
                 for j, c in t.items():
+                    assert isinstance(c, Pulley)  # every crossing is (the test above)
                     P[i, j] = c.radius
             return ConstantCoupling(P)
         return LengthCoupling(self.lengths, block_structure=length_blocks(self.lengths, self.n))
+
+
+__all__ = [
+    "Crossing",
+    "Pulley",
+    "Routing",
+    "ViaPoints",
+]

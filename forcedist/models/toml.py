@@ -232,7 +232,7 @@ def _springs(table: Any, tendons: tuple[str, ...], src: str, base: Path) -> tupl
     missing = [t for t in tendons if t not in laws and "default" not in laws]
     if missing:
         raise FieldError(f"springs.{missing[0]}", "no law for this tendon and no default", src)
-    return tuple(laws.get(t, laws.get("default")) for t in tendons)
+    return tuple(laws[t] if t in laws else laws["default"] for t in tendons)
 
 
 def _law(spec: Any, field: str, src: str, base: Path) -> SpringLaw:
@@ -291,3 +291,9 @@ def _is_number(text: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+__all__ = [
+    "load_toml",
+    "model_from_dict",
+]

@@ -7,7 +7,7 @@ import importlib.util
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from forcedist.errors import SolverUnavailableError
 from forcedist.model import HandModel
@@ -68,8 +68,12 @@ QP_BACKENDS: dict[str, QpBackend] = {
     )
 }
 
-#: the ``backend`` option of the solvers that take one
-QpBackendKey = Literal[tuple(QP_BACKENDS)]  # type: ignore[valid-type]
+if TYPE_CHECKING:  # statically a name; the names are data (QP_BACKENDS)
+    QpBackendKey = str
+else:
+    #: the ``backend`` option of the solvers that take one: a Literal of the table's keys, so
+    #: that an option value is checked against them when coerced
+    QpBackendKey = Literal[tuple(QP_BACKENDS)]
 
 
 def build_qp(key: str, shape: QpShape) -> LeastSquaresQp:
@@ -82,3 +86,12 @@ def build_qp(key: str, shape: QpShape) -> LeastSquaresQp:
 def model_qp_shape(model: HandModel, rows: int) -> QpShape:
     """The QP shape of (7.6) on ``model``: m forces, n torque equalities, the force bounds."""
     return QpShape(rows, model.m, model.n, model.f_min, model.f_max)
+
+
+__all__ = [
+    "QP_BACKENDS",
+    "QpBackend",
+    "QpBackendKey",
+    "build_qp",
+    "model_qp_shape",
+]

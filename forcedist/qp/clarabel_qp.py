@@ -16,7 +16,10 @@ class ClarabelQp(HessianQp):
     equality block). An interior-point method: nothing to warm-start."""
 
     def __init__(self, shape: QpShape) -> None:
-        import clarabel
+        import clarabel as clarabel_module
+
+        # the extension ships stubs without its solver classes: typed as what it is, a module
+        clarabel: Any = clarabel_module
 
         self._clarabel = clarabel
         m, k = shape.m, shape.n_eq
@@ -53,3 +56,8 @@ class ClarabelQp(HessianQp):
         if sol.status != self._clarabel.SolverStatus.Solved:
             return None
         return np.array(sol.x)
+
+
+__all__ = [
+    "ClarabelQp",
+]

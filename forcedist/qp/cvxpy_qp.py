@@ -45,3 +45,8 @@ class CvxpyQp:
         if self.problem.status != self._cp.OPTIMAL:
             return None
         return np.array(self.x.value)
+
+
+__all__ = [
+    "CvxpyQp",
+]

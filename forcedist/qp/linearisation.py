@@ -51,3 +51,9 @@ def require_norm(solver: str, fopts: StiffnessOptions, norm: Literal["fro", "max
     """The solvers here minimise one norm each; a mismatch is a user error naming the option."""
     if fopts.norm != norm:
         raise FieldError("norm", f"solver {solver!r} minimises the {norm!r} norm; use norm={norm}")
+
+
+__all__ = [
+    "StiffnessLinearisation",
+    "require_norm",
+]

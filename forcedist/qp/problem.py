@@ -55,3 +55,11 @@ class HessianQp:
         self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray, x0: np.ndarray
     ) -> np.ndarray | None:
         raise NotImplementedError
+
+
+__all__ = [
+    "HessianQp",
+    "LeastSquaresQp",
+    "QpShape",
+    "conditioned",
+]

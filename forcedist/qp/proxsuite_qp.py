@@ -15,7 +15,7 @@ class ProxsuiteQp(HessianQp):
     initial guess)."""
 
     def __init__(self, shape: QpShape) -> None:
-        from proxsuite import proxqp
+        from proxsuite import proxqp  # pyright: ignore[reportMissingImports]  (compiled, no stubs)
 
         self._proxqp = proxqp
         self.qp = proxqp.dense.QP(shape.m, shape.n_eq, 0, box_constraints=True)
@@ -43,3 +43,9 @@ class ProxsuiteQp(HessianQp):
         if self.qp.results.info.status != self._proxqp.QPSolverOutput.PROXQP_SOLVED:
             return None
         return np.array(self.qp.results.x)
+
+
+__all__ = [
+    "PROXQP_MAX_ITER",
+    "ProxsuiteQp",
+]

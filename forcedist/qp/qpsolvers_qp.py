@@ -34,12 +34,12 @@ class QpsolversQp(HessianQp):
     def solve_qp(
         self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray, x0: np.ndarray
     ) -> np.ndarray | None:
-        if self.sparse:
-            H, A = sp.csc_matrix(H), sp.csc_matrix(A)
+        H_in: np.ndarray | sp.csc_matrix = sp.csc_matrix(H) if self.sparse else H
+        A_in: np.ndarray | sp.csc_matrix = sp.csc_matrix(A) if self.sparse else A
         x = self._solve_qp(
-            H,
+            H_in,
             g,
-            A=A,
+            A=A_in,
             b=b,
             lb=self.lb,
             ub=self.ub,
@@ -114,3 +114,9 @@ def _highs_banner_to_stderr() -> None:
 
     with _stdout_to_stderr():
         highspy.Highs()
+
+
+__all__ = [
+    "QPSOLVERS",
+    "QpsolversQp",
+]

@@ -193,3 +193,15 @@ class Dykstra(_Baseline):
         return self.output(
             request, x, Status.ITERATION_LIMIT, k, "torque not reached in the iterations"
         )
+
+
+__all__ = [
+    "ClosedForm",
+    "Dykstra",
+    "DykstraOptions",
+    "ImprovedClosedForm",
+    "MinNormQp",
+    "MinPeakLp",
+    "NoOptions",
+    "QpOptions",
+]

@@ -64,3 +64,9 @@ class CompiledRealtime(_Compiled):
 )
 class CompiledGradient(_Compiled):
     export = "gradient"
+
+
+__all__ = [
+    "CompiledGradient",
+    "CompiledRealtime",
+]

@@ -173,3 +173,9 @@ class GradientSearchJax(_Search):
         f, c, g = self._run_batch(a0, *stacked)
         c, g = np.asarray(c), np.asarray(g)
         return np.asarray(f), [self.status(ci, gi) for ci, gi in zip(c, g, strict=True)]
+
+
+__all__ = [
+    "GradientSearch",
+    "GradientSearchJax",
+]

@@ -125,3 +125,9 @@ class Ipopt:
             iterations=int(stats["iter_count"]),
             info={"return_status": stats["return_status"], "objective": float(sol["f"])},
         )
+
+
+__all__ = [
+    "Ipopt",
+    "IpoptOptions",
+]

@@ -44,3 +44,8 @@ class KernelInteriorPoint:
         two threads; the same answers as :meth:`solve` one at a time."""
         F, codes, _ = self.functions.run_batch(*batch_arrays(self.model, requests))
         return F, [STATUS_CODES[c] for c in codes]
+
+
+__all__ = [
+    "KernelInteriorPoint",
+]

@@ -84,3 +84,13 @@ def get_solver(name: str) -> SolverSpec:
 def available() -> list[str]:
     """Names of the registered solvers whose backends are installed."""
     return [name for name, spec in REGISTRY.items() if spec.installed]
+
+
+__all__ = [
+    "REGISTRY",
+    "Output",
+    "SolverSpec",
+    "available",
+    "get_solver",
+    "register",
+]

@@ -30,7 +30,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
@@ -102,7 +102,8 @@ class QpOptions:
 class _Relaxation:
     """The affine stiffness residual e(f) = e_mid + J (f - f_mid), exact for the fitted law."""
 
-    norm: str
+    name: str
+    norm: Literal["fro", "max"]
 
     def __init__(
         self,
@@ -180,7 +181,7 @@ class AffineQp(_Relaxation):
 
         def relaxed(f: np.ndarray) -> float:
             r = J @ f + c
-            return 0.5 * r @ r
+            return float(0.5 * r @ r)
 
         return self.finish(request, P, x, relaxed)
 
@@ -200,3 +201,15 @@ class MaxNormLp(_Relaxation):
         model = self.model
         x = minimise_max_abs(J, c, P.T, request.tau_des, model.f_min, model.f_max)
         return self.finish(request, P, x, lambda f: np.max(np.abs(J @ f + c)))
+
+
+__all__ = [
+    "FIT_SAMPLES",
+    "AffineQp",
+    "AffineSpring",
+    "LpOptions",
+    "MaxNormLp",
+    "QpOptions",
+    "affine_fit",
+    "affine_model",
+]

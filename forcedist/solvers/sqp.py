@@ -146,3 +146,9 @@ for _backend in QP_BACKENDS.values():
         summary=f"sequential QP on (7.6) (k_t linearised, line search), {_backend.summary}",
         requires=_backend.requires,
     )(type(f"SequentialQp_{_backend.key}", (SequentialQp,), {"backend": _backend.key}))
+
+__all__ = [
+    "Hessian",
+    "SequentialQp",
+    "SqpOptions",
+]
