@@ -54,9 +54,11 @@ def write_atlas(
     x = np.arange(model.n)
     lows, highs = np.array([r.low for r in ranges]), np.array([r.high for r in ranges])
     ax.bar(x, highs - lows, bottom=lows, color="tab:blue", alpha=0.6)
-    ax.set_xticks(x, [f"K[{j},{j}]\n{names[j]}" for j in range(model.n)])
+    # joints numbered from 1 in every figure, as in the control figures
+    ax.set_xticks(x, [f"K[{j + 1},{j + 1}]\n{j + 1} ({names[j]})" for j in range(model.n)])
     ax.set_ylabel("joint stiffness (Nm/rad)")
-    ax.set_title(f"{model.name}: diagonal stiffness ranges at tau = {np.round(tau, 3).tolist()}")
+    torque = ", ".join(f"{v + 0.0:.3g}" for v in np.round(tau, 3))  # + 0.0: no "-0"
+    ax.set_title(f"{model.name}: diagonal stiffness ranges\nat tau = ({torque}) Nm", fontsize=10)
     fig.tight_layout()
     paths = [out / "ranges.png"]
     fig.savefig(paths[-1], dpi=120, metadata={"Software": None})
@@ -70,8 +72,8 @@ def write_atlas(
             r = t.entry_range(e)
             for v in (r.low, r.high):
                 line(v, color="k", lw=0.8, ls="--")
-        ax.set_xlabel(f"K[{e1[0]},{e1[1]}] (Nm/rad)")
-        ax.set_ylabel(f"K[{e2[0]},{e2[1]}] (Nm/rad)")
+        ax.set_xlabel(f"K[{e1[0] + 1},{e1[1] + 1}] (Nm/rad)")
+        ax.set_ylabel(f"K[{e2[0] + 1},{e2[1] + 1}] (Nm/rad)")
     fig.suptitle(f"{model.name}: achievable stiffness (samples; dashed: exact ranges)")
     fig.tight_layout()
     paths.append(out / "pairs.png")
@@ -88,8 +90,8 @@ def write_atlas(
         Z = np.array([r[key] for r in grid], float).reshape(points, points)
         mesh = ax.pcolormesh(ta, tb, Z, shading="nearest")
         fig.colorbar(mesh, ax=ax)
-        ax.set_xlabel(f"tau {names[joints[0]]} (Nm)")
-        ax.set_ylabel(f"tau {names[joints[1]]} (Nm)")
+        ax.set_xlabel(f"tau of joint {joints[0] + 1} ({names[joints[0]]}) (Nm)")
+        ax.set_ylabel(f"tau of joint {joints[1] + 1} ({names[joints[1]]}) (Nm)")
         ax.set_title(title)
     fig.suptitle(f"{model.name}: torque grid (other torques 0; blank = infeasible)")
     fig.tight_layout()

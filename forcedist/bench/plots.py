@@ -27,7 +27,7 @@ def latency(
     for r in rows:
         groups.setdefault((r["solver"], r["formulation"]), []).append(r["solve_time_us"])
     keys = sorted(groups, key=lambda k: np.median(groups[k]), reverse=True)
-    fig, ax = plt.subplots(figsize=(8, 0.35 * len(keys) + 1.6))
+    fig, ax = plt.subplots(figsize=(10, 0.35 * len(keys) + 1.6))
     ax.boxplot(
         [groups[k] for k in keys],
         orientation="horizontal",
@@ -40,7 +40,7 @@ def latency(
     ax.set_xscale("log")
     ax.set_xlabel("solve latency per Python call (us, log)")
     ax.set_title(title)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1), fontsize=8)  # outside the boxes
     fig.tight_layout()
     fig.savefig(path, dpi=110, metadata=_META)
     plt.close(fig)
@@ -48,21 +48,31 @@ def latency(
 
 def tradeoff(aggregates: list[dict[str, Any]], title: str, path: Path) -> None:
     """The trade-off, one point per configuration: median latency against the median excess
-    of the (7.6) objective over the best-known optimum (suboptimality, floored at 1e-12 for the
-    log scale); colour: success rate; a cross: success below 99% (the answer leaves the
-    torque or the bounds, or the solver gave up). Points are numbered, the key is at the side."""
+    of the (7.6) objective over the best-known optimum (suboptimality); colour: success rate; a
+    cross: success below 99% (the answer leaves the torque or the bounds, or the solver gave
+    up). Points are numbered, the key is at the side. A suboptimality of at most 1e-12 (zero, or
+    the optimum to round-off) is drawn on the dashed line at 1e-12, which says so."""
     pts = sorted(
         (s for s in aggregates if np.isfinite(s["subopt_median"])), key=lambda s: s["median_us"]
     )
     fig, ax = plt.subplots(figsize=(10, 5.5))
     handles = []
+    floor = 1e-12
+    at_floor = 0
     for i, s in enumerate(pts, start=1):
         ok = s["success_rate"] >= 0.99
-        y = max(s["subopt_median"], 1e-12)
+        y = max(s["subopt_median"], floor)
         colour = plt.cm.viridis(s["success_rate"] if np.isfinite(s["success_rate"]) else 0.0)
         ax.scatter([s["median_us"]], [y], color=colour, marker="o" if ok else "x", s=40)
+        # points on the floor line share a y: stack their numbers above and below it
+        offset = (3, 3)
+        if y == floor:
+            offset = (
+                (3, 4 + 8 * (at_floor % 3)) if at_floor % 2 == 0 else (3, -10 - 8 * (at_floor % 3))
+            )
+            at_floor += 1
         ax.annotate(
-            str(i), (s["median_us"], y), fontsize=7, xytext=(3, 3), textcoords="offset points"
+            str(i), (s["median_us"], y), fontsize=7, xytext=offset, textcoords="offset points"
         )
         handles.append(
             plt.Line2D([], [], linestyle="", label=f"{i}  {_label(s['solver'], s['formulation'])}")
@@ -77,10 +87,20 @@ def tradeoff(aggregates: list[dict[str, Any]], title: str, path: Path) -> None:
         handlelength=0,
         frameon=False,
     )
+    ax.axhline(floor, color="0.4", ls="--", lw=0.8)
+    ax.annotate(
+        "<= 1e-12 (at the optimum) drawn here",
+        (0.01, floor),
+        xycoords=("axes fraction", "data"),
+        xytext=(0, -12),
+        textcoords="offset points",
+        fontsize=7,
+        color="0.3",
+    )
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("median solve latency per Python call (us, log)")
-    ax.set_ylabel("median suboptimality (J - J*) / J*, (7.6)")
+    ax.set_ylabel("median suboptimality (J - J*) / J* of (7.6) (log)")
     ax.set_title(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110, metadata=_META)
@@ -120,17 +140,23 @@ def forces(
     f_max: np.ndarray,
     title: str,
     path: Path,
+    tendons: tuple[str, ...] = (),
 ) -> None:
-    """Tendon forces over time, one panel per configuration, with the force limits."""
-    fig, axes = plt.subplots(len(series), 1, figsize=(8, 2.6 * len(series) + 0.6), squeeze=False)
+    """Tendon forces over time, one panel per configuration, with the force limits and a key
+    of the tendons (``tendons``: their names, t1..tm when empty)."""
+    fig, axes = plt.subplots(len(series), 1, figsize=(9, 2.6 * len(series) + 0.6), squeeze=False)
     for ax, (label, rows) in zip(axes[:, 0], series.items(), strict=True):
         t = np.array([r["index"] for r in rows]) / rate_hz
         F = np.array([r["f"] for r in rows])
-        ax.plot(t, F, linewidth=1)
-        ax.axhline(float(np.min(f_min)), color="k", linestyle=":", linewidth=0.8)
-        ax.axhline(float(np.max(f_max)), color="k", linestyle=":", linewidth=0.8)
-        ax.set_ylabel("f (N)")
+        for i in range(F.shape[1]):
+            ax.plot(t, F[:, i], linewidth=1, label=tendons[i] if tendons else f"t{i + 1}")
+        ax.axhline(float(np.min(f_min)), color="k", linestyle=":", linewidth=0.8, label="f_min")
+        ax.axhline(float(np.max(f_max)), color="k", linestyle="--", linewidth=0.8, label="f_max")
+        ax.set_ylabel("tendon force (N)")
         ax.set_title(label, fontsize=9)
+    axes[0, 0].legend(
+        title="tendon", fontsize=7, title_fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1)
+    )
     axes[-1, 0].set_xlabel("time (s)")
     fig.suptitle(title)
     fig.tight_layout()

@@ -414,6 +414,7 @@ def _plots(
                     model.f_max,
                     f"Tendon forces over the grasp and release, {m}",
                     folder / f"forces_{m}.png",
+                    model.tendons,
                 )
 
 
