@@ -20,7 +20,7 @@ bench: $(VENV)/.installed
 # everything under results/: the default benchmark, the atlas of each built-in model and the
 # four simulations (the per-row CSVs are not committed; see .gitignore)
 MODELS := awiwi-index awiwi-thumb
-SIMULATIONS := stiffness observer tendon cascade
+SIMULATIONS := stiffness observer tendon cascade closed-loop
 results: $(VENV)/.installed
 	$(BIN)/forcedist bench
 	for m in $(MODELS); do $(BIN)/forcedist atlas --model $$m || exit 1; done
