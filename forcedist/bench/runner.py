@@ -414,6 +414,7 @@ def _plots(
                     model.f_max,
                     f"Tendon forces over the grasp and release, {m}",
                     folder / f"forces_{m}.png",
+                    model.tendons,
                 )
 
 
@@ -491,3 +492,12 @@ def _codegen_name(chosen: dict[str, Any] | None) -> str | None:
     if chosen is None:
         return None
     return chosen["registry_solver"].removeprefix("c:")
+
+
+__all__ = [
+    "PROGRESS_DELAY_S",
+    "SuiteRun",
+    "make_reference",
+    "run_bench",
+    "run_suite",
+]
