@@ -139,3 +139,13 @@ def result_record(rid: str, line_no: int, result: Result) -> dict[str, Any]:
 def result_line(rid: str, line_no: int, result: Result) -> str:
     """The result line as strict JSON text (with its newline)."""
     return json.dumps(result_record(rid, line_no, result), allow_nan=False) + "\n"
+
+
+__all__ = [
+    "LINE_LIMIT",
+    "Line",
+    "parse_line",
+    "read_lines",
+    "result_line",
+    "result_record",
+]

@@ -101,3 +101,9 @@ def _coerce(key: str, value: Any, owner: type) -> Any:
 def _show(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 40 else text[:37] + "..."
+
+
+__all__ = [
+    "OptionsOwner",
+    "split_options",
+]

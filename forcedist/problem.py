@@ -98,3 +98,11 @@ class Result:
         """The result of a request that produced no forces (NaN), with ``error`` saying why:
         ``invalid_input`` for bad request data, ``numerical_failure`` for a solver fault."""
         return cls(f=np.full(m, np.nan), status=status, error=error)
+
+
+__all__ = [
+    "Metrics",
+    "Request",
+    "Result",
+    "Status",
+]

@@ -151,3 +151,9 @@ def make_solver(
     solver_opts, form_opts = split_options(spec, form, options or {})
     form_opts.weight_matrix(model.n)  # the weight's shape against the model, now
     return BoundSolver(spec, model, form, form_opts, solver_opts)
+
+
+__all__ = [
+    "BoundSolver",
+    "make_solver",
+]

@@ -52,3 +52,9 @@ FORMULATION = Formulation(
     options=Options,
     terms=terms,
 )
+
+__all__ = [
+    "FORMULATION",
+    "Options",
+    "terms",
+]

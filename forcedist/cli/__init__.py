@@ -85,3 +85,11 @@ def _say(line: str) -> None:
     """One line on stderr, even when stderr itself is gone."""
     with contextlib.suppress(OSError):
         print(line, file=sys.stderr, flush=True)
+
+
+__all__ = [
+    "COMMANDS",
+    "build_parser",
+    "entry",
+    "main",
+]

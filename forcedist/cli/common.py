@@ -88,3 +88,12 @@ def json_output(path: str, option: str) -> Iterator[LineWriter]:
     finally:
         os.dup2(saved, 1)
         os.close(saved)
+
+
+__all__ = [
+    "LineWriter",
+    "add_model_argument",
+    "add_option_argument",
+    "json_output",
+    "parse_options",
+]

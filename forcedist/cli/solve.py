@@ -95,3 +95,9 @@ def _open_input(path: str) -> Iterator[IO[bytes]]:
         raise UsageError(f"cannot read --input {path}: {e.strerror}") from e
     with fh:
         yield fh
+
+
+__all__ = [
+    "add_parser",
+    "run",
+]

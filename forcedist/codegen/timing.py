@@ -154,3 +154,8 @@ def c_timing(
         "instructions_bound": bound,
         "cflags": "-std=c99 -O2",
     }
+
+
+__all__ = [
+    "c_timing",
+]

@@ -102,7 +102,7 @@ class Exported:
 
     def _conclude(
         self,
-        data: ca.DM,
+        data: ca.DM | np.ndarray,
         f: np.ndarray,
         code: int,
         need_fallback: bool,
@@ -141,3 +141,16 @@ def batch_arrays(
         np.stack([r.K_des for r in requests]),
         np.stack([q0 if r.q is None else r.q for r in requests]),
     )
+
+
+__all__ = [
+    "INFEASIBLE",
+    "INVALID_INPUT",
+    "ITERATION_LIMIT",
+    "NUMERICAL_FAILURE",
+    "SOLVED",
+    "STATUS_CODES",
+    "Exported",
+    "batch_arrays",
+    "stepper",
+]

@@ -158,3 +158,9 @@ def _check_linear_solver(name: str) -> None:
             f"option 'linear_solver': IPOPT cannot use {name!r} here (not installed or not a "
             "linear solver); 'mumps' is always available"
         )
+
+
+__all__ = [
+    "Ipopt",
+    "IpoptOptions",
+]
