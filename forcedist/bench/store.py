@@ -20,7 +20,7 @@ import csv
 import json
 import math
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -61,7 +61,7 @@ def format_row(row: dict[str, Any]) -> dict[str, str]:
     return out
 
 
-def parse_row(text: dict[str, str | None]) -> dict[str, Any] | None:
+def parse_row(text: Mapping[str, str | None]) -> dict[str, Any] | None:
     """A row read back, or None when it is incomplete (cut by an interruption) or corrupted
     (a cell that does not parse as its column's type)."""
     if any(text.get(k) is None for k in COLUMNS) or None in text:

@@ -264,7 +264,7 @@ def _law(spec: Any, field: str, src: str, base: Path) -> SpringLaw:
     if not isinstance(spec, dict):
         raise FieldError(field, "must be a table", src)
     law = spec.get("law")
-    extra = sorted(set(spec) - _LAW_KEYS.get(law, set(spec)))
+    extra = sorted(set(spec) - _LAW_KEYS.get(str(law), set(spec)))
     if extra:
         raise FieldError(f"{field}.{extra[0]}", f"unknown for law {law!r}", src)
     try:
