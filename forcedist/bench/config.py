@@ -28,6 +28,19 @@ def _benchmarks_dir() -> Path:
 
 BENCHMARKS_DIR = _benchmarks_dir()
 DEFAULT_CONFIG = BENCHMARKS_DIR / "suites.toml"
+#: what a relative model path in the configuration is relative to: the repository root in a
+#: checkout, the installed package (which carries examples/ as ``forcedist.examples``) in a wheel
+DATA_ROOT = BENCHMARKS_DIR.parent
+
+
+def resolve_model(name: str) -> str:
+    """A configured model: a built-in name as it is, a relative TOML path under
+    :data:`DATA_ROOT`, so that ``examples/...`` is found from any working directory."""
+    if not name.endswith(".toml") or Path(name).is_absolute():
+        return name
+    return str(DATA_ROOT / name)
+
+
 REFERENCE_DIR = BENCHMARKS_DIR / "reference"
 
 
@@ -157,7 +170,10 @@ def _runs(data: dict[str, Any]) -> tuple[tuple[str, tuple[str, ...]], ...]:
     if not runs or not all(isinstance(r, dict) for r in runs):
         raise FieldError("default_runs", "must be a list of {model = ..., suites = [...]}")
     return tuple(
-        (_get(r, "model", str, f"default_runs[{i}]"), _strings(r, "suites", f"default_runs[{i}]"))
+        (
+            resolve_model(_get(r, "model", str, f"default_runs[{i}]")),
+            _strings(r, "suites", f"default_runs[{i}]"),
+        )
         for i, r in enumerate(runs)
     )
 
@@ -230,9 +246,11 @@ def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
 
 __all__ = [
     "BENCHMARKS_DIR",
+    "DATA_ROOT",
     "DEFAULT_CONFIG",
     "REFERENCE_DIR",
     "BenchConfig",
     "Profile",
     "load_config",
+    "resolve_model",
 ]
