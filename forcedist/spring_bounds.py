@@ -142,9 +142,7 @@ class LawBounds:
     def _covering(self, lo: float, hi: float) -> list[tuple[Piece, float, float]]:
         first = max(bisect.bisect_right(self.starts, lo) - 1, 0)
         last = max(bisect.bisect_right(self.starts, hi) - 1, 0)
-        return [
-            (pc, max(lo, pc.lo), min(hi, pc.hi)) for pc in self.pieces[first : last + 1]
-        ]
+        return [(pc, max(lo, pc.lo), min(hi, pc.hi)) for pc in self.pieces[first : last + 1]]
 
     def band(self, lo: float, hi: float, s: float) -> tuple[float, float]:
         """(e_lo, e_hi) with e_lo <= k(f) - s f <= e_hi on [lo, hi]."""

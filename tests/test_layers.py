@@ -27,6 +27,7 @@ LAYERS: list[set[str]] = [
         "serialize",
     },
     {"formulations", "feasibility", "judge", "sampling", "symbolic", "options", "jsonl"},
+    {"spring_bounds"},
     {"exported", "qp"},
     {"codegen"},
     {"solvers"},

@@ -28,8 +28,8 @@ best first, bisecting the widest side (relative to the root). Per box:
   the cluster of boxes around the minimiser;
 - **upper bound**: J at the relaxation's alpha, and a local SQP (DAQP subproblems) from
   there when it improves the incumbent. Before the search, local SQP runs from structured starts
-  (the warm start, mid-range, and the 2r extreme points of the polytope along the kernel axes,
-  pulled 10 % to the centre) give the incumbent and the distinct local minima seen.
+  (the warm start, mid-range, the 2r extreme points of the polytope along the kernel axes, and
+  the same pulled 10 % to the centre) give the incumbent and the distinct local minima seen.
 
 Certificate: UB - LB <= max(rel_gap |UB|, abs_gap) with LB the smallest bound of any box not
 explored further; the bounds are exact computations without directed rounding (ranges widened
@@ -47,8 +47,8 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import clarabel
-import numpy as np
 import daqp
+import numpy as np
 from scipy import sparse
 from scipy.linalg import null_space
 from scipy.optimize import linprog, nnls
@@ -56,11 +56,11 @@ from scipy.optimize import linprog, nnls
 from forcedist.backend import CASADI
 from forcedist.errors import UsageError
 from forcedist.feasibility import closest_torque_forces, midrange_forces
+from forcedist.formulations.base import Formulation, StiffnessOptions
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
 from forcedist.spring_bounds import LawBounds, law_bounds
-from formulations.base import Formulation, StiffnessOptions
 
 
 @dataclass(frozen=True)
@@ -95,6 +95,7 @@ class Problem:
     f_min: np.ndarray
     f_max: np.ndarray
     laws: list[LawBounds]
+
     def __post_init__(self) -> None:
         #: the polytope: lower <= W alpha <= upper, and as C alpha <= h
         self.lower, self.upper = self.f_min - self.f0, self.f_max - self.f0
@@ -103,7 +104,7 @@ class Problem:
         self.scale = float(np.max(np.abs(self.h)))
         self.Aw = self.w[:, None] * self.A
         self.Bw = self.w[:, None] * self.B
-        self.r = self.W.shape[1]
+        self.m, self.r = self.W.shape
 
     def forces(self, alpha: np.ndarray) -> np.ndarray:
         return self.f0 + self.W @ alpha
@@ -319,14 +320,18 @@ def _tighten(prob: Problem, lo: np.ndarray, hi: np.ndarray):
 def _empty(prob: Problem, lo: np.ndarray, hi: np.ndarray) -> bool:
     """Whether the box holds no feasible point (HiGHS LP), when the QP said so."""
     res = linprog(
-        np.zeros(prob.r), A_ub=prob.C, b_ub=prob.h, bounds=list(zip(lo, hi)), method="highs"
+        np.zeros(prob.r),
+        A_ub=prob.C,
+        b_ub=prob.h,
+        bounds=list(zip(lo, hi, strict=True)),
+        method="highs",
     )
     return res.status == 2
 
 
-def _envelope_bound(prob: Problem, lo, hi, l, u, ranges):
+def _envelope_bound(prob: Problem, lo, hi, f_lo, f_hi, ranges):
     """The envelope relaxation's lower bound on the box and its alpha (None: no QP answer)."""
-    r, m = prob.r, len(l)
+    r, m = prob.r, len(f_lo)
     k_lo = np.array([rg[0][0] for rg in ranges])
     k_hi = np.array([rg[0][1] for rg in ranges])
     # x = (alpha, t) = xc + D z, z in [-1, 1]
@@ -341,11 +346,11 @@ def _envelope_bound(prob: Problem, lo, hi, l, u, ranges):
     for i in range(m):
         law = prob.laws[i]
         slopes = {0.0, ranges[i][1][0], ranges[i][1][1]}
-        if u[i] > l[i]:
-            slopes.add((law.at(u[i])[0] - law.at(l[i])[0]) / (u[i] - l[i]))
-            slopes.update((law.at(l[i])[1], law.at(u[i])[1]))
+        if f_hi[i] > f_lo[i]:
+            slopes.add((law.at(f_hi[i])[0] - law.at(f_lo[i])[0]) / (f_hi[i] - f_lo[i]))
+            slopes.update((law.at(f_lo[i])[1], law.at(f_hi[i])[1]))
         for s in sorted(slopes):
-            e_lo, e_hi = law.band(l[i], u[i], s)
+            e_lo, e_hi = law.band(f_lo[i], f_hi[i], s)
             row = np.zeros(r + m)
             row[:r] = -s * prob.W[i]
             row[r + i] = 1.0
@@ -369,10 +374,10 @@ def _envelope_bound(prob: Problem, lo, hi, l, u, ranges):
     return lb, xc[:r] + D[:r] * z[:r]
 
 
-def _hessian_floor(prob: Problem, lo, hi, l, u, ranges) -> float:
+def _hessian_floor(prob: Problem, lo, hi, f_lo, f_hi, ranges) -> float:
     """A lower bound on the smallest eigenvalue of J's Hessian over the box."""
     ac = 0.5 * (lo + hi)
-    k, k1, _ = prob.stiffness(prob.forces(ac))
+    _, k1, _ = prob.stiffness(prob.forces(ac))
     G = (prob.Aw * k1 + prob.Bw) @ prob.W
     sigma = float(np.linalg.svd(G, compute_uv=False)[-1]) if G.shape[0] >= prob.r else 0.0
     d1 = np.array([rg[1] for rg in ranges])
@@ -380,14 +385,12 @@ def _hessian_floor(prob: Problem, lo, hi, l, u, ranges) -> float:
     spread = float(np.linalg.norm(prob.Aw * delta))
     kr = np.array([rg[0] for rg in ranges])
     k_mid, k_rad = kr.mean(1), 0.5 * (kr[:, 1] - kr[:, 0])
-    f_mid, f_rad = 0.5 * (l + u), 0.5 * (u - l)
+    f_mid, f_rad = 0.5 * (f_lo + f_hi), 0.5 * (f_hi - f_lo)
     C1, C2 = prob.Aw.T @ prob.Aw, prob.Aw.T @ prob.Bw
     rho_mid = C1 @ k_mid + C2 @ f_mid - prob.Aw.T @ (prob.w * prob.kd)
     rho_rad = np.abs(C1) @ k_rad + np.abs(C2) @ f_rad
     d2 = np.array([rg[2] for rg in ranges])
-    prods = np.stack(
-        [d2[:, a] * (rho_mid + sgn * rho_rad) for a in (0, 1) for sgn in (-1.0, 1.0)]
-    )
+    prods = np.stack([d2[:, a] * (rho_mid + sgn * rho_rad) for a in (0, 1) for sgn in (-1.0, 1.0)])
     return max(0.0, sigma - spread) ** 2 + float(prods.min())
 
 
@@ -411,16 +414,20 @@ class _Incumbent:
         :func:`is_local_minimum`, unless its forces are within ``tol`` (N) of a kept one or its
         value within ``same`` relative."""
         f = prob.forces(alpha)
-        if minimum and is_local_minimum(prob, alpha) and not any(
-            np.max(np.abs(f - g)) <= tol or abs(v - value) <= same * max(abs(v), 1e-3)
-            for v, g in self.minima
+        if (
+            minimum
+            and is_local_minimum(prob, alpha)
+            and not any(
+                np.max(np.abs(f - g)) <= tol or abs(v - value) <= same * max(abs(v), 1e-3)
+                for v, g in self.minima
+            )
         ):
             self.minima.append((value, f))
         if value < self.value:
             self.value, self.alpha = value, alpha
 
 
-def _root_box(prob: Problem) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]] | None:
+def root_box(prob: Problem) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]] | None:
     """The polytope's bounding box and the 2r extreme points along the axes."""
     r = prob.r
     lo, hi, points = np.zeros(r), np.zeros(r), []
@@ -439,18 +446,16 @@ def _root_box(prob: Problem) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]] 
     return lo, hi, points
 
 
-def search(
-    prob: Problem, opts: GlobalOptions, starts: list[np.ndarray]
-) -> tuple[_Incumbent, dict]:
+def search(prob: Problem, opts: GlobalOptions, starts: list[np.ndarray]) -> tuple[_Incumbent, dict]:
     """Branch and bound (module docstring): the incumbent and the certificate."""
     t_end = time.perf_counter() + opts.time_limit
-    root = _root_box(prob)
+    root = root_box(prob)
     if root is None:
         return _Incumbent(), {"infeasible": True}
     lo, hi, extremes = root
     centre = np.mean(extremes, axis=0)
     inc = _Incumbent()
-    for a0 in [*starts, centre, *(0.9 * p + 0.1 * centre for p in extremes)]:
+    for a0 in [*starts, centre, *extremes, *(0.9 * p + 0.1 * centre for p in extremes)]:
         out = _sqp(prob, a0, lo, hi)
         if out is not None:
             inc.offer(prob, out[0], out[1], opts.minimum_tol)
@@ -476,9 +481,11 @@ def search(
         box = _tighten(prob, blo, bhi)
         if box is None:
             continue
-        blo, bhi, l, u = box
-        ranges = [law.derivative_ranges(a, b) for law, a, b in zip(prob.laws, l, u, strict=True)]
-        env = _envelope_bound(prob, blo, bhi, l, u, ranges)
+        blo, bhi, f_lo, f_hi = box
+        ranges = [
+            law.derivative_ranges(a, b) for law, a, b in zip(prob.laws, f_lo, f_hi, strict=True)
+        ]
+        env = _envelope_bound(prob, blo, bhi, f_lo, f_hi, ranges)
         if env is None and _empty(prob, blo, bhi):
             continue
         lb, a_rel = (key, 0.5 * (blo + bhi)) if env is None else env
@@ -492,7 +499,7 @@ def search(
                 elif np.all(prob.C @ a_rel <= prob.h + 1e-12 * (1 + prob.scale)):
                     inc.offer(prob, a_rel, value, opts.minimum_tol, minimum=False)
         if lb < inc.value - 0.5 * tol():
-            floor = _hessian_floor(prob, blo, bhi, l, u, ranges)
+            floor = _hessian_floor(prob, blo, bhi, f_lo, f_hi, ranges)
             gamma = max(0.0, -floor)
             if gamma * float(((bhi - blo) ** 2).sum()) / 8 < inc.value - lb:
                 out = _sqp(prob, a_rel, blo, bhi, gamma)
@@ -539,8 +546,8 @@ def search(
 
 
 @register(
-    "branch-and-bound",
-    aliases=("global",),
+    "global",
+    aliases=("branch-and-bound",),
     formulations=("7.6",),
     options=GlobalOptions,
     requires=("daqp",),

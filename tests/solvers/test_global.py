@@ -1,0 +1,189 @@
+"""The certified global solver of (7.6) (``global``): its bounds, its certificate, dense scans of
+the one kernel coordinate of the 3-tendon example finger, and SCIP as an independent check.
+Budget: ~60 s on 2 cores."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize_scalar
+
+from forcedist.judge import judge
+from forcedist.models import get_model
+from forcedist.problem import Status
+from forcedist.sampling import random_requests
+from forcedist.solve import make_solver
+from forcedist.solvers.branch_bound import Problem, is_local_minimum, root_box
+from forcedist.spring_bounds import law_bounds
+from forcedist.springs import PiecewiseSpring, QuadraticSpring
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+FINGER = str(EXAMPLES / "finger-3t.toml")
+SHEATH = str(EXAMPLES / "sheath-hand.toml")
+
+
+def certified_within(result, rel: float = 1e-6, abs_: float = 1e-9) -> bool:
+    info = result.info
+    return info["gap"] <= max(rel * abs(info["objective"]), abs_) and info["certified"]
+
+
+def scan(prob: Problem, points: int = 20001) -> tuple[np.ndarray, np.ndarray]:
+    """J on a uniform grid of the polytope's single kernel coordinate."""
+    lo, hi, _ = root_box(prob)
+    alpha = np.linspace(lo[0], hi[0], points)
+    return alpha, np.array([prob.objective(np.array([a])) for a in alpha])
+
+
+def scan_minima(alpha: np.ndarray, J: np.ndarray) -> list[int]:
+    """Indices of the grid's local minima (the ends included)."""
+    left = np.r_[True, J[1:] < J[:-1]]
+    right = np.r_[J[:-1] < J[1:], True]
+    return np.flatnonzero(left & right).tolist()
+
+
+@pytest.mark.parametrize(
+    "law",
+    [
+        QuadraticSpring(1000.0, 4.0e6),
+        PiecewiseSpring.from_polynomial([0.0, 20000.0, -1.0e6], 0.009),
+        get_model(SHEATH).springs[0],  # a calibration table
+    ],
+    ids=["quadratic", "softening-polynomial", "table"],
+)
+def test_spring_bands_enclose_the_law(law):
+    """k(f) - s f lies in the computed band at every sampled force, for intervals that reach
+    into the continuations below and above the calibrated range; the k, k', k'' ranges
+    enclose the sampled values."""
+    bounds = law_bounds(law)
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        lo, hi = np.sort(rng.uniform(-20.0, 140.0, 2))
+        f = np.linspace(lo, hi, 401)
+        vals = np.array([bounds.at(x) for x in f])
+        for s in (0.0, rng.normal(0.0, 300.0), (vals[-1, 0] - vals[0, 0]) / (hi - lo)):
+            e_lo, e_hi = bounds.band(lo, hi, s)
+            dev = vals[:, 0] - s * f
+            assert e_lo <= dev.min() + 1e-9 and dev.max() <= e_hi + 1e-9
+            # and tight: its ends are attained (the grid's extremes refined locally)
+            for sign, end in ((1.0, e_lo), (-1.0, e_hi)):
+                i = int(np.argmin(sign * dev))
+                a, b = f[max(i - 1, 0)], f[min(i + 1, len(f) - 1)]
+                best = minimize_scalar(
+                    lambda x, s=s, sign=sign: sign * (bounds.at(x)[0] - s * x),
+                    bounds=(a, b),
+                    method="bounded",
+                    options={"xatol": 1e-12},
+                )
+                attained = min(sign * dev[i], best.fun) if b > a else sign * dev[i]
+                assert abs(attained - sign * end) <= 1e-7 * (1 + abs(end))
+        for j, (a, b) in enumerate(bounds.derivative_ranges(lo, hi)):
+            assert a <= vals[:, j].min() + 1e-9 and vals[:, j].max() <= b + 1e-9
+
+
+def test_finger_has_one_kernel_coordinate_and_two_minima_on_some_requests():
+    model = get_model(FINGER)
+    assert model.kernel_dim == 1
+    solver = make_solver("global", model)
+    counts = []
+    for req in random_requests(model, 12, seed=0):
+        prob = solver.impl.problem(req.validated(model.n))
+        counts.append(len(scan_minima(*scan(prob, 4001))))
+    assert max(counts) >= 2 and min(counts) == 1
+
+
+def test_global_matches_a_dense_scan_on_the_finger():
+    """Kernel dimension 1: the certified optimum is the grid's minimum (to the grid's
+    resolution), the lower bound is below every grid value, and every local minimum of the
+    grid is one the solver reported."""
+    model = get_model(FINGER)
+    solver = make_solver("global", model)
+    multimodal = 0
+    for req in random_requests(model, 10, seed=0):
+        result = solver.run(req)
+        assert result.status == Status.SOLVED and certified_within(result)
+        prob = solver.impl.problem(req.validated(model.n))
+        alpha, J = scan(prob)
+        J_star = result.metrics.objective
+        assert result.info["lower_bound"] <= J.min() + 1e-12
+        assert J_star <= J.min() + 1e-9 * (1 + J.min())
+        # the grid spacing is ~1e-2 N: the grid minimum is within 1e-6 relative of J*
+        assert J.min() - J_star <= 1e-6 * J_star
+        grid = sorted(J[i] for i in scan_minima(alpha, J))
+        found = result.info["minima"]
+        assert len(found) == len(grid)
+        assert np.allclose(found, grid, rtol=1e-5)
+        multimodal += len(grid) > 1
+    assert multimodal >= 3
+
+
+def test_two_minimum_request_local_solvers_miss():
+    """finger-3t, request 3 of seed 0: IPOPT from mid-range ends in the other minimum (6.5 %
+    above); the global solver returns the global one."""
+    model = get_model(FINGER)
+    req = random_requests(model, 4, seed=0)[3]
+    best = make_solver("global", model).run(req)
+    local = make_solver("ipopt", model).run(req)
+    assert len(best.info["minima"]) == 2
+    assert local.success and local.metrics.objective > 1.05 * best.metrics.objective
+    assert abs(local.metrics.objective - best.info["minima"][1]) <= 1e-6 * local.metrics.objective
+
+
+@pytest.mark.parametrize(
+    ("name", "count", "q_range"),
+    [("awiwi-index", 3, 0.0), ("awiwi-thumb", 3, 0.4), (SHEATH, 6, 0.0), (FINGER, 6, 0.0)],
+)
+def test_lower_bound_never_above_a_feasible_objective(name, count, q_range):
+    """On random requests, the certified lower bound is below J at the answer and at random
+    feasible points (convex combinations of the polytope's extreme points); the answer is
+    feasible, torque-exact and a verified local minimum."""
+    model = get_model(name)
+    solver = make_solver("global", model)
+    rng = np.random.default_rng(1)
+    for req in random_requests(model, count, seed=7, q_range=q_range):
+        result = solver.run(req)
+        assert result.success and certified_within(result)
+        lb = result.info["lower_bound"]
+        assert lb <= result.metrics.objective + 1e-12 * (1 + result.metrics.objective)
+        prob = solver.impl.problem(req.validated(model.n))
+        _, _, extremes = root_box(prob)
+        for _ in range(200):
+            weights = rng.dirichlet(np.ones(len(extremes)))
+            f = prob.forces(weights @ np.array(extremes))
+            f = np.clip(f, model.f_min, model.f_max)
+            assert lb <= judge(model, req.validated(model.n), f).objective + 1e-9
+        alpha = prob.W.T @ (result.f - prob.f0)
+        assert is_local_minimum(prob, alpha)
+
+
+def test_stop_at_the_node_limit_is_labelled():
+    model = get_model("awiwi-index")
+    req = random_requests(model, 1, seed=3)[0]
+    result = make_solver("global", model, options={"max_nodes": 2}).run(req)
+    assert result.status == Status.ITERATION_LIMIT
+    assert result.info["certified"] is False
+    assert result.info["lower_bound"] <= result.metrics.objective
+    assert result.info["gap"] > 0
+
+
+@pytest.mark.parametrize(("name", "q_range"), [("awiwi-index", 0.0), ("awiwi-thumb", 0.3)])
+def test_scip_agrees_with_the_branch_and_bound(name, q_range):
+    """Two independent certificates: each solver's lower bound is below the other's objective,
+    and the objectives agree to the gap tolerance."""
+    model = get_model(name)
+    ours, scip = make_solver("global", model), make_solver("scip", model)
+    for req in random_requests(model, 2, seed=3, q_range=q_range):
+        a, b = ours.run(req), scip.run(req)
+        assert a.success and b.success and b.info["certified"]
+        Ja, Jb = a.metrics.objective, b.metrics.objective
+        assert a.info["lower_bound"] <= Jb + 1e-9
+        assert b.info["lower_bound"] <= Ja + 1e-9
+        assert abs(Ja - Jb) <= 1e-6 * Ja
+
+
+def test_scip_refuses_piecewise_laws():
+    from forcedist.errors import UsageError
+
+    with pytest.raises(UsageError, match="quadratic springs"):
+        make_solver("scip", get_model(SHEATH))
