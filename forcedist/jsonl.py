@@ -2,8 +2,11 @@
 
 A request line: ``{"id": "...", "tau": [n], "K_des": [[n x n]], "q": [n]}`` (``q`` optional).
 A result line: ``{"id", "line", "status", "f", "tau_error", "bound_violation",
-"stiffness_error", "stiffness_error_max", "objective", "solve_time_us", "iterations", "error"}``;
-non-finite numbers are written as ``null`` so that every line is strict JSON.
+"stiffness_error", "stiffness_error_max", "objective", "solve_time_us", "iterations",
+"optimality", "lower_bound", "gap", "error"}``: ``optimality`` is "certified" (global, with the
+proven ``lower_bound`` on the objective and ``gap`` = objective - lower_bound), "local" (a
+checked stationary point) or "none"; ``lower_bound`` and ``gap`` are ``null`` where unknown.
+Non-finite numbers are written as ``null`` so that every line is strict JSON.
 """
 
 from __future__ import annotations
@@ -72,5 +75,8 @@ def result_record(rid: str, line_no: int, result: Result) -> dict[str, Any]:
         "objective": _finite(m.objective) if m else None,
         "solve_time_us": _finite(result.solve_time_us),
         "iterations": result.iterations,
+        "optimality": str(result.optimality),
+        "lower_bound": None if result.lower_bound is None else _finite(result.lower_bound),
+        "gap": None if result.gap is None else _finite(result.gap),
         "error": result.error,
     }

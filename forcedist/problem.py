@@ -23,6 +23,19 @@ class Status(StrEnum):
     INVALID_INPUT = "invalid_input"
 
 
+class Optimality(StrEnum):
+    """What a result's optimality for its formulation is known to be (written by
+    :class:`forcedist.solve.BoundSolver`, never by the solver's own flag alone)."""
+
+    #: the global optimum, with a lower bound and a gap (``Result.lower_bound``, ``gap``)
+    CERTIFIED = "certified"
+    #: a stationary point: the first-order conditions checked from the forces ((7.6) with the
+    #: Frobenius norm), or the solver's own KKT test (other formulations)
+    LOCAL = "local"
+    #: not claimed: relaxations, torque-only baselines, fixed-iteration methods, failures
+    NONE = "none"
+
+
 @dataclass(frozen=True, eq=False)
 class Request:
     """Desired joint torque ``tau_des`` (n, Nm), desired joint stiffness ``K_des`` (n x n,
@@ -94,6 +107,10 @@ class Result:
     info: dict[str, Any] = field(default_factory=dict)
     metrics: Metrics | None = None
     error: str = ""
+    optimality: Optimality = Optimality.NONE
+    #: a proven lower bound on the optimal objective and objective - lower_bound, where known
+    lower_bound: float | None = None
+    gap: float | None = None
 
     @property
     def success(self) -> bool:

@@ -14,8 +14,9 @@ from forcedist.formulations.base import Formulation, StiffnessOptions
 from forcedist.judge import judge
 from forcedist.model import HandModel
 from forcedist.options import split_options
-from forcedist.problem import Request, Result, Status
+from forcedist.problem import Optimality, Request, Result, Status
 from forcedist.solvers import get_solver
+from forcedist.solvers.branch_bound import KernelForm, stationarity
 from forcedist.solvers.registry import SolverSpec
 
 
@@ -36,6 +37,7 @@ class BoundSolver:
         self.formulation = formulation
         self.formulation_options = formulation_options
         self.options = options
+        self._kernel: KernelForm | None = None
         t0 = time.perf_counter_ns()
         self.impl = spec.cls(model, formulation, formulation_options, options)
         self.build_time_us = (time.perf_counter_ns() - t0) / 1e3
@@ -78,7 +80,38 @@ class BoundSolver:
         result.metrics = judge(self.model, req, result.f, weight)
         if not result.metrics.feasible(TORQUE_TOL) and out.status != Status.INFEASIBLE_TORQUE:
             self._check_torque(req, result, weight)
+        self._label(req, result)
         return result
+
+    #: a (7.6) answer is a stationary point ("local") when its first-order residual
+    #: (:func:`forcedist.solvers.branch_bound.stationarity`) is at most this
+    STATIONARITY_TOL = 1e-5
+
+    def _label(self, req: Request, result: Result) -> None:
+        """The optimality label: "certified" only with the solver's certificate (and its lower
+        bound and gap), "local" only for a judged-successful answer whose stationarity is
+        checked here ((7.6), Frobenius norm) or by the solver's own KKT test (other
+        formulations), else "none"."""
+        claim, info = self.spec.optimality, result.info
+        if claim == "none" or not result.success:
+            return
+        if info.get("lower_bound") is not None:
+            result.lower_bound, result.gap = float(info["lower_bound"]), float(info["gap"])
+        if claim == "certified" and info.get("certified"):
+            result.optimality = Optimality.CERTIFIED
+        elif self._stationary(req, result.f):
+            result.optimality = Optimality.LOCAL
+
+    def _stationary(self, req: Request, f: np.ndarray) -> bool:
+        if self.formulation.key != "7.6":
+            return True  # the solver's own KKT test on its formulation (status solved)
+        if self.formulation_options.norm != "fro":
+            return False
+        if self._kernel is None:
+            self._kernel = KernelForm(self.model, self.formulation_options)
+        prob = self._kernel.problem(req)
+        alpha = prob.W.T @ (f - prob.f0)
+        return stationarity(prob, alpha) <= self.STATIONARITY_TOL
 
     def _check_torque(self, req: Request, result: Result, weight: np.ndarray) -> None:
         """If the torque is infeasible, return the closest-torque forces, flagged."""

@@ -262,6 +262,16 @@ def _linear_dual_bound(
     return _row_dual(lam, prob.lower - Wa, prob.upper - Wa) + float(box)
 
 
+def stationarity(prob: Problem, alpha: np.ndarray) -> float:
+    """The first-order residual of (7.6) at a feasible point: min over multipliers >= 0 of the
+    active rows of |grad + N^T lam| / (1 + |grad|) (NNLS)."""
+    _, g, _ = prob.derivatives(alpha)
+    active = prob.h - prob.C @ alpha <= 1e-7 * (1 + np.abs(prob.h))
+    N = prob.C[active]
+    res = nnls(N.T, -g)[1] if N.shape[0] else float(np.linalg.norm(g))
+    return res / (1.0 + float(np.linalg.norm(g)))
+
+
 def is_local_minimum(prob: Problem, alpha: np.ndarray, tol: float = 1e-6) -> bool:
     """Second-order check of a feasible point: the gradient is minus a nonnegative combination
     of the active rows' normals (NNLS residual <= tol (1 + |grad|)), and the Hessian is
@@ -545,12 +555,55 @@ def search(prob: Problem, opts: GlobalOptions, starts: list[np.ndarray]) -> tupl
 # -- the registered solver --------------------------------------------------------------------
 
 
+class KernelForm:
+    """The per-model part of :class:`Problem`: the weights and the geometry function
+    q -> (P(q), d^2 h / dq^2 as an n^2 x m matrix), built once."""
+
+    def __init__(self, model: HandModel, fopts: StiffnessOptions) -> None:
+        self.model = model
+        n, m = model.n, model.m
+        self.laws = [law_bounds(s) for s in model.springs]
+        weight = fopts.weight_matrix(n)
+        symmetric = np.allclose(weight, weight.T)
+        rows, cols = np.triu_indices(n) if symmetric else np.indices((n, n))
+        self.rows, self.cols = rows.ravel(), cols.ravel()
+        factor = np.where(symmetric & (self.rows != self.cols), np.sqrt(2.0), 1.0)
+        self.w = factor * weight[self.rows, self.cols]
+        f, q = ca.SX.sym("f", m), ca.SX.sym("q", n)
+        D = model.coupling.derivative_term(CASADI, f, q)
+        D = ca.SX.zeros(n, n) if D is None else D
+        self.geometry = ca.Function(
+            "geometry", [q], [model.coupling_matrix(CASADI, q), ca.jacobian(ca.vec(D), f)]
+        )
+
+    def problem(self, request: Request) -> Problem:
+        """(7.6) at a validated ``request`` in the form of :class:`Problem`."""
+        model = self.model
+        q = model.q_nominal if request.q is None else request.q
+        P, Dj = (np.asarray(x) for x in self.geometry(q))
+        n = model.n
+        A = (P[:, self.rows] * P[:, self.cols]).T
+        pinv, W = model.torque_basis(q)
+        return Problem(
+            A=A,
+            B=Dj[self.cols * n + self.rows],
+            w=self.w,
+            kd=np.ravel(request.K_des)[self.rows * n + self.cols],
+            f0=pinv @ request.tau_des,
+            W=W,
+            f_min=model.f_min,
+            f_max=model.f_max,
+            laws=self.laws,
+        )
+
+
 @register(
     "global",
     aliases=("branch-and-bound",),
     formulations=("7.6",),
     options=GlobalOptions,
     requires=("daqp",),
+    optimality="certified",
     summary="(7.6) globally: spatial branch and bound in the kernel, certified gap",
 )
 class BranchAndBound:
@@ -564,43 +617,10 @@ class BranchAndBound:
         if fopts.norm != "fro":
             raise UsageError("solver 'global' solves (7.6) with norm=fro only, not (7.10)")
         self.model, self.options = model, options
-        n, m = model.n, model.m
-        self.laws = [law_bounds(s) for s in model.springs]
-        weight = fopts.weight_matrix(n)
-        symmetric = np.allclose(weight, weight.T)
-        rows, cols = np.triu_indices(n) if symmetric else np.indices((n, n))
-        self.rows, self.cols = rows.ravel(), cols.ravel()
-        factor = np.where(symmetric & (self.rows != self.cols), np.sqrt(2.0), 1.0)
-        self.w = factor * weight[self.rows, self.cols]
-        # P(q) and the derivative term's matrix (column i: d^2 h_i / dq^2, linear in f)
-        f, q = ca.SX.sym("f", m), ca.SX.sym("q", n)
-        D = model.coupling.derivative_term(CASADI, f, q)
-        D = ca.SX.zeros(n, n) if D is None else D
-        self.geometry = ca.Function(
-            "geometry", [q], [model.coupling_matrix(CASADI, q), ca.jacobian(ca.vec(D), f)]
-        )
+        self.form = KernelForm(model, fopts)
 
     def problem(self, request: Request) -> Problem:
-        """(7.6) at ``request`` in the form of :class:`Problem`."""
-        model = self.model
-        q = model.q_nominal if request.q is None else request.q
-        P, Dj = (np.asarray(x) for x in self.geometry(q))
-        n = model.n
-        idx = self.rows * n + self.cols
-        A = (P[:, self.rows] * P[:, self.cols]).T
-        B = Dj[self.cols * n + self.rows]
-        pinv, W = model.torque_basis(q)
-        return Problem(
-            A=A,
-            B=B,
-            w=self.w,
-            kd=np.ravel(request.K_des)[idx],
-            f0=pinv @ request.tau_des,
-            W=W,
-            f_min=model.f_min,
-            f_max=model.f_max,
-            laws=self.laws,
-        )
+        return self.form.problem(request)
 
     def solve(self, request: Request, warm_start: np.ndarray | None) -> Output:
         model = self.model

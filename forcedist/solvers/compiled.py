@@ -47,6 +47,7 @@ class _Compiled:
 @register(
     "c:realtime",
     formulations=("7.6",),
+    optimality="local",
     options=RealtimeOptions,
     requires=("casadi",),
     summary="the exact solver `realtime` as generated C, compiled and cached, called via ctypes",

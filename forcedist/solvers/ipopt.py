@@ -47,6 +47,7 @@ class IpoptOptions:
     options=IpoptOptions,
     summary="IPOPT interior point through CasADi (exact Hessian)",
     requires=("casadi",),
+    optimality="local",
 )
 class Ipopt:
     def __init__(

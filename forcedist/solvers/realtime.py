@@ -19,6 +19,7 @@ from forcedist.solvers.registry import Output, register
     "kernel-interior-point",
     aliases=("realtime",),
     formulations=("7.6",),
+    optimality="local",
     options=RealtimeOptions,
     requires=("casadi",),
     summary="(7.6) exactly: interior point in the kernel of P^T, fixed iteration cap (C export)",

@@ -39,6 +39,9 @@ class SolverSpec:
     summary: str
     requires: tuple[str, ...] = ()
     aliases: tuple[str, ...] = ()
+    #: what the solver's answers can be: "certified" (global, with a bound), "local" (a
+    #: stationary point) or "none"; each answer's label is checked (forcedist.solve)
+    optimality: str = "none"
 
     @property
     def installed(self) -> bool:
@@ -61,13 +64,16 @@ def register(
     summary: str,
     requires: tuple[str, ...] = (),
     aliases: tuple[str, ...] = (),
+    optimality: str = "none",
 ) -> Callable[[type], type]:
     """Class decorator: register a solver under ``name`` (and ``aliases``)."""
 
     def decorate(cls: type) -> type:
         if name in REGISTRY:
             raise ValueError(f"solver {name!r} registered twice")
-        REGISTRY[name] = SolverSpec(name, cls, formulations, options, summary, requires, aliases)
+        REGISTRY[name] = SolverSpec(
+            name, cls, formulations, options, summary, requires, aliases, optimality
+        )
         return cls
 
     return decorate

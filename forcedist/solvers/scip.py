@@ -24,7 +24,7 @@ from forcedist.errors import UsageError
 from forcedist.formulations.base import Formulation, StiffnessOptions
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
-from forcedist.solvers.branch_bound import BranchAndBound, GlobalOptions, root_box
+from forcedist.solvers.branch_bound import KernelForm, root_box
 from forcedist.solvers.registry import Output, register
 from forcedist.springs import QuadraticSpring
 
@@ -42,6 +42,7 @@ class ScipOptions:
     formulations=("7.6",),
     options=ScipOptions,
     requires=("pyscipopt",),
+    optimality="certified",
     summary="(7.6) globally by SCIP (quadratic springs only): the global solver's cross-check",
 )
 class Scip:
@@ -58,7 +59,7 @@ class Scip:
             raise UsageError("solver 'scip' needs f_min >= 0 (the square-root law)")
         self.model, self.options = model, options
         # the same per-request data as the branch and bound
-        self.data = BranchAndBound(model, formulation, fopts, GlobalOptions())
+        self.data = KernelForm(model, fopts)
 
     def solve(self, request: Request, warm_start: np.ndarray | None) -> Output:
         import pyscipopt  # imported here: the registry lists the solver without loading SCIP

@@ -145,4 +145,5 @@ for _backend in QP_BACKENDS.values():
         options=SqpOptions,
         summary=f"sequential QP on (7.6) (k_t linearised, line search), {_backend.summary}",
         requires=_backend.requires,
+        optimality="local",
     )(type(f"SequentialQp_{_backend.key}", (SequentialQp,), {"backend": _backend.key}))

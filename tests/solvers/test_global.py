@@ -187,3 +187,70 @@ def test_scip_refuses_piecewise_laws():
 
     with pytest.raises(UsageError, match="quadratic springs"):
         make_solver("scip", get_model(SHEATH))
+
+
+@pytest.mark.parametrize(
+    ("solver", "label"),
+    [("global", "certified"), ("ipopt", "local"), ("realtime", "local"), ("qp-affine", "none")],
+)
+def test_optimality_labels(solver, label):
+    """Each answer says what is known of its optimality; a certified one carries the bound."""
+    model = get_model("awiwi-index")
+    for req in random_requests(model, 2, seed=2):
+        result = make_solver(solver, model).run(req)
+        assert result.optimality == label
+        if label == "certified":
+            assert result.lower_bound <= result.metrics.objective + 1e-12
+            assert result.gap == pytest.approx(result.info["gap"])
+        else:
+            assert result.lower_bound is None and result.gap is None
+
+
+def test_a_local_label_is_checked_not_taken_from_the_status():
+    """The stationarity check behind "local": it accepts IPOPT's optimum and rejects an
+    in-bounds, torque-exact point that is not stationary (between two polytope vertices); an answer
+    that is not judged successful (IPOPT stopped after 2 iterations) is "none"."""
+    model = get_model("awiwi-index")
+    req = random_requests(model, 1, seed=3)[0].validated(model.n)
+    solver = make_solver("ipopt", model)
+    good = solver.run(req)
+    assert solver._stationary(req, good.f)
+    prob = solver._kernel.problem(req)
+    _, _, extremes = root_box(prob)
+    other = prob.forces(0.5 * (extremes[0] + extremes[1]))
+    assert judge(model, req, other).feasible()
+    assert not solver._stationary(req, other)
+    stopped = make_solver("ipopt", model, options={"max_iter": 2}).run(req)
+    assert stopped.status != Status.SOLVED and stopped.optimality == "none"
+
+
+@pytest.mark.parametrize(
+    "hand", ["awiwi-index", "awiwi-thumb", FINGER, SHEATH], ids=lambda h: Path(h).stem
+)
+def test_solve_cli_writes_bound_and_gap(tmp_path, hand):
+    """``forcedist solve --solver global``: every line has the forces, the lower bound and
+    the gap, labelled certified."""
+    import json
+
+    from forcedist.cli import main
+
+    model = get_model(hand)
+    source = EXAMPLES / f"{Path(hand).stem}-requests.jsonl"
+    if source.is_file():
+        lines = source.read_text()
+    else:
+        lines = "".join(
+            json.dumps({"id": r.id, "tau": r.tau_des.tolist(), "K_des": r.K_des.tolist()}) + "\n"
+            for r in random_requests(model, 2, seed=5)
+        )
+    (tmp_path / "in.jsonl").write_text(lines)
+    out = tmp_path / "out.jsonl"
+    args = ["solve", "--model", hand, "--solver", "global", "-i", str(tmp_path / "in.jsonl")]
+    assert main([*args, "-O", str(out)]) == 0
+    records = [json.loads(x) for x in out.read_text().splitlines()]
+    assert len(records) == len(lines.splitlines())
+    for rec in records:
+        assert rec["status"] == "solved" and rec["optimality"] == "certified"
+        assert len(rec["f"]) == model.m
+        assert rec["lower_bound"] <= rec["objective"] + 1e-12
+        assert rec["gap"] <= max(1e-6 * rec["objective"], 1e-9)
