@@ -22,8 +22,10 @@ import bisect
 import math
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 
+from forcedist.backend import CASADI
 from forcedist.springs import PiecewiseSpring, QuadraticSpring, SpringLaw
 
 #: relative widening of every computed range (rounding in the closed forms)
@@ -128,6 +130,7 @@ class LawBounds:
 
     pieces: tuple[Piece, ...]
     starts: list[float] = field(init=False)
+    bounded = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "starts", [pc.lo for pc in self.pieces])
@@ -171,5 +174,32 @@ def _widen(lo: float, hi: float) -> tuple[float, float]:
     return lo - pad, hi + pad
 
 
-def law_bounds(law: SpringLaw) -> LawBounds:
-    return LawBounds(pieces(law))
+class SymbolicLaw:
+    """Any other law (e.g. a fitted one): values and derivatives by CasADi from its symbolic
+    definition, no interval bounds (``bounded`` False: the global solver refuses it)."""
+
+    bounded = False
+
+    def __init__(self, law: SpringLaw) -> None:
+        self.name = type(law).__name__
+        f = ca.SX.sym("f")
+        k = law.stiffness(CASADI, f)
+        k1 = ca.jacobian(k, f)
+        self._fn = ca.Function("k", [f], [k, k1, ca.jacobian(k1, f)])
+
+    def at(self, f: float) -> tuple[float, float, float]:
+        return tuple(float(v) for v in self._fn(f))  # type: ignore[return-value]
+
+    def band(self, lo: float, hi: float, s: float) -> tuple[float, float]:
+        raise TypeError(f"no interval bounds for spring law {self.name}")
+
+    def derivative_ranges(self, lo: float, hi: float) -> tuple[tuple[float, float], ...]:
+        raise TypeError(f"no interval bounds for spring law {self.name}")
+
+
+def law_bounds(law: SpringLaw) -> LawBounds | SymbolicLaw:
+    """Interval bounds of a law of :mod:`forcedist.springs`; any other law as
+    :class:`SymbolicLaw`."""
+    if isinstance(law, QuadraticSpring | PiecewiseSpring):
+        return LawBounds(pieces(law))
+    return SymbolicLaw(law)

@@ -60,7 +60,7 @@ from forcedist.formulations.base import Formulation, StiffnessOptions
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
-from forcedist.spring_bounds import LawBounds, law_bounds
+from forcedist.spring_bounds import LawBounds, SymbolicLaw, law_bounds
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,7 @@ class Problem:
     W: np.ndarray  #: m x r
     f_min: np.ndarray
     f_max: np.ndarray
-    laws: list[LawBounds]
+    laws: list[LawBounds | SymbolicLaw]
 
     def __post_init__(self) -> None:
         #: the polytope: lower <= W alpha <= upper, and as C alpha <= h
@@ -618,6 +618,12 @@ class BranchAndBound:
             raise UsageError("solver 'global' solves (7.6) with norm=fro only, not (7.10)")
         self.model, self.options = model, options
         self.form = KernelForm(model, fopts)
+        for tendon, law in zip(model.tendons, self.form.laws, strict=True):
+            if not law.bounded:
+                raise UsageError(
+                    f"solver 'global' needs interval bounds of every spring law (quadratic, "
+                    f"polynomial, table); tendon {tendon!r} has {law.name}"
+                )
 
     def problem(self, request: Request) -> Problem:
         return self.form.problem(request)

@@ -20,8 +20,8 @@ from forcedist.spring_bounds import law_bounds
 from forcedist.springs import PiecewiseSpring, QuadraticSpring
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
-FINGER = str(EXAMPLES / "finger-3t.toml")
-SHEATH = str(EXAMPLES / "sheath-hand.toml")
+FINGER = str(EXAMPLES / "finger-3t" / "hand.toml")
+SHEATH = str(EXAMPLES / "sheath-hand" / "hand.toml")
 
 
 def certified_within(result, rel: float = 1e-6, abs_: float = 1e-9) -> bool:
@@ -225,7 +225,7 @@ def test_a_local_label_is_checked_not_taken_from_the_status():
 
 
 @pytest.mark.parametrize(
-    "hand", ["awiwi-index", "awiwi-thumb", FINGER, SHEATH], ids=lambda h: Path(h).stem
+    "hand", ["awiwi-index", "awiwi-thumb", FINGER, SHEATH], ids=lambda h: Path(h).parent.name
 )
 def test_solve_cli_writes_bound_and_gap(tmp_path, hand):
     """``forcedist solve --solver global``: every line has the forces, the lower bound and
@@ -235,7 +235,7 @@ def test_solve_cli_writes_bound_and_gap(tmp_path, hand):
     from forcedist.cli import main
 
     model = get_model(hand)
-    source = EXAMPLES / f"{Path(hand).stem}-requests.jsonl"
+    source = Path(hand).parent / "requests.jsonl"
     if source.is_file():
         lines = source.read_text()
     else:
