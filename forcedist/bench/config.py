@@ -48,8 +48,6 @@ class BenchConfig:
     bound_tol: float
     subopt_floor: float
     subopt_tol: float
-    reference_starts: int
-    reference_max_iter: int
     recommend_budget: str
     recommend_quantile: float
     recommend_suite: str
@@ -101,9 +99,6 @@ class BenchConfig:
             "convergence_requests": _get(q, "convergence_requests", int, "quick"),
             "convergence_iterations": _get(q, "convergence_iterations", int, "quick"),
         }
-        starts = _get(q, "reference_starts", int, "quick")
-        for params in suites.values():
-            params["reference_starts"] = min(starts, params.get("reference_starts", starts))
         compiled = {
             **self.compiled,
             "repeats": _get(q, "compiled_repeats", int, "quick"),
@@ -162,7 +157,6 @@ def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
         raise UsageError(f"{path}: invalid TOML: {e}") from e
     timing = _get(data, "timing", dict, "")
     success = _get(data, "success", dict, "")
-    reference = _get(data, "reference", dict, "")
     recommend = _get(data, "recommend", dict, "")
     solvers = _get(data, "solvers", dict, "")
     budgets = _get(timing, "budgets_us", dict, "timing")
@@ -195,8 +189,6 @@ def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
         bound_tol=_get(success, "bound_tol", float, "success"),
         subopt_floor=_get(success, "subopt_floor", float, "success"),
         subopt_tol=_get(success, "subopt_tol", float, "success"),
-        reference_starts=_get(reference, "starts", int, "reference"),
-        reference_max_iter=_get(reference, "max_iter", int, "reference"),
         recommend_budget=_get(recommend, "budget", str, "recommend"),
         recommend_quantile=_get(recommend, "quantile", float, "recommend"),
         recommend_suite=_get(recommend, "suite", str, "recommend"),

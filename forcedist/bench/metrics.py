@@ -309,3 +309,48 @@ def make_row(
         "request_hash": case.fingerprint,
         "f": [float(x) for x in result.f],
     }
+
+
+def multimodality(
+    rows: list[dict[str, Any]], best: dict[int, Any], cfg: BenchConfig, model: str
+) -> dict[str, Any]:
+    """Per configuration, on the requests where the certified reference found more than one
+    local minimum: the share at the certified global optimum (success and suboptimality <=
+    subopt_tol) and the share that ends in one of the other minima the reference found (its
+    objective within subopt_tol of that minimum's)."""
+    multi = {i: o for i, o in best.items() if o.multimodal}
+    configs: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in rows:
+        if r["model"] == model and int(r["index"]) in multi:
+            configs.setdefault((r["solver"], r["formulation"]), []).append(r)
+    out = []
+    for (solver, formulation), rs in sorted(configs.items()):
+
+        def other(r: dict[str, Any]) -> bool:
+            J = float(r["objective"])
+            return any(
+                abs(J - v) <= cfg.subopt_tol * max(v, cfg.subopt_floor)
+                for v in multi[int(r["index"])].minima[1:]
+            )
+
+        ok = [r for r in rs if _truthy(r["success"])]
+        at = [r for r in ok if float(r["suboptimality"]) <= cfg.subopt_tol]
+        out.append(
+            {
+                "solver": solver,
+                "formulation": formulation,
+                "n": len(rs),
+                "at_global": len(at) / len(rs),
+                "in_other_minimum": sum(other(r) and r not in at for r in ok) / len(rs),
+            }
+        )
+    return {
+        "feasible": len(best),
+        "certified": sum(o.certified for o in best.values()),
+        "multimodal": len(multi),
+        "configs": out,
+    }
+
+
+def _truthy(value: Any) -> bool:
+    return value is True or value == "true" or value == "True"

@@ -1,41 +1,55 @@
-"""Best-known optima of (7.6): multi-start IPOPT, cached in ``benchmarks/reference/``.
+"""Certified optima of (7.6): the global solver (:mod:`forcedist.solvers.branch_bound`),
+cached in ``benchmarks/reference/``.
 
-For each feasible request, IPOPT on (7.6) (exact torque, hard bounds, unit weight W) runs from
-the mid-range torque-exact start and from ``starts - 1`` uniform in-bounds starts; the best
-objective among the judged-successful runs is the best-known optimum J*. ``agree`` counts the
-starts that reached J* (to 1e-9 relative or 1e-9 absolute), the evidence that J* is the
-global optimum (the problem looked unimodal in trials, see the measurements note).
+For each feasible request, ``global`` on (7.6) (exact torque, hard bounds, unit weight W)
+returns the global optimum J* with a proven lower bound and the gap J* - lower bound
+(certified when the gap is at most max(1e-6 J*, 1e-9)), and the objective values of the
+distinct local minima its local searches met (each checked by second-order conditions): a
+request with more than one is multimodal. "At optimum" in the reports means within
+``subopt_tol`` of this certified J*.
 
-The cache file ``<model>-<suite>.json`` maps request ids to ``{hash, objective, f, starts,
-agree}``; an entry is used only when its hash matches the request (so a changed suite is never
-compared with stale optima). ``forcedist bench --make-reference`` rewrites the cache; other runs
-compute missing entries in memory.
+The cache file ``<model>-<suite>.json`` maps request ids to ``{hash, objective, f,
+lower_bound, gap, certified, minima}``; an entry is used only when its hash matches the request
+(so a changed suite is never compared with stale optima). ``forcedist bench --make-reference``
+rewrites the cache; other runs compute missing entries in memory. Both compute on Dask
+(:func:`compute_optima`): a ``LocalCluster`` by default, or the ``dask.distributed`` scheduler
+at ``--scheduler ADDRESS``; the reference is not a latency measurement, so where it runs does
+not matter.
 """
 
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from forcedist.bench.suites import Case
 from forcedist.model import HandModel
+from forcedist.models import get_model
+from forcedist.problem import Request
 from forcedist.solve import make_solver
 
-#: starts within this relative distance of the best objective "agree" with it, or within this
-#: absolute one ((Nm/rad)^2) where J* is about zero (an achievable K_des)
-AGREE_RTOL = 1e-9
-AGREE_ATOL = 1e-9
+#: at most this many missing entries are computed in this process (no cluster started)
+LOCAL_LIMIT = 8
 
 
 @dataclass(frozen=True)
 class Optimum:
     objective: float
     f: tuple[float, ...]
-    starts: int
-    agree: int
+    lower_bound: float
+    gap: float
+    certified: bool
+    #: objective values of the distinct local minima found (the global one first)
+    minima: tuple[float, ...]
+
+    @property
+    def multimodal(self) -> bool:
+        return len(self.minima) > 1
+
+
+_FAILED = Optimum(math.nan, (), math.nan, math.nan, False, ())
 
 
 def cache_path(directory: Path, model: HandModel, suite: str) -> Path:
@@ -49,23 +63,97 @@ def load_cache(path: Path) -> dict[str, dict]:
     return json.loads(path.read_text())["entries"]
 
 
-def multistart(model: HandModel, case: Case, starts: int, max_iter: int, seed: int) -> Optimum:
-    """The best judged-successful IPOPT (7.6) optimum over ``starts`` starts."""
-    solver = make_solver("ipopt", model, "7.6", {"max_iter": max_iter, "start": "warm"})
-    rng = np.random.default_rng([seed, case.index])
-    objectives, forces = [], []
-    for k in range(starts):
-        start = None if k == 0 else rng.uniform(model.f_min, model.f_max)
-        result = solver.run(case.request, start)
-        if result.success:
-            objectives.append(result.metrics.objective)
-            forces.append(result.f)
-    if not objectives:
-        return Optimum(float("nan"), (), starts, 0)
-    best = int(np.argmin(objectives))
-    J = objectives[best]
-    agree = sum(abs(o - J) <= max(AGREE_RTOL * abs(J), AGREE_ATOL) for o in objectives)
-    return Optimum(J, tuple(float(x) for x in forces[best]), starts, agree)
+def model_key(model: HandModel) -> str:
+    """What a worker passes to :func:`forcedist.models.get_model` to build the same model."""
+    return model.name if model.source == "built-in" else model.source
+
+
+_SOLVERS: dict[str, object] = {}
+
+
+def global_optimum(key: str, request: Request) -> Optimum:
+    """The certified optimum of one request (the solver is built once per worker process)."""
+    if key not in _SOLVERS:
+        _SOLVERS[key] = make_solver("global", get_model(key), "7.6")
+    result = _SOLVERS[key].run(request)
+    if not result.success:
+        return _FAILED
+    info = result.info
+    return Optimum(
+        objective=result.metrics.objective,
+        f=tuple(float(x) for x in result.f),
+        lower_bound=float(info["lower_bound"]),
+        gap=float(info["gap"]),
+        certified=bool(info["certified"]),
+        minima=tuple(float(v) for v in info["minima"]),
+    )
+
+
+def compute_optima(
+    model: HandModel, requests: list[Request], scheduler: str | None = None, progress=None
+) -> list[Optimum]:
+    """:func:`global_optimum` of every request: in this process for a few requests without a
+    scheduler, else on Dask (the scheduler at ``scheduler``, or a ``LocalCluster`` of one
+    single-threaded worker process per core)."""
+    key = model_key(model)
+    if scheduler is None and len(requests) <= LOCAL_LIMIT:
+        out = []
+        for req in requests:
+            out.append(global_optimum(key, req))
+            if progress is not None:
+                progress.update(1)
+        return out
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=None)
+        scheduler = cluster.scheduler_address
+    try:
+        with Client(scheduler) as client:
+            futures = client.map(global_optimum, [key] * len(requests), requests, pure=False)
+            index = {f.key: i for i, f in enumerate(futures)}
+            out: list[Optimum] = [_FAILED] * len(requests)
+            for future in as_completed(futures):
+                out[index[future.key]] = future.result()
+                if progress is not None:
+                    progress.update(1)
+            return out
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _entry(opt: Optimum, case: Case) -> dict:
+    def num(x: float) -> float | None:
+        return None if math.isnan(x) else x
+
+    return {
+        "hash": case.fingerprint,
+        "objective": num(opt.objective),
+        "f": list(opt.f),
+        "lower_bound": num(opt.lower_bound),
+        "gap": num(opt.gap),
+        "certified": opt.certified,
+        "minima": list(opt.minima),
+    }
+
+
+def _from_entry(entry: dict) -> Optimum | None:
+    if "lower_bound" not in entry:  # a cache of the earlier multi-start reference
+        return None
+
+    def num(x: float | None) -> float:
+        return math.nan if x is None else float(x)
+
+    return Optimum(
+        objective=num(entry["objective"]),
+        f=tuple(entry["f"]),
+        lower_bound=num(entry["lower_bound"]),
+        gap=num(entry["gap"]),
+        certified=bool(entry["certified"]),
+        minima=tuple(entry["minima"]),
+    )
 
 
 def best_known(
@@ -73,51 +161,42 @@ def best_known(
     suite: str,
     cases: list[Case],
     *,
-    starts: int,
-    max_iter: int,
-    seed: int,
     directory: Path,
     write: bool = False,
+    scheduler: str | None = None,
     progress=None,
 ) -> dict[int, Optimum]:
     """J* for every feasible case (by index), from the cache where its hash matches, else
-    computed; ``write`` recomputes these cases and stores them in the cache
-    (``--make-reference``; entries of other cases are kept)."""
+    computed (:func:`compute_optima`); ``write`` recomputes these cases and stores them in the
+    cache (``--make-reference``; entries of other cases are kept)."""
     path = cache_path(directory, model, suite)
     cached = load_cache(path)
     out: dict[int, Optimum] = {}
-    entries: dict[str, dict] = dict(cached)  # --make-reference recomputes these cases only
-    for case in cases:
-        if not case.feasible:
-            continue
+    todo: list[Case] = []
+    for case in (c for c in cases if c.feasible):
         entry = cached.get(case.request.id)
+        opt = None
         if not write and entry is not None and entry["hash"] == case.fingerprint:
-            opt = Optimum(
-                objective=float("nan") if entry["objective"] is None else entry["objective"],
-                f=tuple(entry["f"]),
-                starts=entry["starts"],
-                agree=entry["agree"],
-            )
+            opt = _from_entry(entry)
+        if opt is None:
+            todo.append(case)
         else:
-            opt = multistart(model, case, starts, max_iter, seed)
-        if progress is not None:
-            progress.update(1)
-        out[case.index] = opt
-        entries[case.request.id] = {
-            "hash": case.fingerprint,
-            "objective": None if np.isnan(opt.objective) else opt.objective,
-            "f": list(opt.f),
-            "starts": opt.starts,
-            "agree": opt.agree,
-        }
+            out[case.index] = opt
+            if progress is not None:
+                progress.update(1)
+    computed = compute_optima(model, [c.request for c in todo], scheduler, progress)
+    out.update({c.index: o for c, o in zip(todo, computed, strict=True)})
     if write:
+        entries = dict(cached)  # entries of other cases are kept
+        entries.update({c.request.id: _entry(out[c.index], c) for c in cases if c.feasible})
         directory.mkdir(parents=True, exist_ok=True)
         document = {
             "model": model.name,
             "suite": suite,
-            "method": "multi-start IPOPT on (7.6), unit weight; best judged-successful run",
+            "method": "certified global optimum of (7.6), unit weight: forcedist.solvers."
+            "branch_bound (lower bound, gap, local minima found)",
             "made_by": f"forcedist bench --make-reference --suite {suite} --model {model.name}",
             "entries": entries,
         }
         path.write_text(json.dumps(document, indent=1, sort_keys=True) + "\n")
-    return out
+    return dict(sorted(out.items()))

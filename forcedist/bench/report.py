@@ -145,7 +145,8 @@ METRIC_TABLES: tuple[MetricTable, ...] = (
             "Success: status solved, torque error <= "
             f"{cfg.tau_tol:g} Nm and bound violation <= {cfg.bound_tol:g} N (the judge's "
             "figures), over the feasible requests. At optimum: success and suboptimality <= "
-            f"{cfg.subopt_tol:g}. Infeasible flagged: infeasible torques answered "
+            f"{cfg.subopt_tol:g} against the certified global optimum of (7.6) (the reference "
+            "of solver `global`). Infeasible flagged: infeasible torques answered "
             "`infeasible_torque` with in-bounds forces."
         ),
     ),
@@ -184,7 +185,7 @@ METRIC_TABLES: tuple[MetricTable, ...] = (
         ),
     ),
     MetricTable(
-        "Suboptimality against the best-known (7.6) optimum ({model})",
+        "Suboptimality against the certified global (7.6) optimum ({model})",
         _fixed(
             _col("median", "subopt_median", _sci),
             _col("p95", "subopt_p95", _sci),
@@ -406,3 +407,28 @@ def header(suite: str, env: dict[str, Any], command: str, suite_params: dict[str
 
 def write_report(path: Path, parts: list[str]) -> None:
     path.write_text("\n".join(p.rstrip() + "\n" for p in parts))
+
+
+def multimodality_table(section: dict[str, Any], model: str) -> str:
+    """The requests with several local minima, and where each configuration ends on them."""
+    rows = [
+        [
+            f"`{c['solver']}`",
+            f"({c['formulation']})",
+            str(c["n"]),
+            _pct(c["at_global"]),
+            _pct(c["in_other_minimum"]),
+        ]
+        for c in section["configs"]
+    ]
+    return table(
+        f"Multimodality ({model})",
+        ["solver", "formulation", "multimodal requests", "at global optimum", "in another minimum"],
+        rows,
+        f"{section['multimodal']} of {section['feasible']} feasible requests have more than one "
+        "local minimum of (7.6) (found by the certified reference's local searches, each checked "
+        f"by second-order conditions); {section['certified']} of {section['feasible']} optima "
+        "are certified (gap <= max(1e-6 J*, 1e-9)). Per configuration, on the multimodal "
+        "requests it ran: the share at the certified global optimum, and the share that ends in "
+        "one of the other minima.",
+    )

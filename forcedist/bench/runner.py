@@ -18,7 +18,7 @@ from forcedist.atlas import label_achievable
 from forcedist.batch import throughput
 from forcedist.bench import environment, harness, plots, report
 from forcedist.bench.config import REFERENCE_DIR, BenchConfig, Profile
-from forcedist.bench.metrics import aggregate, make_row, max_step, recommend
+from forcedist.bench.metrics import aggregate, make_row, max_step, multimodality, recommend
 from forcedist.bench.reference import best_known, cache_path
 from forcedist.bench.store import Store
 from forcedist.bench.suites import Case, Suite, make_suite
@@ -107,7 +107,7 @@ def _measure(
     try:
         store.check(model.name, suite.name, suite.cases)
         plan = {p.key: _plan(suite, store, model, p, cfg) for p in chosen}
-        best = _reference(suite, model, cfg, params, seed, reference_dir, progress, write=False)
+        best = _reference(suite, model, reference_dir, progress, write=False)
         run.notes.append(_agreement(best))
         total = sum(len(todo) for todo, _ in plan.values())
         labels = label_achievable(model, [c.request for c in suite.cases]) if total else []
@@ -202,6 +202,7 @@ def _assemble(
         # the continuity of the best-known optima themselves, what an exact solver can reach
         path = [best[c.index].f for c in suite.cases if c.index in best and best[c.index].f]
         sections[model.name]["reference_max_force_step"] = max_step(path)
+    sections[model.name]["multimodality"] = multimodality(rows, best, cfg, model.name)
     if suite.name == cfg.recommend_suite:
         known = {p.key: p for p in harness.profiles(cfg)[0]}
         for m, sec in sections.items():
@@ -267,18 +268,15 @@ def _suite(
 def _reference(
     suite: Suite,
     model: HandModel,
-    cfg: BenchConfig,
-    params: dict[str, Any],
-    seed: int,
     directory: Path,
     progress: bool,
     *,
     write: bool,
+    scheduler: str | None = None,
 ) -> dict[int, Any]:
-    cases = suite.cases
     with tqdm(
-        total=sum(c.feasible for c in cases),
-        desc=f"{suite.name}: best-known optima",
+        total=sum(c.feasible for c in suite.cases),
+        desc=f"{suite.name}: certified optima",
         unit="request",
         delay=PROGRESS_DELAY_S,
         disable=not progress,
@@ -286,24 +284,22 @@ def _reference(
         return best_known(
             model,
             suite.name,
-            cases,
-            starts=int(params.get("reference_starts", cfg.reference_starts)),
-            max_iter=cfg.reference_max_iter,
-            seed=seed,
+            suite.cases,
             directory=directory,
             write=write,
+            scheduler=scheduler,
             progress=bar,
         )
 
 
 def _agreement(best: dict[int, Any]) -> str:
     found = [o for o in best.values() if math.isfinite(o.objective)]
-    agreed = sum(o.agree == o.starts for o in found)
-    starts = sorted({o.starts for o in found})
+    certified = sum(o.certified for o in found)
+    multimodal = sum(o.multimodal for o in found)
     return (
-        f"best-known optima: multi-start IPOPT on (7.6) ({'/'.join(map(str, starts))} starts): "
-        f"found for {len(found)} of {len(best)} feasible requests; every start agreed on "
-        f"{agreed} of them"
+        f"reference: certified global optima of (7.6) (branch and bound, gap <= max(1e-6 J*, "
+        f"1e-9)) for {certified} of {len(best)} feasible requests; {multimodal} of them with "
+        "more than one local minimum found"
     )
 
 
@@ -315,13 +311,15 @@ def make_reference(
     n: int | None = None,
     seed: int | None = None,
     directory: Path = REFERENCE_DIR,
+    scheduler: str | None = None,
     progress: bool = True,
 ) -> list[Path]:
-    """Recompute the best-known (7.6) optima of ``suites`` and store them in ``directory``."""
+    """Recompute the certified (7.6) optima of ``suites`` (on Dask: ``scheduler``, or a local
+    cluster) and store them in ``directory``."""
     paths = []
     for name in suites:
-        params, seed_, suite = _suite(name, model, cfg, n, seed)
-        _reference(suite, model, cfg, params, seed_, directory, progress, write=True)
+        _, _, suite = _suite(name, model, cfg, n, seed)
+        _reference(suite, model, directory, progress, write=True, scheduler=scheduler)
         paths.append(cache_path(directory, model, name))
     return paths
 
@@ -332,7 +330,7 @@ def _previous_summary(path: Path) -> tuple[dict[str, dict[str, Any]], list[str]]
     if not path.is_file():
         return {}, []
     summary = json.loads(path.read_text())
-    keep = ("compiled", "throughput", "convergence", "reference_max_force_step")
+    keep = ("compiled", "throughput", "convergence", "reference_max_force_step", "multimodality")
     sections = {m: {k: v[k] for k in keep if k in v} for m, v in summary["models"].items()}
     return sections, summary["notes"]
 
@@ -436,6 +434,8 @@ def _write_report(
         parts += report.metric_tables(
             run.aggregates, cfg, m, sec.get("reference_max_force_step", math.nan)
         )
+        if "multimodality" in sec:
+            parts.append(report.multimodality_table(sec["multimodality"], m))
         if "compiled" in sec:
             parts.append(report.compiled_table(sec["compiled"], run.aggregates, cfg, m))
         if "throughput" in sec:

@@ -9,6 +9,8 @@
   with warm starts.
 - ``stress``: torques near the limit of what the force bounds allow, desired stiffness far
   outside the achievable range, and optima with nearly active force bounds.
+- ``multimodal``: random requests on which (7.6) has two or more local minima (found by the
+  global solver's local searches), to measure which solvers end in a non-global one.
 
 Every request is labelled ``expected`` = solved or infeasible_torque by the torque-feasibility
 LP of :mod:`forcedist.feasibility` (never by a solver).
@@ -27,9 +29,11 @@ from scipy.optimize import linprog
 from forcedist.bench.config import _get
 from forcedist.errors import FieldError
 from forcedist.feasibility import TORQUE_TOL, closest_torque_forces
+from forcedist.formulations.base import StiffnessOptions
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.sampling import random_requests
+from forcedist.solvers.branch_bound import KernelForm, local_minima
 
 
 @dataclass(frozen=True, eq=False)
@@ -215,10 +219,37 @@ def stress_suite(model: HandModel, params: dict[str, Any], seed: int) -> Suite:
 
 _STRESS = ("torque_limit", "unreachable", "active_bounds")
 
+
+def multimodal_suite(model: HandModel, params: dict[str, Any], seed: int) -> Suite:
+    """The first ``n`` requests of a seeded pool of ``pool`` random requests (as the random
+    suite draws them) on which the global solver's local searches find two or more local
+    minima of (7.6) (:func:`forcedist.solvers.branch_bound.local_minima`)."""
+    where = "suites.multimodal"
+    count, pool = _get(params, "n", int, where), _get(params, "pool", int, where)
+    requests = random_requests(
+        model,
+        pool,
+        seed,
+        kinds=tuple(_get(params, "kinds", list, where)),
+        force_range=_pair(params, "force_range", where),
+        q_range=0.0 if model.constant_coupling else _get(params, "q_range", float, where),
+        eps=_get(params, "eps", float, where),
+    )
+    form = KernelForm(model, StiffnessOptions())
+    cases: list[Case] = []
+    for req in requests:
+        if len(cases) == count:
+            break
+        if len(local_minima(form.problem(req.validated(model.n)))) > 1:
+            cases.append(_label(model, len(cases), req, req.id.split("-")[0]))
+    return Suite("multimodal", cases, chained=False)
+
+
 SUITES: dict[str, Callable[[HandModel, dict[str, Any], int], Suite]] = {
     "random": random_suite,
     "trajectory": trajectory_suite,
     "stress": stress_suite,
+    "multimodal": multimodal_suite,
 }
 
 

@@ -66,8 +66,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--make-reference",
         action="store_true",
-        help="only recompute the best-known (7.6) optima of the suites (multi-start IPOPT) "
-        "and store them in benchmarks/reference/; runs no benchmark",
+        help="only recompute the certified global (7.6) optima of the suites (solver "
+        "'global', on Dask) and store them in benchmarks/reference/; runs no benchmark",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="with --make-reference: the dask.distributed scheduler to run on (e.g. "
+        "tcp://host:8786; its workers need forcedist and the model files); default: a local "
+        "cluster of one worker process per core",
     )
     p.add_argument("--config", default=str(DEFAULT_CONFIG), help="benchmark configuration (TOML)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -113,6 +120,7 @@ def run(args: argparse.Namespace) -> int:
                 n=args.n,
                 seed=args.seed,
                 directory=REFERENCE_DIR,
+                scheduler=args.scheduler,
                 progress=not args.no_progress,
             ):
                 print(f"wrote {path}")

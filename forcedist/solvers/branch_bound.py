@@ -456,6 +456,28 @@ def root_box(prob: Problem) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]] |
     return lo, hi, points
 
 
+def _local_searches(prob: Problem, lo, hi, extremes, starts, tol: float) -> _Incumbent:
+    """Local SQP from the given starts, the centre of the extreme points, the extreme points
+    and the same pulled 10 % to the centre."""
+    centre = np.mean(extremes, axis=0)
+    inc = _Incumbent()
+    for a0 in [*starts, centre, *extremes, *(0.9 * p + 0.1 * centre for p in extremes)]:
+        out = _sqp(prob, a0, lo, hi)
+        if out is not None:
+            inc.offer(prob, out[0], out[1], tol)
+    return inc
+
+
+def local_minima(prob: Problem, tol: float = GlobalOptions.minimum_tol) -> list[float]:
+    """The objective values (ascending) of the distinct local minima that the branch and
+    bound's local searches reach before the search (no certificate: a cheap multimodality
+    test)."""
+    root = root_box(prob)
+    if root is None:
+        return []
+    return sorted(v for v, _ in _local_searches(prob, *root, [], tol).minima)
+
+
 def search(prob: Problem, opts: GlobalOptions, starts: list[np.ndarray]) -> tuple[_Incumbent, dict]:
     """Branch and bound (module docstring): the incumbent and the certificate."""
     t_end = time.perf_counter() + opts.time_limit
@@ -463,12 +485,7 @@ def search(prob: Problem, opts: GlobalOptions, starts: list[np.ndarray]) -> tupl
     if root is None:
         return _Incumbent(), {"infeasible": True}
     lo, hi, extremes = root
-    centre = np.mean(extremes, axis=0)
-    inc = _Incumbent()
-    for a0 in [*starts, centre, *extremes, *(0.9 * p + 0.1 * centre for p in extremes)]:
-        out = _sqp(prob, a0, lo, hi)
-        if out is not None:
-            inc.offer(prob, out[0], out[1], opts.minimum_tol)
+    inc = _local_searches(prob, lo, hi, extremes, starts, opts.minimum_tol)
     width = np.maximum(hi - lo, 1e-12)
 
     def tol() -> float:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from forcedist.bench.config import load_config
-from forcedist.bench.reference import multistart
+from forcedist.bench.reference import global_optimum, model_key
 from forcedist.bench.suites import closure, make_suite, max_torque_along
 from forcedist.errors import FieldError
 from forcedist.feasibility import closest_torque_forces
@@ -84,7 +84,7 @@ def test_stress_kinds(index, cfg):
     # the best-known (7.6) optimum is zero
     active = [c for c in suite.cases if c.kind == "active_bounds"][:2]
     for c in active:
-        opt = multistart(index, c, starts=1, max_iter=3000, seed=0)
+        opt = global_optimum(model_key(index), c.request)
         assert opt.objective < 1e-9 * np.sum(c.request.K_des**2)
         f = np.asarray(opt.f)
         assert np.min(np.minimum(f - index.f_min, index.f_max - f)) < 0.1
