@@ -2,7 +2,7 @@
 
 - :mod:`.config`: the configuration ``benchmarks/suites.toml`` (suites, budgets, shift, caps).
 - :mod:`.suites`: the seeded request sets (random, trajectory, stress).
-- :mod:`.reference`: best-known optima of (7.6) by multi-start IPOPT, cached.
+- :mod:`.reference`: certified global optima of (7.6) (solver `global`, on Dask), cached.
 - :mod:`.harness`: the configurations (every installed registered solver x formulation) and the
   timing loop; :mod:`.store`: the resumable long-format CSV.
 - :mod:`.metrics`: success, suboptimality, shifted geometric means, the recommendation.

@@ -7,7 +7,7 @@ A row is one request x solver x formulation. Its metrics come from the one judge
   (1e-6 N). Success rates are taken over the requests whose torque is feasible; the infeasible
   ones count in their own column (flagged as infeasible_torque with in-bounds forces).
 - ``suboptimality``: (J - J*) / max(J*, floor), J the (7.6) objective 0.5 ||K_q(f) - K_des||_F^2
-  of the returned forces and J* the best-known optimum (:mod:`forcedist.bench.reference`).
+  of the returned forces and J* the certified global optimum (:mod:`forcedist.bench.reference`).
   Negative values mean a lower stiffness error bought by leaving the constraints of (7.6)
   (torque error or bound violation), as (7.5) and the soft bounds of (7.7) may.
 
@@ -222,7 +222,7 @@ def recommend(
     rows: Sequence[dict[str, Any]], cfg: BenchConfig, model: str
 ) -> tuple[dict[str, Any] | None, list[dict[str, Any]]]:
     """The chosen solver of ``model``: among the configurations whose latency at the configured
-    quantile meets the budget, the largest share of requests solved to the best-known (7.6)
+    quantile meets the budget, the largest share of requests solved to the certified (7.6)
     optimum (success and suboptimality <= subopt_tol: a torque-only baseline "succeeds" but
     ignores K_des), then the best success rate, then the lowest median relative stiffness
     error, then the lowest median latency. Returns (chosen or None, the full ranking)."""

@@ -48,7 +48,7 @@ def latency(
 
 def tradeoff(aggregates: list[dict[str, Any]], title: str, path: Path) -> None:
     """The trade-off, one point per configuration: median latency against the median excess
-    of the (7.6) objective over the best-known optimum (suboptimality, floored at 1e-12 for the
+    of the (7.6) objective over the certified optimum (suboptimality, floored at 1e-12 for the
     log scale); colour: success rate; a cross: success below 99% (the answer leaves the
     torque or the bounds, or the solver gave up). Points are numbered, the key is at the side."""
     pts = sorted(

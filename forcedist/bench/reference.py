@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from forcedist.bench.suites import Case
+from forcedist.errors import UsageError
 from forcedist.model import HandModel
 from forcedist.models import get_model
 from forcedist.problem import Request
@@ -107,10 +108,14 @@ def compute_optima(
 
     cluster = None
     if scheduler is None:
-        cluster = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0")
         scheduler = cluster.scheduler_address
     try:
-        with Client(scheduler) as client:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as e:
+            raise UsageError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from e
+        with client:
             futures = client.map(global_optimum, [key] * len(requests), requests, pure=False)
             index = {f.key: i for i, f in enumerate(futures)}
             out: list[Optimum] = [_FAILED] * len(requests)

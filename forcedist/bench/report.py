@@ -231,7 +231,7 @@ METRIC_TABLES: tuple[MetricTable, ...] = (
         _trajectory_columns,
         lambda cfg, step: (
             "Max force step: max over ticks k and tendons i of |f_k,i - f_(k-1),i| "
-            "(force jumps excite the tendon controllers); the sequence of best-known (7.6) optima "
+            "(force jumps excite the tendon controllers); the sequence of certified (7.6) optima "
             f"has {_num(step)} N (over all ticks)."
         ),
         shown=lambda aggs: any("max_force_step" in s for s in aggs),
@@ -246,7 +246,7 @@ def metric_tables(
     reference_step: float = math.nan,
 ) -> list[str]:
     """The tables of :data:`METRIC_TABLES` for one model (``reference_step``: the largest force
-    step of the best-known optima along a trajectory)."""
+    step of the certified optima along a trajectory)."""
     aggs = [s for s in aggregates if s["model"] == model]
     out = []
     for spec in METRIC_TABLES:
@@ -379,7 +379,7 @@ def recommendation_text(chosen: dict[str, Any] | None, cfg: BenchConfig, model: 
             f"The chosen solver: `{chosen['solver']}` ({chosen['formulation']}): {q} latency "
             f"{_us(chosen['latency_us'])} us within the {budget} budget, success "
             f"{_pct(chosen['success_rate'])}, median relative stiffness error "
-            f"{_num(chosen['stiffness_rel_median'])}, at the best-known optimum on "
+            f"{_num(chosen['stiffness_rel_median'])}, at the certified global optimum on "
             f"{_pct(chosen['at_optimum'])} of the requests (among the configurations that meet "
             "the budget: the most requests at the optimum, then success, then stiffness error)."
         )

@@ -90,6 +90,10 @@ def _list(value: str | None) -> list[str] | None:
 
 def run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
+    if args.scheduler and not args.make_reference:
+        raise UsageError(
+            "--scheduler ADDRESS goes with --make-reference (latency rows are measured here)"
+        )
     if args.quick:
         if args.make_reference:
             raise UsageError("--make-reference stores the full reference; drop --quick")

@@ -408,7 +408,7 @@ def _hessian_floor(prob: Problem, lo, hi, f_lo, f_hi, ranges) -> float:
 
 
 #: local minima whose objectives agree to this (relative, or absolute below 1e-3) are one
-same = 1e-6
+SAME_VALUE = 1e-6
 
 
 @dataclass
@@ -422,13 +422,13 @@ class _Incumbent:
     ) -> None:
         """A feasible point; ``minimum``: a local SQP's answer, kept in ``minima`` when it passes
         :func:`is_local_minimum`, unless its forces are within ``tol`` (N) of a kept one or its
-        value within ``same`` relative."""
+        value within ``SAME_VALUE`` relative."""
         f = prob.forces(alpha)
         if (
             minimum
             and is_local_minimum(prob, alpha)
             and not any(
-                np.max(np.abs(f - g)) <= tol or abs(v - value) <= same * max(abs(v), 1e-3)
+                np.max(np.abs(f - g)) <= tol or abs(v - value) <= SAME_VALUE * max(abs(v), 1e-3)
                 for v, g in self.minima
             )
         ):

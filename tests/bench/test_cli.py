@@ -61,7 +61,7 @@ def test_rows_and_numbers(out):
         assert sum((r["solver"], r["formulation"]) == key for r in rows) == 3
     for r in rows:
         if (r["solver"], r["formulation"]) == ("ipopt", "7.6") and r["expected"] == "solved":
-            # IPOPT on (7.6) is the reference: it reaches the best-known optimum
+            # awiwi-index is unimodal: IPOPT on (7.6) reaches the certified optimum
             assert r["success"] == "true"
             assert abs(float(r["suboptimality"])) < 1e-6
             assert float(r["solve_time_us"]) > 0
@@ -78,7 +78,8 @@ def test_report_and_summary(out):
         "### Solve latency, Python call (awiwi-index)",
         "### Real-time budget (awiwi-index)",
         "### Shifted geometric mean of solve time (awiwi-index)",
-        "### Suboptimality against the best-known (7.6) optimum (awiwi-index)",
+        "### Suboptimality against the certified global (7.6) optimum (awiwi-index)",
+        "### Multimodality (awiwi-index)",
         "### Recommendation (awiwi-index)",
         "### Algorithm 2 convergence, printed vs corrected (awiwi-index)",
     ):

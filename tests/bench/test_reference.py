@@ -76,3 +76,13 @@ def test_multimodal_suite_keeps_only_multimodal_requests(cfg):
     # seeded: the same suite again
     again = make_suite("multimodal", model, params, 0)
     assert [c.fingerprint for c in again.cases] == [c.fingerprint for c in suite.cases]
+
+
+def test_scheduler_errors_are_clear(capsys):
+    from forcedist.cli import main
+
+    assert main(["bench", "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    assert "--scheduler ADDRESS goes with --make-reference" in capsys.readouterr().err
+    args = ["bench", "--make-reference", "--suite", "stress", "--n", "9"]
+    assert main([*args, "--model", FINGER, "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in capsys.readouterr().err
