@@ -1,12 +1,9 @@
 """The projected gradient search of Algorithm 2 on (7.7), in NumPy and in JAX.
 
 Each iteration evaluates the cost C and gradient g of (7.7) at the trial point alpha - s g and
-accepts it if C < C_best. Two variants (errata 7):
-
-- ``printed``: exactly as printed: g is overwritten by the gradient at the trial point *before*
-  the accept test, so a rejected trial still replaces g, and s only ever halves.
-- ``corrected``: g is replaced only when the trial is accepted, and s grows by ``growth`` on
-  acceptance (it halves on rejection), so the step adapts in both directions.
+accepts it if C < C_best. Three variants (option ``variant``, documented in
+:mod:`forcedist.exported.gradient`): ``printed`` (the literal text), ``errata`` (errata 7 only:
+g kept on a rejected trial) and ``corrected`` (errata and step growth on acceptance).
 
 The loop body is written once (:func:`forcedist.exported.gradient.search_step`, against
 ``numpy``, ``jax.numpy`` or CasADi expressions, with the options and the variants);
@@ -24,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from forcedist import _jax
-from forcedist.backend import CASADI, JAX
+from forcedist.backend import CASADI
 from forcedist.exported.gradient import GradientOptions, SearchState, search_step
 from forcedist.feasibility import midrange_forces
 from forcedist.formulations.base import (
@@ -38,8 +35,6 @@ from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
 from forcedist.symbolic import casadi_params, pack_params
-
-jax, jnp = _jax.jax, _jax.jnp
 
 
 class _Search:
@@ -132,6 +127,7 @@ class GradientSearchJax(_Search):
         options: GradientOptions,
     ) -> None:
         self.model, self.options = model, options
+        jax, jnp, JAX = _jax.jax, _jax.jnp, _jax.JAX  # JAX is imported here, on first use
 
         def cost(alpha, tau, K, q, f0, basis):
             p = Params(tau_des=tau, K_des=K, q=q, f0=f0, basis=basis)
