@@ -29,7 +29,7 @@ from forcedist.bench.suites import Case
 from forcedist.problem import Result
 
 #: the long-format table, one row per request x solver x formulation (CSV column order)
-COLUMNS = (
+COLUMNS: tuple[str, ...] = (
     "suite",
     "model",
     "index",
@@ -354,3 +354,19 @@ def multimodality(
 
 def _truthy(value: Any) -> bool:
     return value is True or value == "true" or value == "True"
+
+
+__all__ = [
+    "COLUMNS",
+    "aggregate",
+    "is_success",
+    "make_row",
+    "max_step",
+    "multimodality",
+    "normalise",
+    "penalised_times",
+    "recommend",
+    "shifted_geomean",
+    "suboptimality",
+    "summarise",
+]

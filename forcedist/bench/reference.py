@@ -205,3 +205,15 @@ def best_known(
         }
         path.write_text(json.dumps(document, indent=1, sort_keys=True) + "\n")
     return dict(sorted(out.items()))
+
+
+__all__ = [
+    "LOCAL_LIMIT",
+    "Optimum",
+    "best_known",
+    "cache_path",
+    "compute_optima",
+    "global_optimum",
+    "load_cache",
+    "model_key",
+]

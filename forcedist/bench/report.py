@@ -454,3 +454,20 @@ def multimodality_table(section: dict[str, Any], model: str) -> str:
         "requests it ran: the share at the certified global optimum, and the share that ends in "
         "one of the other minima.",
     )
+
+
+__all__ = [
+    "METRIC_TABLES",
+    "Cell",
+    "Columns",
+    "MetricTable",
+    "compiled_table",
+    "convergence_table",
+    "header",
+    "metric_tables",
+    "multimodality_table",
+    "recommendation_text",
+    "table",
+    "throughput_table",
+    "write_report",
+]

@@ -187,3 +187,12 @@ class CompiledLibrary:
         list(self._pool.map(work, [ctypes.addressof(ws) for ws in self._workspaces]))
         F, codes, its = arrays[3:]
         return F, codes.astype(int), its.astype(int)
+
+
+__all__ = [
+    "CompiledLibrary",
+    "cache_root",
+    "compile_library",
+    "compiled_package",
+    "compiler",
+]

@@ -147,3 +147,9 @@ for _backend in QP_BACKENDS.values():
         requires=_backend.requires,
         optimality="local",
     )(type(f"SequentialQp_{_backend.key}", (SequentialQp,), {"backend": _backend.key}))
+
+__all__ = [
+    "Hessian",
+    "SequentialQp",
+    "SqpOptions",
+]
