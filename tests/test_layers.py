@@ -29,6 +29,7 @@ LAYERS: list[set[str]] = [
         "interrupt",
     },
     {"formulations", "feasibility", "judge", "sampling", "symbolic", "options", "jsonl"},
+    {"spring_bounds"},
     {"exported", "qp"},
     {"codegen"},
     {"solvers"},

@@ -7,7 +7,7 @@ A row is one request x solver x formulation. Its metrics come from the one judge
   (1e-6 N). Success rates are taken over the requests whose torque is feasible; the infeasible
   ones count in their own column (flagged as infeasible_torque with in-bounds forces).
 - ``suboptimality``: (J - J*) / max(J*, floor), J the (7.6) objective 0.5 ||K_q(f) - K_des||_F^2
-  of the returned forces and J* the best-known optimum (:mod:`forcedist.bench.reference`).
+  of the returned forces and J* the certified global optimum (:mod:`forcedist.bench.reference`).
   Negative values mean a lower stiffness error bought by leaving the constraints of (7.6)
   (torque error or bound violation), as (7.5) and the soft bounds of (7.7) may.
 
@@ -222,7 +222,7 @@ def recommend(
     rows: Sequence[dict[str, Any]], cfg: BenchConfig, model: str
 ) -> tuple[dict[str, Any] | None, list[dict[str, Any]]]:
     """The chosen solver of ``model``: among the configurations whose latency at the configured
-    quantile meets the budget, the largest share of requests solved to the best-known (7.6)
+    quantile meets the budget, the largest share of requests solved to the certified (7.6)
     optimum (success and suboptimality <= subopt_tol: a torque-only baseline "succeeds" but
     ignores K_des), then the best success rate, then the lowest median relative stiffness
     error, then the lowest median latency. Returns (chosen or None, the full ranking)."""
@@ -311,12 +311,58 @@ def make_row(
     }
 
 
+def multimodality(
+    rows: list[dict[str, Any]], best: dict[int, Any], cfg: BenchConfig, model: str
+) -> dict[str, Any]:
+    """Per configuration, on the requests where the certified reference found more than one
+    local minimum: the share at the certified global optimum (success and suboptimality <=
+    subopt_tol) and the share that ends in one of the other minima the reference found (its
+    objective within subopt_tol of that minimum's)."""
+    multi = {i: o for i, o in best.items() if o.multimodal}
+    configs: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in rows:
+        if r["model"] == model and int(r["index"]) in multi:
+            configs.setdefault((r["solver"], r["formulation"]), []).append(r)
+    out = []
+    for (solver, formulation), rs in sorted(configs.items()):
+
+        def other(r: dict[str, Any]) -> bool:
+            J = float(r["objective"])
+            return any(
+                abs(J - v) <= cfg.subopt_tol * max(v, cfg.subopt_floor)
+                for v in multi[int(r["index"])].minima[1:]
+            )
+
+        ok = [r for r in rs if _truthy(r["success"])]
+        at = [r for r in ok if float(r["suboptimality"]) <= cfg.subopt_tol]
+        out.append(
+            {
+                "solver": solver,
+                "formulation": formulation,
+                "n": len(rs),
+                "at_global": len(at) / len(rs),
+                "in_other_minimum": sum(other(r) and r not in at for r in ok) / len(rs),
+            }
+        )
+    return {
+        "feasible": len(best),
+        "certified": sum(o.certified for o in best.values()),
+        "multimodal": len(multi),
+        "configs": out,
+    }
+
+
+def _truthy(value: Any) -> bool:
+    return value is True or value == "true" or value == "True"
+
+
 __all__ = [
     "COLUMNS",
     "aggregate",
     "is_success",
     "make_row",
     "max_step",
+    "multimodality",
     "normalise",
     "penalised_times",
     "recommend",

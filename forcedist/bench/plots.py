@@ -49,7 +49,7 @@ def latency(
 
 def tradeoff(aggregates: list[dict[str, Any]], title: str, path: Path) -> None:
     """The trade-off, one point per configuration: median latency against the median excess
-    of the (7.6) objective over the best-known optimum (suboptimality); colour: success rate; a
+    of the (7.6) objective over the certified optimum (suboptimality); colour: success rate; a
     cross: success below 99% (the answer leaves the torque or the bounds, or the solver gave
     up). Points are numbered, the key is at the side. A suboptimality of at most 1e-12 (zero, or
     the optimum to round-off) is drawn on the dashed line at 1e-12, which says so."""

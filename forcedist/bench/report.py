@@ -147,7 +147,8 @@ METRIC_TABLES: tuple[MetricTable, ...] = (
             "Success: status solved, torque error <= "
             f"{cfg.tau_tol:g} Nm and bound violation <= {cfg.bound_tol:g} N (the judge's "
             "figures), over the feasible requests. At optimum: success and suboptimality <= "
-            f"{cfg.subopt_tol:g}. Infeasible flagged: infeasible torques answered "
+            f"{cfg.subopt_tol:g} against the certified global optimum of (7.6) (the reference "
+            "of solver `global`). Infeasible flagged: infeasible torques answered "
             "`infeasible_torque` with in-bounds forces."
         ),
     ),
@@ -186,7 +187,7 @@ METRIC_TABLES: tuple[MetricTable, ...] = (
         ),
     ),
     MetricTable(
-        "Suboptimality against the best-known (7.6) optimum ({model})",
+        "Suboptimality against the certified global (7.6) optimum ({model})",
         _fixed(
             _col("median", "subopt_median", _sci),
             _col("p95", "subopt_p95", _sci),
@@ -232,7 +233,7 @@ METRIC_TABLES: tuple[MetricTable, ...] = (
         _trajectory_columns,
         lambda cfg, step: (
             "Max force step: max over ticks k and tendons i of |f_k,i - f_(k-1),i| "
-            "(force jumps excite the tendon controllers); the sequence of best-known (7.6) optima "
+            "(force jumps excite the tendon controllers); the sequence of certified (7.6) optima "
             f"has {_num(step)} N (over all ticks)."
         ),
         shown=lambda aggs: any("max_force_step" in s for s in aggs),
@@ -247,7 +248,7 @@ def metric_tables(
     reference_step: float = math.nan,
 ) -> list[str]:
     """The tables of :data:`METRIC_TABLES` for one model (``reference_step``: the largest force
-    step of the best-known optima along a trajectory)."""
+    step of the certified optima along a trajectory)."""
     aggs = [s for s in aggregates if s["model"] == model]
     out = []
     for spec in METRIC_TABLES:
@@ -400,7 +401,7 @@ def recommendation_text(chosen: dict[str, Any] | None, cfg: BenchConfig, model: 
             f"The chosen solver: `{chosen['solver']}` ({chosen['formulation']}): {q} latency "
             f"{_us(chosen['latency_us'])} us within the {budget} budget, success "
             f"{_pct(chosen['success_rate'])}, median relative stiffness error "
-            f"{_num(chosen['stiffness_rel_median'])}, at the best-known optimum on "
+            f"{_num(chosen['stiffness_rel_median'])}, at the certified global optimum on "
             f"{_pct(chosen['at_optimum'])} of the requests (among the configurations that meet "
             "the budget: the most requests at the optimum, then success, then stiffness error)."
         )
@@ -430,6 +431,31 @@ def write_report(path: Path, parts: list[str]) -> None:
     path.write_text("\n".join(p.rstrip() + "\n" for p in parts))
 
 
+def multimodality_table(section: dict[str, Any], model: str) -> str:
+    """The requests with several local minima, and where each configuration ends on them."""
+    rows = [
+        [
+            f"`{c['solver']}`",
+            f"({c['formulation']})",
+            str(c["n"]),
+            _pct(c["at_global"]),
+            _pct(c["in_other_minimum"]),
+        ]
+        for c in section["configs"]
+    ]
+    return table(
+        f"Multimodality ({model})",
+        ["solver", "formulation", "multimodal requests", "at global optimum", "in another minimum"],
+        rows,
+        f"{section['multimodal']} of {section['feasible']} feasible requests have more than one "
+        "local minimum of (7.6) (found by the certified reference's local searches, each checked "
+        f"by second-order conditions); {section['certified']} of {section['feasible']} optima "
+        "are certified (gap <= max(1e-6 J*, 1e-9)). Per configuration, on the multimodal "
+        "requests it ran: the share at the certified global optimum, and the share that ends in "
+        "one of the other minima.",
+    )
+
+
 __all__ = [
     "METRIC_TABLES",
     "Cell",
@@ -439,6 +465,7 @@ __all__ = [
     "convergence_table",
     "header",
     "metric_tables",
+    "multimodality_table",
     "recommendation_text",
     "table",
     "throughput_table",
