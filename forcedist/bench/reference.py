@@ -29,7 +29,7 @@ from forcedist.errors import UsageError
 from forcedist.model import HandModel
 from forcedist.models import get_model
 from forcedist.problem import Request
-from forcedist.solve import make_solver
+from forcedist.solve import BoundSolver, make_solver
 from forcedist.validate import slug
 
 #: at most this many missing entries are computed in this process (no cluster started)
@@ -70,7 +70,7 @@ def model_key(model: HandModel) -> str:
     return model.name if model.source == "built-in" else model.source
 
 
-_SOLVERS: dict[str, object] = {}
+_SOLVERS: dict[str, BoundSolver] = {}
 
 
 def global_optimum(key: str, request: Request) -> Optimum:
@@ -78,7 +78,7 @@ def global_optimum(key: str, request: Request) -> Optimum:
     if key not in _SOLVERS:
         _SOLVERS[key] = make_solver("global", get_model(key), "7.6")
     result = _SOLVERS[key].run(request)
-    if not result.success:
+    if not result.success or result.metrics is None:
         return _FAILED
     info = result.info
     return Optimum(

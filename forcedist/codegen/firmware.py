@@ -172,6 +172,7 @@ def cross_objects(directory: Path, prefix: str, out: Path) -> list[Path]:
 
 def footprint(directory: Path, prefix: str) -> Footprint:
     """Cross-compile and measure the package in ``directory`` (see the module docstring)."""
+    directory = directory.resolve()  # the compiler runs in a temporary folder
     P = prefix.upper()
     with tempfile.TemporaryDirectory(prefix="fd-footprint-") as tmp:
         work = Path(tmp)

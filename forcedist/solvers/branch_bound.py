@@ -44,9 +44,10 @@ import heapq
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
-import clarabel
+import clarabel as clarabel_module
 import daqp
 import numpy as np
 from scipy import sparse
@@ -61,6 +62,9 @@ from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
 from forcedist.spring_bounds import LawBounds, SymbolicLaw, law_bounds
+
+# the extension ships stubs without its solver classes: typed as what it is, a module
+clarabel: Any = clarabel_module
 
 
 @dataclass(frozen=True)
@@ -200,9 +204,10 @@ def _sqp(
         out = _qp(eye, -a, lo, hi, W, prob.lower, prob.upper)
         return None if out is None else out[0]
 
-    alpha = project(alpha)
-    if alpha is None:
+    start = project(alpha)
+    if start is None:
         return None
+    alpha = start
 
     def value(a: np.ndarray) -> float:
         return prob.objective(a) + 0.5 * gamma * float((a - lo) @ (a - hi))
@@ -365,8 +370,8 @@ def _envelope_bound(prob: Problem, lo, hi, f_lo, f_hi, ranges):
             row[:r] = -s * prob.W[i]
             row[r + i] = 1.0
             rows.append(row[None])
-            lower.append([e_lo + s * prob.f0[i]])
-            upper.append([e_hi + s * prob.f0[i]])
+            lower.append(np.array([e_lo + s * prob.f0[i]]))
+            upper.append(np.array([e_hi + s * prob.f0[i]]))
     G = np.vstack(rows)
     shift = G @ xc
     Gs, ls, us = G * D, np.concatenate(lower) - shift, np.concatenate(upper) - shift
@@ -639,7 +644,8 @@ class BranchAndBound:
             if not law.bounded:
                 raise UsageError(
                     f"solver 'global' needs interval bounds of every spring law (quadratic, "
-                    f"polynomial, table); tendon {tendon!r} has {law.name}"
+                    f"polynomial, table); tendon {tendon!r} has "
+                    f"{getattr(law, 'name', type(law).__name__)}"
                 )
 
     def problem(self, request: Request) -> Problem:

@@ -58,6 +58,7 @@ class Scip:
         if np.any(model.f_min < 0):
             raise UsageError("solver 'scip' needs f_min >= 0 (the square-root law)")
         self.model, self.options = model, options
+        self.springs = [s for s in model.springs if isinstance(s, QuadraticSpring)]
         # the same per-request data as the branch and bound
         self.data = KernelForm(model, fopts)
 
@@ -85,7 +86,7 @@ class Scip:
             )
             forces.append(f)
         ts = []  # t_i / k0_i (order 1..50: SCIP's tolerances are relative to order 1)
-        for i, spring in enumerate(self.model.springs):
+        for i, spring in enumerate(self.springs):
             g = 4 * spring.c / spring.k0**2
             t = scip.addVar(lb=np.sqrt(1 + g * prob.f_min[i]), ub=np.sqrt(1 + g * prob.f_max[i]))
             scip.addCons(t * t == 1 + g * forces[i])
