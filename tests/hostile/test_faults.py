@@ -175,7 +175,9 @@ def test_sigint_stops_bench_with_complete_rows(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "args", [["atlas", "--out", "OUT"], ["codegen", "--out", "OUT", "--check"]], ids=lambda a: a[0]
+    "args",
+    [["atlas", "--points", "41", "--out", "OUT"], ["codegen", "--out", "OUT", "--check"]],
+    ids=lambda a: a[0],
 )
 def test_sigint_stops_atlas_and_codegen(tmp_path, args):
     proc = _popen([str(tmp_path / "out") if a == "OUT" else a for a in args])
