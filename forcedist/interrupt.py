@@ -87,3 +87,6 @@ def handling(message: str, grace: float = GRACE_S) -> Iterator[None]:
         for timer in timers:
             timer.cancel()
         signal.signal(signal.SIGINT, previous)
+
+
+__all__ = ["GRACE_S", "check", "exit_at_once", "handling", "requested"]

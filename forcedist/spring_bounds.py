@@ -203,3 +203,6 @@ def law_bounds(law: SpringLaw) -> LawBounds | SymbolicLaw:
     if isinstance(law, QuadraticSpring | PiecewiseSpring):
         return LawBounds(pieces(law))
     return SymbolicLaw(law)
+
+
+__all__ = ["SAFETY", "LawBounds", "Piece", "SymbolicLaw", "law_bounds", "pieces"]

@@ -208,3 +208,19 @@ def _kind(value: Any) -> str:
     if isinstance(value, list | tuple):
         return "a list"
     return type(value).__name__
+
+
+__all__ = [
+    "ARG_PATTERN",
+    "MAGNITUDE_LIMIT",
+    "NAME_PATTERN",
+    "TEXT_FILE_LIMIT",
+    "check_name",
+    "echo_arg",
+    "inside",
+    "is_real",
+    "read_text",
+    "real",
+    "real_array",
+    "slug",
+]

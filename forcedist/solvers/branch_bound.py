@@ -667,3 +667,17 @@ class BranchAndBound:
         info["minima"] = sorted(v for v, _ in inc.minima)
         status = Status.ITERATION_LIMIT if info["stopped"] else Status.SOLVED
         return Output(f=f, status=status, iterations=info["nodes"], info=info)
+
+
+__all__ = [
+    "SAME_VALUE",
+    "BranchAndBound",
+    "GlobalOptions",
+    "KernelForm",
+    "Problem",
+    "is_local_minimum",
+    "local_minima",
+    "root_box",
+    "search",
+    "stationarity",
+]

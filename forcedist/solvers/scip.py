@@ -128,3 +128,6 @@ class Scip:
                 "certified": certified and gap <= max(opts.rel_gap * abs(upper), opts.abs_gap),
             },
         )
+
+
+__all__ = ["Scip", "ScipOptions"]
