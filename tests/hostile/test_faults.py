@@ -175,13 +175,26 @@ def test_sigint_stops_bench_with_complete_rows(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "args",
-    [["atlas", "--points", "41", "--out", "OUT"], ["codegen", "--out", "OUT", "--check"]],
-    ids=lambda a: a[0],
+    ("args", "started"),
+    [
+        (["atlas", "--points", "41", "--out", "OUT"], None),
+        # codegen writes its files, then builds them for ~3 s: interrupt the build
+        (["codegen", "--out", "OUT", "--check"], "Makefile"),
+    ],
+    ids=["atlas", "codegen"],
 )
-def test_sigint_stops_atlas_and_codegen(tmp_path, args):
-    proc = _popen([str(tmp_path / "out") if a == "OUT" else a for a in args])
-    time.sleep(5)  # inside the work (the imports take ~2 s)
+def test_sigint_stops_atlas_and_codegen(tmp_path, args, started):
+    out = tmp_path / "out"
+    proc = _popen([str(out) if a == "OUT" else a for a in args])
+    if started is None:
+        time.sleep(5)  # inside the work (the imports take ~2 s, the atlas ~17 s)
+    else:
+        deadline = time.monotonic() + 120
+        while not (out / started).is_file() and proc.poll() is None:
+            assert time.monotonic() < deadline
+            time.sleep(0.01)
+        time.sleep(0.2)
+    assert proc.poll() is None, "the command ended before the interrupt"
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
