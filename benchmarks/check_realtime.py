@@ -1,71 +1,157 @@
-"""The acceptance check of the exact real-time solver (solvers issue): on N seeded random
-feasible requests (forcedist.sampling: torques from forces in [15, 100] N; diagonal, full and
-1.5 K_q(f) desired stiffness), the ``realtime`` objective of (7.6) against IPOPT's.
+"""The acceptance check of the exact real-time solver (issue 12, item 3): on the benchmark's
+suites (benchmarks/suites.toml; the trajectory tick by tick, warm-started from the previous
+tick's forces, as the bench runs it), the share of feasible requests at which ``realtime`` (and
+the same algorithm as compiled C, ``c:realtime``) reaches the certified global optimum of (7.6)
+of the cached reference (benchmarks/reference/<model>-<suite>.json, made by
+``forcedist bench --make-reference``; requests without a certified entry are left out and
+counted).
 
-    .venv/bin/python benchmarks/check_realtime.py [--model awiwi-index] [--n 500] [--seed 0]
+    .venv/bin/python benchmarks/check_realtime.py --model awiwi-thumb --suite random multimodal
+        [--solvers realtime,c:realtime] [--option multistart=false --option max_iter=30]
     python -m forcedist.benchmarks.check_realtime ...     (installed: the same script)
 
-Bar: within 1e-6 relative (or 1e-9 absolute) of IPOPT in >= 99% of requests, never worse than
-1e-3 relative (or 1e-9 absolute: K_des achievable, objective ~0), tau_error <= 1e-9 Nm and
-bound_violation == 0 on all. Exit status 1 if missed.
+"At the optimum" is the bench's: success (solved, torque and bounds within the bench's
+tolerances) and suboptimality (J - J*) / max(J*, subopt_floor) <= subopt_tol. Bar: >= 99 % of
+the certified requests of every suite at the optimum, tau_error <= 1e-9 Nm and bound_violation
+== 0 on every solved one. Prints one line per solver and suite (share, iterations median and
+max, statuses, worst suboptimality, forces steps between ticks on the trajectory); exit status
+1 if the bar is missed. ``--timing``: also the compiled solver timed in C on each suite's feasible
+requests, cold (:func:`forcedist.codegen.c_timing`: latency, callgrind instruction counts median
+and max, and the worst-case bound of the build that runs every iteration of the budget).
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
+import json
 import sys
+from collections import Counter
 
 import numpy as np
 
+from forcedist.bench.config import REFERENCE_DIR, load_config, resolve_model
+from forcedist.bench.metrics import suboptimality
+from forcedist.bench.reference import cache_path, load_cache
+from forcedist.bench.suites import make_suite
+from forcedist.codegen import c_timing
 from forcedist.models import get_model
-from forcedist.sampling import random_requests
+from forcedist.problem import Status
 from forcedist.solve import make_solver
+
+
+def _option(text: str) -> tuple[str, object]:
+    key, sep, value = text.partition("=")
+    if not sep:
+        raise argparse.ArgumentTypeError(f"--option {text!r}: expected KEY=VALUE")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value
+
+
+def check(model_name: str, suite_name: str, solver_name: str, options: dict) -> dict:
+    """The measures of one solver on one suite against the certified reference."""
+    cfg = load_config()
+    model = get_model(resolve_model(model_name))
+    suite = make_suite(suite_name, model, dict(cfg.suite(suite_name)), cfg.seed)
+    cache = load_cache(cache_path(REFERENCE_DIR, model, suite_name))
+    solver = make_solver(solver_name, model, options=options)
+    rows, previous, uncertified = [], None, 0
+    for case in suite.cases:
+        result = solver.run(case.request, previous if suite.chained else None)
+        previous = result.f if np.all(np.isfinite(result.f)) else previous
+        if not case.feasible:
+            continue
+        entry = cache.get(case.request.id)
+        if entry is None or entry["hash"] != case.fingerprint or not entry["certified"]:
+            uncertified += 1
+            continue
+        m = result.metrics
+        success = (
+            result.status == Status.SOLVED
+            and m is not None
+            and m.tau_error <= cfg.tau_tol
+            and m.bound_violation <= cfg.bound_tol
+        )
+        sub = suboptimality(m.objective, entry["objective"], cfg.subopt_floor) if m else np.inf
+        rows.append(
+            {
+                "at": success and sub <= cfg.subopt_tol,
+                "sub": sub,
+                "status": str(result.status),
+                "iterations": result.iterations,
+                "tau_error": m.tau_error if m else np.inf,
+                "bound": m.bound_violation if m else np.inf,
+                "f": result.f,
+            }
+        )
+    at = np.array([r["at"] for r in rows])
+    its = [r["iterations"] for r in rows]
+    steps = [float(np.abs(b["f"] - a["f"]).max()) for a, b in itertools.pairwise(rows)]
+    return {
+        "model": model.name,
+        "suite": suite_name,
+        "solver": solver_name,
+        "certified": len(rows),
+        "uncertified": uncertified,
+        "at_optimum": int(at.sum()),
+        "share": float(at.mean()) if rows else float("nan"),
+        "subopt_max": max((r["sub"] for r in rows), default=float("nan")),
+        "iterations_median": float(np.median(its)) if its else float("nan"),
+        "iterations_max": max(its, default=0),
+        "statuses": dict(Counter(r["status"] for r in rows)),
+        "tau_error_max": max((r["tau_error"] for r in rows if r["status"] == "solved"), default=0),
+        "bound_max": max((r["bound"] for r in rows if r["status"] == "solved"), default=0),
+        "max_force_step": max(steps, default=0.0) if suite.chained else None,
+    }
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--model", default="awiwi-index")
-    parser.add_argument("--n", type=int, default=500)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--suite", nargs="+", default=["random"])
+    parser.add_argument("--solvers", default="realtime,c:realtime")
+    parser.add_argument("--option", type=_option, action="append", default=[])
+    parser.add_argument("--timing", action="store_true", help="also time the compiled C")
+    parser.add_argument("--json", help="also write the measures to this file")
     args = parser.parse_args()
-    model = get_model(args.model)
-    q_range = 0.0 if model.constant_coupling else 0.4
-    requests = random_requests(model, args.n, args.seed, q_range=q_range)
-    ours_solver, ipopt = make_solver("realtime", model), make_solver("ipopt", model)
-    excess, tau_err, bound, iters, statuses, ref_objective = [], [], [], [], [], []
-    for req in requests:
-        ours, ref = ours_solver.run(req), ipopt.run(req)
-        if ours.metrics is None or ref.metrics is None:  # invalid input: none is sampled
-            raise RuntimeError(f"request {req.id}: {ours.error or ref.error}")
-        a, b = ours.metrics.objective, ref.metrics.objective
-        excess.append((a - b, (a - b) / b if b > 0 else 0.0))
-        ref_objective.append(b)
-        tau_err.append(ours.metrics.tau_error)
-        bound.append(ours.metrics.bound_violation)
-        iters.append(ours.iterations)
-        statuses.append(str(ours.status))
-    abs_ex, rel_ex = np.array(excess).T
-    close = (rel_ex <= 1e-6) | (abs_ex <= 1e-9)
-    ok = (
-        close.mean() >= 0.99
-        and np.all((rel_ex <= 1e-3) | (abs_ex <= 1e-9))
-        and max(tau_err) <= 1e-9
-        and max(bound) == 0.0
-    )
-    print(f"model {model.name}, {args.n} requests, seed {args.seed}")
-    print(f"within 1e-6 rel or 1e-9 abs of IPOPT: {close.sum()}/{args.n} ({close.mean():.2%})")
-    ref = np.array(ref_objective)
-    big = ref > 1e-6  # below, K_des is (nearly) achievable and relative excess meaningless
-    print(
-        f"objective excess over IPOPT: max rel {rel_ex[big].max(initial=0):.3e} "
-        f"({big.sum()} requests with objective > 1e-6), max abs {abs_ex[~big].max(initial=0):.3e} "
-        f"({(~big).sum()} with objective <= 1e-6), max abs overall {abs_ex.max():.3e}"
-    )
-    print(f"better than IPOPT by > 1e-6 rel: {(rel_ex < -1e-6).sum()} requests")
-    print(f"max tau_error {max(tau_err):.3e} Nm, max bound_violation {max(bound)} N")
-    print(f"statuses: { {s: statuses.count(s) for s in sorted(set(statuses))} }")
-    print(f"iterations: median {np.median(iters):g}, max {max(iters)}")
-    print("PASS" if ok else "FAIL")
+    options = dict(args.option)
+    out, ok = [], True
+    for suite_name in args.suite:
+        for solver_name in args.solvers.split(","):
+            r = check(args.model, suite_name, solver_name, options)
+            out.append(r)
+            passed = r["share"] >= 0.99 and r["tau_error_max"] <= 1e-9 and r["bound_max"] == 0
+            ok &= passed
+            step = r["max_force_step"]
+            step = "" if step is None else f", max force step {step:.3g} N"
+            print(
+                f"{r['model']} {r['suite']} {r['solver']}: at the certified optimum "
+                f"{r['at_optimum']}/{r['certified']} ({r['share']:.1%}; {r['uncertified']} without "
+                f"a certified reference), worst subopt {r['subopt_max']:.2e}, iterations median "
+                f"{r['iterations_median']:g} max {r['iterations_max']}, statuses {r['statuses']}"
+                f"{step}: {'PASS' if passed else 'FAIL'}",
+                flush=True,
+            )
+        if args.timing:
+            cfg = load_config()
+            model = get_model(resolve_model(args.model))
+            suite = make_suite(suite_name, model, dict(cfg.suite(suite_name)), cfg.seed)
+            requests = [c.request for c in suite.cases if c.feasible]
+            t = c_timing(model, "realtime", requests, repeats=20, options=options)
+            out.append({"suite": suite_name, "timing": t})
+            print(
+                f"{t['model']} {suite_name} C timing (cold, {t['requests']} requests, {t['cpu']}): "
+                f"median {t['median_us']:.2f} us, p99 {t['p99_us']:.2f} us; instructions median "
+                f"{t['instructions_median']:,.0f}, max {t['instructions_max']:,}; worst case "
+                f"{t['instructions_worst_case']:,}, bound {t['instructions_bound']:,} "
+                f"(max_iter {t['max_iter']}, iterations max {t['iterations_max']})",
+                flush=True,
+            )
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=1)
     return 0 if ok else 1
 
 

@@ -15,7 +15,7 @@ import numpy as np
 from forcedist.codegen import firmware
 from forcedist.errors import FieldError
 from forcedist.exported import EXPORTS, build_export, resolve_export
-from forcedist.exported.driver import Exported
+from forcedist.exported.driver import KEEP_ABS, KEEP_REL, Exported
 from forcedist.exported.request import INPUT_LIMIT
 from forcedist.model import HandModel
 from forcedist.problem import Request
@@ -138,7 +138,7 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
     model, functions = fns.model, fns.functions()
     sizes = {k: max(getattr(f, f"sz_{k}")() for f in functions) for k in ("arg", "res", "iw", "w")}
     measures = fns.step.size1_out(2)
-    doubles = sizes["w"] + 1 + fns.data_size + 2 * fns.state_size + measures
+    doubles = sizes["w"] + 1 + fns.data_size + 2 * fns.state_size + measures + model.m
     pointers = sizes["arg"] + sizes["res"]
     mid = 0.5 * (model.f_min + model.f_max)
     return {
@@ -156,6 +156,10 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         "n_sq": model.n * model.n,
         "m": model.m,
         "max_iter": fns.max_iter,
+        "starts": fns.starts,
+        "start_iter": fns.start_iter,
+        "keep_rel": repr(KEEP_REL),
+        "keep_abs": repr(KEEP_ABS),
         "data_size": fns.data_size,
         "state_size": fns.state_size,
         "measures": measures,

@@ -51,7 +51,9 @@ EXPORTS: dict[str, Export] = {
         "The exact solver of (7.6): the stiffness error 0.5 ||K_q(f) - K_des||_F^2 minimised with "
         "the torque exact (f = f_0(tau) + W alpha, W a basis of ker P^T) and the force bounds "
         "hard, by a primal-dual interior point in the kernel coordinates alpha (one small "
-        "Cholesky solve per iteration, a fixed iteration cap).",
+        "Cholesky solve per iteration) from 1 + 2r structured starts (the previous tick or the "
+        "mid-range point, and points towards the force polytope's boundary along the kernel "
+        "axes), the best kept, within one fixed iteration budget.",
         aliases=("realtime",),
     ),
     "gradient": Export(

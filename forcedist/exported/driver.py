@@ -4,6 +4,8 @@ function (:func:`stepper`, for fixed-count folds), and the batch inputs (:func:`
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 import numpy as np
 
@@ -20,6 +22,17 @@ STATUS_CODES: tuple[Status, ...] = (
     Status.INVALID_INPUT,
 )
 SOLVED, INFEASIBLE, ITERATION_LIMIT, NUMERICAL_FAILURE, INVALID_INPUT = range(5)
+
+#: basin keeping on trajectories: when a previous tick is given, a further start replaces the
+#: first one (which started there) only when its objective is lower by more than
+#: KEEP_REL J + KEEP_ABS, so the forces do not jump between basins of nearly equal objective
+KEEP_REL, KEEP_ABS = 1.0e-4, 1.0e-9
+
+
+def keep_score(objective: float, have_prev: float) -> float:
+    """The first start's objective as the further starts must beat it (see :data:`KEEP_REL`);
+    the C driver computes the same."""
+    return objective - have_prev * (KEEP_REL * abs(objective) + KEEP_ABS)
 
 
 def stepper(step: ca.Function, max_iter: int, size: int, name: str) -> ca.Function:
@@ -42,17 +55,25 @@ def stepper(step: ca.Function, max_iter: int, size: int, name: str) -> ca.Functi
 
 class Exported:
     """The protocol of an exportable solver, and its driver :meth:`run` (the exported C driver
-    is the same loop). Subclasses set ``model``, ``max_iter``, ``state_size``, ``data_size`` and
-    the functions ``setup``, ``start(data, f_prev, have_prev) -> state``,
+    is the same loop). Subclasses set ``model``, ``max_iter`` (the total iteration budget over
+    all starts: the bounded worst case), ``starts`` and ``start_iter`` (the budget each start
+    after the first adds, see :meth:`cap`), ``state_size``, ``data_size`` and the functions
+    ``setup``, ``start(data, f_prev, have_prev, index) -> state``,
     ``step(state, data) -> (next, flag, ...)`` (flag 0 go on, 1 converged: ``state`` is the
     answer, 3 converged: ``next`` is the answer, 2 ``next`` not finite: ``state`` is judged as
     at the cap),
-    ``finish(state, data) -> (f, need_fallback, solved)``
+    ``finish(state, data) -> (f, need_fallback, solved, objective)``
     (``solved``: the solver's own final test, for solvers without an early convergence test)
-    and ``fallback(data) -> (f, infeasible, failed)``."""
+    and ``fallback(data) -> (f, infeasible, failed)``.
+
+    The starts run one after the other, each to convergence or to its cap; the first start's
+    answer is kept unless a later start converged to in-bounds forces of a lower objective
+    (:func:`keep_score`), or the first one is not primal feasible."""
 
     model: HandModel
     max_iter: int
+    starts: int = 1
+    start_iter: int = 0
     state_size: int
     data_size: int
     setup: ca.Function
@@ -65,39 +86,48 @@ class Exported:
         """The functions the C driver calls."""
         return [self.setup, self.start, self.step, self.finish, self.fallback]
 
+    def cap(self, j: int) -> int:
+        """The total iteration count at which start ``j`` stops: the budget of the starts up
+        to ``j`` (``max_iter`` for the last start, the bounded worst case)."""
+        return self.max_iter - (self.starts - 1 - j) * self.start_iter
+
     def run(
         self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, f_prev: np.ndarray | None
     ) -> tuple[np.ndarray, int, int]:
-        """One solve: (forces, status code, iterations)."""
+        """One solve: (forces, status code, iterations over all starts)."""
         have = 0.0 if f_prev is None else 1.0
         f_prev = np.zeros(self.model.m) if f_prev is None else f_prev
         data, valid, f_safe = self.setup(tau, np.ravel(K_des, order="F"), q, f_prev, have)
         if not valid:
             return np.asarray(f_safe).ravel(), INVALID_INPUT, 0
-        state = self.start(data, f_prev, have)
-        code, k = ITERATION_LIMIT, 0
-        while True:
-            nxt, flag = self.step(state, data)[:2]
-            if flag == 1:
+        k, score, best = 0, math.inf, None
+        for j in range(self.starts):
+            state = self.start(data, f_prev, have, j)
+            code = ITERATION_LIMIT
+            while True:
+                nxt, flag = self.step(state, data)[:2]
+                if flag == 1:
+                    code = SOLVED
+                    break
+                if k >= self.cap(j):
+                    break
+                if flag == 2:  # the step is not finite: the last finite iterate is judged below
+                    break
+                state, k = nxt, k + 1
+                if flag == 3:
+                    code = SOLVED
+                    break
+            f, need_fallback, solved, objective = self.finish(state, data)
+            if solved and code == ITERATION_LIMIT:
                 code = SOLVED
-                break
-            if k >= self.max_iter:
-                break
-            if flag == 2:  # the step is not finite: the last finite iterate is judged below
-                break
-            state, k = nxt, k + 1
-            if flag == 3:
-                code = SOLVED
-                break
-        f, need_fallback, solved = self.finish(state, data)
-        f, code = self._conclude(
-            data,
-            np.asarray(f).ravel(),
-            code,
-            bool(need_fallback),
-            bool(solved),
-            np.asarray(f_safe).ravel(),
-        )
+            candidate = (np.asarray(f).ravel(), code, bool(need_fallback))
+            if j == 0:
+                best = candidate
+                score = math.inf if need_fallback else keep_score(float(objective), have)
+            elif code == SOLVED and not need_fallback and float(objective) < score:
+                best, score = candidate, float(objective)
+        assert best is not None
+        f, code = self._conclude(data, *best, np.asarray(f_safe).ravel())
         return f, code, k
 
     def _conclude(
@@ -106,15 +136,12 @@ class Exported:
         f: np.ndarray,
         code: int,
         need_fallback: bool,
-        solved: bool,
         f_safe: np.ndarray,
     ) -> tuple[np.ndarray, int]:
-        """The status from the loop's code and the final test; the fallback when the iterate
-        is not primal feasible. ``numerical_failure`` only when that fails (or the forces are
+        """The status from the chosen start's code; the fallback when its iterate is not
+        primal feasible. ``numerical_failure`` only when that fails (or the forces are
         not finite and in bounds), and then the safe forces ``f_safe`` (the C driver's
         promise); an iterate that stopped early but passes is ``iteration_limit``."""
-        if solved and code == ITERATION_LIMIT:
-            code = SOLVED
         if need_fallback:
             f, infeasible, failed = (np.asarray(a).ravel() for a in self.fallback(data))
             if failed[0]:
@@ -147,10 +174,13 @@ __all__ = [
     "INFEASIBLE",
     "INVALID_INPUT",
     "ITERATION_LIMIT",
+    "KEEP_ABS",
+    "KEEP_REL",
     "NUMERICAL_FAILURE",
     "SOLVED",
     "STATUS_CODES",
     "Exported",
     "batch_arrays",
+    "keep_score",
     "stepper",
 ]

@@ -114,11 +114,11 @@ class GradientFunctions(Exported):
             else ca.if_else(rd.prev_ok, rd.f_prev, params.f0)
         )
         a0 = params.basis.T @ (f_start - params.f0)
-        self.start = function(
+        self.start = function(  # one start: the start index of the protocol is unused
             f"{prefix}_start",
-            [d, rd.f_prev, rd.have_prev],
+            [d, rd.f_prev, rd.have_prev, ca.SX.sym("index")],
             [ca.vertcat(a0, ca.DM.zeros(r), options.step, ca.inf)],
-            ["data", "f_prev", "have_prev"],
+            ["data", "f_prev", "have_prev", "index"],
             ["state"],
         )
         state = ca.SX.sym("state", self.state_size)
@@ -138,9 +138,9 @@ class GradientFunctions(Exported):
         self.finish = function(
             f"{prefix}_finish",
             [state, d],
-            [clip(f_raw, rd.lo, rd.hi), 1 - in_box(f_raw, rd.lo, rd.hi, PRIMAL_TOL), solved],
+            [clip(f_raw, rd.lo, rd.hi), 1 - in_box(f_raw, rd.lo, rd.hi, PRIMAL_TOL), solved, c],
             ["state", "data"],
-            ["f", "need_fallback", "solved"],
+            ["f", "need_fallback", "solved", "objective"],
         )
         self.fallback = rd.fallback(fallback or RealtimeOptions())
 

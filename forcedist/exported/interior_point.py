@@ -33,7 +33,14 @@ SHORT_STEP = 1.0 / 16
 
 @dataclass(frozen=True)
 class RealtimeOptions:
-    max_iter: int = 30  #: cap on interior-point iterations: the bounded worst case
+    #: cap on the interior-point iterations of the first start (the previous tick, or the
+    #: mid-range point): a 3-tendon request of the multimodality issue needs 37
+    max_iter: int = 40
+    #: the further 2r structured starts (:mod:`forcedist.exported.realtime`); False: the first
+    #: start only (the single-start solver)
+    multistart: bool = True
+    #: iterations each further start adds to the total budget (with what earlier starts left)
+    start_iter: int = 8
     #: converged when s^T z <= tol (1 + phi), ||dual residual|| <= tol_dual (1 + ||J^T r||) and
     #: ||primal residual|| <= PRIMAL_TOL (2-norms)
     tol: float = 1.0e-10
@@ -41,8 +48,8 @@ class RealtimeOptions:
     fallback_iter: int = 30  #: fixed iteration count of the closest-torque QP
 
     def __post_init__(self) -> None:
-        if self.max_iter < 1 or self.fallback_iter < 1:
-            raise ValueError("max_iter and fallback_iter must be >= 1")
+        if self.max_iter < 1 or self.fallback_iter < 1 or self.start_iter < 1:
+            raise ValueError("max_iter, start_iter and fallback_iter must be >= 1")
         if not (self.tol > 0 and self.tol_dual > 0):
             raise ValueError("tol and tol_dual must be > 0")
 

@@ -25,28 +25,44 @@ The iteration is written once, as CasADi SX functions built per model:
   pinv(P^T) tau, and for a position-dependent coupling W from the blocks of P(q) without an SVD
   (:func:`.sx.kernel_basis`); for a constant coupling W and pinv(P^T) are constants of the model.
   ``f_safe`` is f_prev when it is in bounds, else the pretension (f_min + f_max) / 2.
-- ``start(data, f_prev, have_prev) -> state``: from f_prev (the previous tick) when it is in
-  bounds, else from the torque-exact forces nearest mid-range
-  (:func:`forcedist.feasibility.midrange_forces`); state = [alpha, s, z].
+- ``start(data, f_prev, have_prev, index) -> state``: start 0 from f_prev (the previous tick)
+  when it is in bounds, else from the torque-exact forces nearest mid-range
+  (:func:`forcedist.feasibility.midrange_forces`); start j = 1 .. 2r (r = m - rank P) from
+  that mid-range point moved ``START_FRAC`` of the way to the boundary of the force polytope
+  along +e_i or -e_i of the kernel coordinates (i = (j - 1) // 2; :func:`ray_length`, a
+  ratio test), cold; state = [alpha, s, z].
 - ``step(state, data) -> (next, flag, measures)``: the convergence test at ``state`` (flag 1),
   else the iteration (flag 0; 3 when the step settled the iteration, ``STEP_TOL``; 2 when
   ``next`` is not finite).
-- ``finish(state, data) -> (f, need_fallback, solved)``: the forces clipped to [f_min, f_max] (a
-  change of at most ``PRIMAL_TOL``, so the bound violation is exactly 0); ``need_fallback``
-  when the iterate is not primal feasible (infeasible torque, or the cap reached before
-  feasibility); ``solved`` is always 0 here (the loop's test decides).
+- ``finish(state, data) -> (f, need_fallback, solved, objective)``: the forces clipped to
+  [f_min, f_max] (a change of at most ``PRIMAL_TOL``, so the bound violation is exactly 0);
+  ``need_fallback`` when the iterate is not primal feasible (infeasible torque, or the cap
+  reached before feasibility); ``solved`` is always 0 here (the loop's test decides); the (7.6)
+  objective at f, which the driver compares between starts.
 - ``fallback(data) -> (f, infeasible, failed)``: the in-bounds forces closest to the torque
   (2-norm), by the same interior-point step on the box in f, a fixed number of iterations (an
   MX ``fold``, a loop in C); torque-exact forces when the torque is feasible.
 
-:meth:`.Exported.run` is the driver (input check, start, at most ``max_iter`` steps with the
-test, finish, fallback); the exported C driver of :mod:`forcedist.codegen` is the same loop
-around the same functions. ``solve_batch`` maps a fixed-count ``fold`` of the same step with the
-driver's stopping rule folded in (:func:`.stepper`), so its answers are those of the loop.
+:meth:`.Exported.run` is the driver: input check; the 1 + 2r starts one after the other, each
+run to convergence or to its share of one total budget (start 0 up to ``options.max_iter``
+iterations, each further start ``start_iter`` more plus what the earlier ones left:
+:meth:`.Exported.cap`), then finish; the answer of start 0 is kept unless a further start
+converged to in-bounds forces with a lower objective, by more than ``KEEP_REL`` J + ``KEEP_ABS``
+when a previous tick was given (basin keeping: on a trajectory the forces stay in the previous
+tick's basin unless another is clearly better; :func:`.driver.keep_score`); the fallback when
+the chosen iterate is not primal feasible. ``multistart = False`` runs start 0 only (the
+single-start solver). The exported C driver of :mod:`forcedist.codegen` is the same loop around
+the same functions. ``solve_batch`` maps, per start, a fixed-count ``fold`` of the same step with
+the driver's stopping rule folded in (:func:`.stepper`), then the same choice, so its answers
+are those of the loop.
 
-Guarantees: exact torque (to rounding) and hard bounds on every answer, in at most ``max_iter``
-iterations of fixed size. Not guaranteed: the global optimum (a local method; (7.6) is unimodal on
-the built-in models in every measurement so far). The max-norm (7.10) is not handled
+Guarantees: exact torque (to rounding) and hard bounds on every answer, in at most
+``max_iter`` = ``options.max_iter`` + 2r ``start_iter`` iterations of fixed size in all (the
+bounded worst case). Not guaranteed: the global optimum. Each start ends at a stationary point
+(the answer is labelled ``local``); (7.6) can have several local minima (the multimodality of
+the README), and the structured starts find the global one on every request of the benchmark's
+suites measured against the certified references (``benchmarks/check_realtime.py``), which is a
+measurement, not a certificate (``global`` certifies). The max-norm (7.10) is not handled
 (``norm = "max"`` is refused). An infeasible torque returns the in-bounds forces minimising the
 2-norm torque error (the LP of :mod:`forcedist.feasibility` minimises the max-abs error; the QP
 is what fits in fixed-size generated code).
@@ -70,7 +86,7 @@ from forcedist.exported.driver import (
 )
 from forcedist.exported.interior_point import PRIMAL_TOL, BoxIP, RealtimeOptions
 from forcedist.exported.request import RequestData
-from forcedist.exported.sx import clip, function, in_box
+from forcedist.exported.sx import clip, function, in_box, maximum, vmin
 from forcedist.formulations.base import Formulation, Params, StiffnessOptions
 from forcedist.model import HandModel
 
@@ -78,6 +94,8 @@ from forcedist.model import HandModel
 COLD_MARGIN, COLD_MU = 1.0, 3.0
 #: warm start from the previous tick's forces
 WARM_MARGIN, WARM_MU = 0.1, 1.0e-3
+#: the further starts lie this fraction of the way from the mid-range point to the boundary
+START_FRAC = 0.9
 
 
 class RealtimeFunctions(Exported):
@@ -93,27 +111,46 @@ class RealtimeFunctions(Exported):
     ) -> None:
         if fopts.norm != "fro":
             raise UsageError("solver 'realtime' solves (7.6) with norm=fro only, not (7.10)")
-        self.model, self.options, self.max_iter = model, options, options.max_iter
+        r = model.kernel_dim
+        self.model, self.options = model, options
+        self.starts = 1 + 2 * r if options.multistart else 1
+        self.start_iter = options.start_iter
+        self.max_iter = options.max_iter + (self.starts - 1) * options.start_iter
         rd = RequestData(model, prefix)
-        self.ip = BoxIP(model.kernel_dim, model.m, options)
+        self.ip = BoxIP(r, model.m, options)
         self.state_size, self.data_size = self.ip.size, rd.size
         d, params, lo, hi = rd.d, rd.params, rd.lo, rd.hi
         self.setup = rd.setup
 
-        a0 = params.basis.T @ (rd.f_start - params.f0)
+        index = ca.SX.sym("index")
+        a_first = params.basis.T @ (rd.f_start - params.f0)
+        a_mid = params.basis.T @ (rd.f_mid - params.f0)
+        # start j >= 1: from the torque-exact mid-range point START_FRAC of the way to the
+        # polytope's boundary along +-e_i of the kernel coordinates (i = (j - 1) // 2)
+        axis, sign = ca.floor((index - 1) / 2), 1 - 2 * ca.fmod(index - 1, 2)
+        direction = ca.vertcat(*[sign * (axis == i) for i in range(r)])
+        a0 = ca.if_else(
+            index == 0,
+            a_first,
+            a_mid
+            + START_FRAC
+            * ray_length(rd.forces(a_mid), params.basis @ direction, lo, hi)
+            * direction,
+        )
         g0 = rd.forces(a0)
+        warm = (index == 0) * rd.prev_ok
         self.start = function(
             f"{prefix}_start",
-            [d, rd.f_prev, rd.have_prev],
+            [d, rd.f_prev, rd.have_prev, index],
             [
                 self.ip.initial(
                     a0,
                     ca.vertcat(g0 - lo, hi - g0),
-                    ca.if_else(rd.prev_ok, WARM_MARGIN, COLD_MARGIN),
-                    ca.if_else(rd.prev_ok, WARM_MU, COLD_MU),
+                    ca.if_else(warm, WARM_MARGIN, COLD_MARGIN),
+                    ca.if_else(warm, WARM_MU, COLD_MU),
                 )
             ],
-            ["data", "f_prev", "have_prev"],
+            ["data", "f_prev", "have_prev", "index"],
             ["state"],
         )
         state = ca.SX.sym("state", self.ip.size)
@@ -126,55 +163,70 @@ class RealtimeFunctions(Exported):
             ["next", "flag", "measures"],
         )
         f_raw = rd.forces(self.ip.split(state)[0])
+        f_out = clip(f_raw, lo, hi)
+        r_out = stiffness(f_out)
         self.finish = function(
             f"{prefix}_finish",
             [state, d],
-            [clip(f_raw, lo, hi), 1 - in_box(f_raw, lo, hi, PRIMAL_TOL), 0],
+            [f_out, 1 - in_box(f_raw, lo, hi, PRIMAL_TOL), 0, 0.5 * ca.dot(r_out, r_out)],
             ["state", "data"],
-            ["f", "need_fallback", "solved"],
+            ["f", "need_fallback", "solved", "objective"],
         )
         self.fallback = rd.fallback(options)
-        self.iterate = stepper(self.step, options.max_iter, self.ip.size, f"{prefix}_iterate")
-        aug = ca.SX.sym("aug", self.ip.size + 2)
-        n_calls = options.max_iter + 1
-        self.iterate_all = function(
-            f"{prefix}_iterate_all",
-            [aug, d],
-            [self.iterate.fold(n_calls)(aug, ca.repmat(d, 1, n_calls))],
-            ["aug", "data"],
-            ["aug_final"],
-        )
+        self.iterate = stepper(self.step, self.max_iter, self.ip.size, f"{prefix}_iterate")
+
+    def _fold(self, n_calls: int) -> ca.Function:
+        """``n_calls`` applications of :attr:`iterate` on one request (an MX graph: a loop)."""
+        aug, d = ca.MX.sym("aug", self.ip.size + 2), ca.MX.sym("data", self.data_size)
+        final = self.iterate.fold(n_calls)(aug, ca.repmat(d, 1, n_calls))
+        return ca.Function("iterate_fold", [aug, d], [final])
 
     def run_batch(
         self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, threads: int = 2
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Cold solves of B requests (tau, q: B x n; K_des: B x n x n) by mapped calls (CasADi
-        ``map`` over ``threads`` threads) of the fixed ``max_iter + 1`` applications of
-        :attr:`iterate` (:attr:`iterate_all`): (F (B x m), codes, iterations), equal to
-        :meth:`run` request by request."""
-        B, m = tau.shape[0], self.model.m
+        ``map`` over ``threads`` threads): per start j, ``cap(j) + 1`` applications of
+        :attr:`iterate` (its count offset so that it stops at the total :meth:`cap`), then the
+        choice of :meth:`Exported.run`: (F (B x m), codes, iterations), equal to :meth:`run`
+        request by request."""
+        B, m, size = tau.shape[0], self.model.m, self.ip.size
         K_cols = np.transpose(K_des, (0, 2, 1)).reshape(B, -1).T  # column-major per request
         zeros, no = np.zeros((m, B)), np.zeros((1, B))
         data, valid, f_safe = self.setup.map(B, "thread", threads)(tau.T, K_cols, q.T, zeros, no)
-        state = self.start.map(B, "thread", threads)(data, zeros, no)
-        iterate = self.iterate_all.map(B, "thread", threads)
-        aug = np.asarray(iterate(ca.vertcat(state, ca.DM.zeros(2, B)), data))
-        size = self.ip.size
-        flags, ks = aug[size], aug[size + 1].astype(int)
-        # flag 2 (a step not finite) stopped at the last finite iterate, judged like the cap
-        codes = np.where(flags == 1, SOLVED, ITERATION_LIMIT)
-        f, need_fallback, _ = self.finish.map(B, "thread", threads)(aug[:size], data)
-        F = np.asarray(f).T.copy()
+        finish = self.finish.map(B, "thread", threads)
+        ks = np.zeros(B)
+        score = np.full(B, np.inf)
+        F, codes, need = np.zeros((B, m)), np.full(B, ITERATION_LIMIT), np.zeros(B, bool)
+        for j in range(self.starts):
+            state = self.start.map(B, "thread", threads)(data, zeros, no, np.full((1, B), j))
+            offset = self.max_iter - self.cap(j)  # the stepper stops at max_iter
+            fold = self._fold(self.cap(j) + 1).map(B, "thread", threads)
+            aug = np.asarray(fold(ca.vertcat(state, ca.DM.zeros(1, B), (ks + offset)[None]), data))
+            ks = aug[size + 1] - offset
+            # flag 2 (a step not finite) stopped at the last finite iterate, judged like the cap
+            code = np.where(aug[size] == 1, SOLVED, ITERATION_LIMIT)
+            f, nf, _, objective = (np.asarray(a) for a in finish(aug[:size], data))
+            nf, objective = nf.ravel() != 0, objective.ravel()
+            take = np.ones(B, bool) if j == 0 else (code == SOLVED) & ~nf & (objective < score)
+            F[take], codes[take], need[take] = f.T[take], code[take], nf[take]
+            score[take] = np.where(nf[take], np.inf, objective[take])  # cold: no keep margin
+        ks = ks.astype(int)
         data_np, safe = np.asarray(data), np.asarray(f_safe).T
         inside = np.all((self.model.f_min <= F) & (self.model.f_max >= F), axis=1)
-        fallback = np.asarray(need_fallback).ravel() != 0
-        for i in np.flatnonzero(fallback | ~inside):  # rare: one by one
-            F[i], codes[i] = self._conclude(
-                data_np[:, i], F[i], codes[i], bool(fallback[i]), False, safe[i]
-            )
+        for i in np.flatnonzero(need | ~inside):  # rare: one by one
+            F[i], codes[i] = self._conclude(data_np[:, i], F[i], codes[i], bool(need[i]), safe[i])
         bad = np.flatnonzero(np.asarray(valid).ravel() == 0)
         F[bad], codes[bad], ks[bad] = safe[bad], INVALID_INPUT, 0
         return F, codes, ks
+
+
+def ray_length(g: ca.SX, v: ca.SX, lo: ca.DM, hi: ca.DM) -> ca.SX:
+    """The largest t >= 0 with lo <= g + t v <= hi (0 when g is outside)."""
+    eps = 1e-12
+    up, down = v > eps, v < -eps
+    safe_v = ca.if_else(up + down, v, 1.0)
+    t = ca.if_else(up, (hi - g) / safe_v, ca.if_else(down, (lo - g) / safe_v, 1e30))
+    return maximum(vmin(t), 0.0)
 
 
 def stiffness_residual(
@@ -198,8 +250,10 @@ def stiffness_residual(
 __all__ = [
     "COLD_MARGIN",
     "COLD_MU",
+    "START_FRAC",
     "WARM_MARGIN",
     "WARM_MU",
     "RealtimeFunctions",
+    "ray_length",
     "stiffness_residual",
 ]

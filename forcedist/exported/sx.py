@@ -37,6 +37,13 @@ def vmax(x: ca.SX) -> ca.SX:
     return out
 
 
+def vmin(x: ca.SX) -> ca.SX:
+    out = x[0]
+    for i in range(1, x.numel()):
+        out = minimum(x[i], out)
+    return out
+
+
 def product(x: ca.SX) -> ca.SX:
     out = x[0]
     for i in range(1, x.numel()):
@@ -150,5 +157,6 @@ __all__ = [
     "minimum",
     "product",
     "vmax",
+    "vmin",
     "within",
 ]

@@ -22,7 +22,7 @@ from forcedist.solvers.registry import Output, register
     optimality="local",
     options=RealtimeOptions,
     requires=("casadi",),
-    summary="(7.6) exactly: interior point in the kernel of P^T, fixed iteration cap (C export)",
+    summary="(7.6) exactly: multi-start interior point in the kernel of P^T, fixed budget (C)",
 )
 class KernelInteriorPoint:
     def __init__(

@@ -4,6 +4,7 @@ Budget: ~60 s on 2 cores."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +13,7 @@ from scipy.optimize import minimize_scalar
 
 from forcedist.judge import judge
 from forcedist.models import get_model
-from forcedist.problem import Status
+from forcedist.problem import Request, Status
 from forcedist.sampling import random_requests
 from forcedist.solve import make_solver
 from forcedist.solvers.branch_bound import Problem, is_local_minimum, root_box
@@ -119,15 +120,55 @@ def test_global_matches_a_dense_scan_on_the_finger():
 
 
 def test_two_minimum_request_local_solvers_miss():
-    """finger-3t, request 3 of seed 0: IPOPT from mid-range ends in the other minimum (6.5 %
-    above); the global solver returns the global one."""
+    """finger-3t, request 3 of seed 0: IPOPT from mid-range and the single-start real-time
+    solver end in the other minimum (6.5 % above); the global solver returns the global one."""
     model = get_model(FINGER)
     req = random_requests(model, 4, seed=0)[3]
     best = make_solver("global", model).run(req)
-    local = make_solver("ipopt", model).run(req)
     assert len(best.info["minima"]) == 2
-    assert local.success and local.metrics.objective > 1.05 * best.metrics.objective
-    assert abs(local.metrics.objective - best.info["minima"][1]) <= 1e-6 * local.metrics.objective
+    single = make_solver("realtime", model, options={"multistart": False})
+    for local in (make_solver("ipopt", model).run(req), single.run(req)):
+        J = local.metrics.objective
+        assert local.success and 1.05 * best.metrics.objective < J
+        assert abs(J - best.info["minima"][1]) <= 1e-6 * J
+
+
+def _finger_requests() -> list:
+    """The example finger's two requests (``two-minima``, a full K_des) and 20 random ones."""
+    model = get_model(FINGER)
+    lines = (EXAMPLES / "finger-3t" / "requests.jsonl").read_text().splitlines()
+    shipped = [json.loads(x) for x in lines]
+    return [
+        *(Request(np.array(r["tau"]), np.array(r["K_des"]), id=r["id"]) for r in shipped),
+        *random_requests(model, 20, seed=0),
+    ]
+
+
+@pytest.mark.parametrize("solver", ["realtime", "c:realtime"])
+@pytest.mark.parametrize("hand", [FINGER, SHEATH], ids=lambda h: Path(h).parent.name)
+def test_realtime_reaches_the_certified_optimum(solver, hand):
+    """The multi-start real-time solver, in Python and as compiled C, returns the certified
+    global optimum (within the bench's 1e-6 relative, 1e-9 absolute) on requests with two or
+    more local minima: the example finger's ``two-minima`` request and the multimodal ones
+    among seeded random requests of the two small example hands (several of which the
+    single-start solver misses)."""
+    model = get_model(hand)
+    requests = _finger_requests() if hand == FINGER else random_requests(model, 16, seed=0)
+    best, rt = make_solver("global", model), make_solver(solver, model)
+    single = make_solver("realtime", model, options={"multistart": False})
+    multimodal = single_misses = 0
+    for req in requests:
+        ref = best.run(req)
+        if len(ref.info["minima"]) < 2:
+            continue
+        multimodal += 1
+        J_star, tol = ref.metrics.objective, max(1e-6 * ref.metrics.objective, 1e-9)
+        single_misses += single.run(req).metrics.objective - J_star > tol
+        ours = rt.run(req)
+        assert ours.status == Status.SOLVED and ours.optimality == "local", req.id
+        assert ours.metrics.objective - J_star <= tol, req.id
+        assert ours.metrics.tau_error <= 1e-9 and ours.metrics.bound_violation == 0.0
+    assert multimodal >= 6 and single_misses >= 2
 
 
 @pytest.mark.parametrize(
@@ -230,8 +271,6 @@ def test_a_local_label_is_checked_not_taken_from_the_status():
 def test_solve_cli_writes_bound_and_gap(tmp_path, hand):
     """``forcedist solve --solver global``: every line has the forces, the lower bound and
     the gap, labelled certified."""
-    import json
-
     from forcedist.cli import main
 
     model = get_model(hand)

@@ -3,12 +3,16 @@ models and on constructed active sets. Budget: ~15 s on 2 cores."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
 
 from forcedist.backend import CASADI
 from forcedist.errors import UsageError
+from forcedist.exported.driver import KEEP_ABS, KEEP_REL
 from forcedist.exported.sx import kernel_basis
 from forcedist.feasibility import closest_torque_forces, midrange_forces
 from forcedist.judge import judge
@@ -54,7 +58,7 @@ def test_matches_ipopt_on_the_seeded_suite(solvers):
         assert ours.metrics.bound_violation == 0.0
         excess = ours.metrics.objective - ref.metrics.objective
         assert excess <= max(1e-6 * ref.metrics.objective, 1e-9), req.id
-        assert 1 <= ours.iterations <= rt.options.max_iter
+        assert 1 <= ours.iterations <= rt.impl.functions.max_iter
 
 
 def test_kernel_basis_from_the_thumb_blocks():
@@ -123,10 +127,13 @@ def test_many_active_bounds(scale):
     assert ours.metrics.objective == pytest.approx(ref.metrics.objective, rel=1e-8)
 
 
-def test_warm_start_same_answer_fewer_iterations(solvers):
+@pytest.mark.parametrize("multistart", [False, True])
+def test_warm_start_same_answer_fewer_iterations(solvers, multistart):
     """A smooth 100-tick trajectory, each tick warm-started from the previous answer: the same
-    objective as a cold start and fewer iterations in total."""
-    model, rt, _ = solvers
+    objective as a cold start and fewer iterations in total (for the first start: the further
+    starts are cold whatever the previous tick, so with them the saving is smaller)."""
+    model = solvers[0]
+    rt = make_solver("realtime", model, options={"multistart": multistart})
     cold_total = warm_total = 0
     previous = None
     for k in range(100):
@@ -143,7 +150,7 @@ def test_warm_start_same_answer_fewer_iterations(solvers):
         assert warm.metrics.bound_violation == 0.0
         cold_total += cold.iterations
         warm_total += warm.iterations
-    assert warm_total < 0.8 * cold_total
+    assert warm_total < (0.97 if multistart else 0.8) * cold_total
 
 
 def test_warm_start_from_the_solution_itself(solvers):
@@ -172,14 +179,19 @@ def test_infeasible_torque(solvers, factor):
     assert ours_2 <= np.linalg.norm(P.T @ f_lp - tau) * (1 + 1e-9) + 1e-12
 
 
-def test_iteration_cap_keeps_forces_safe():
-    """Two iterations are not enough: status iteration_limit, still exact torque (fallback to
-    the torque-only forces when the iterate is not yet feasible) and in bounds."""
+@pytest.mark.parametrize("multistart", [False, True])
+def test_iteration_cap_keeps_forces_safe(multistart):
+    """Two iterations (and one more per further start) are not enough: status
+    iteration_limit, still exact torque (fallback to the torque-only forces when the iterate
+    is not yet feasible) and in bounds; the total over the starts stays within the budget."""
     model = get_model("awiwi-index")
-    rt = make_solver("realtime", model, options={"max_iter": 2})
+    options = {"max_iter": 2, "start_iter": 1, "multistart": multistart}
+    rt = make_solver("realtime", model, options=options)
+    budget = rt.impl.functions.max_iter
+    assert budget == (2 + 2 * model.kernel_dim if multistart else 2)
     for req in random_requests(model, 10, seed=23):
         res = rt.run(req)
-        assert res.iterations <= 2
+        assert res.iterations <= budget
         assert res.status == Status.ITERATION_LIMIT
         assert res.metrics.tau_error <= 1e-9
         assert res.metrics.bound_violation == 0.0
@@ -206,7 +218,7 @@ def test_cold_start_is_the_midrange_forces():
     req = random_requests(model, 1, seed=25)[0]
     zeros = np.zeros(model.m)
     data, _, _ = fns.setup(req.tau_des, req.K_des.ravel(order="F"), model.q_nominal, zeros, 0)
-    state = fns.start(data, zeros, 0)
+    state = fns.start(data, zeros, 0, 0)
     f_start = fns.finish(state, data)[0]
     expected = np.clip(midrange_forces(model, req.tau_des, None), model.f_min, model.f_max)
     np.testing.assert_allclose(np.asarray(f_start).ravel(), expected, atol=1e-9)
@@ -225,3 +237,70 @@ def test_batch_equals_one_at_a_time(solvers):
     assert statuses[3] == Status.INFEASIBLE_TORQUE
     assert statuses[4] == Status.INVALID_INPUT
     assert judge(model, requests[0], F[0]).bound_violation == 0.0
+
+
+FINGER = str(Path(__file__).resolve().parents[2] / "examples" / "finger-3t" / "hand.toml")
+
+
+def _basins(model, s: float):
+    """The example finger's ``two-minima`` request with K_des[0, 0] moved by ``s``, and the
+    two local minima of (7.6) there (A: the flexor at f_min, B: the extensor at f_max), each
+    found by the single-start solver warm-started in its basin: (request, f_A, J_A, f_B, J_B)."""
+    line = json.loads((Path(FINGER).parent / "requests.jsonl").read_text().splitlines()[0])
+    req = Request(np.array(line["tau"]), np.array(line["K_des"]) + np.diag([s, 0.0]))
+    single = make_solver("realtime", model, options={"multistart": False})
+    out = []
+    for f in (np.array([8.0, 60.0, 88.0]), np.array([45.0, 97.0, 96.0])):
+        res = single.run(req, warm_start=f)
+        out += [res.f, res.metrics.objective]
+    return req, *out
+
+
+def _crossing(model, margin: float) -> float:
+    """The s at which basin B is lower than basin A by ``margin`` J_A (bisection: A is lower at
+    s = -0.5, B at s = 0)."""
+    lo, hi = -0.5, 0.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        _, _, J_A, _, J_B = _basins(model, mid)
+        gain = (J_A - J_B) / J_A
+        lo, hi = (mid, hi) if gain < margin else (lo, mid)
+    return hi
+
+
+@pytest.mark.parametrize("solver", ["realtime", "c:realtime"])
+def test_trajectory_keeps_its_basin_unless_another_is_clearly_better(solver):
+    """Basin keeping (the driver's KEEP_REL): warm-started in basin A where basin B is lower by
+    half the margin, the forces stay in A (a cold solve returns B); where B is lower by ten
+    times the margin, they move to B. Python and compiled C alike."""
+    model = get_model(FINGER)
+    rt = make_solver(solver, model)
+    for factor, expect_B in ((0.5, False), (10.0, True)):
+        req, f_A, J_A, f_B, J_B = _basins(model, _crossing(model, factor * KEEP_REL))
+        assert np.abs(f_A - f_B).max() > 20.0 and J_B < J_A
+        cold = rt.run(req)
+        np.testing.assert_allclose(cold.f, f_B, atol=1e-4)
+        warm = rt.run(req, warm_start=f_A)
+        assert warm.status == Status.SOLVED
+        np.testing.assert_allclose(warm.f, f_B if expect_B else f_A, atol=1e-4)
+
+
+def test_trajectory_through_a_basin_swap():
+    """K_des moves there and back across the point where the two minima swap order (24 ticks,
+    warm-started): the forces jump between the basins exactly twice (once each way), and
+    every tick is within the keep margin of the certified optimum of (7.6)."""
+    model = get_model(FINGER)
+    rt, best = make_solver("realtime", model), make_solver("global", model)
+    path = np.r_[np.linspace(-0.6, 0.2, 12), np.linspace(0.2, -0.6, 12)]
+    previous, jumps = None, 0
+    for s in path:
+        req = _basins(model, s)[0]
+        res = rt.run(req, warm_start=previous)
+        J_star = best.run(req).metrics.objective
+        J = res.metrics.objective
+        assert res.status == Status.SOLVED
+        assert J - J_star <= KEEP_REL * J + KEEP_ABS + 1e-9 * J_star
+        if previous is not None:
+            jumps += np.abs(res.f - previous).max() > 20.0
+        previous = res.f
+    assert jumps == 2
