@@ -147,3 +147,19 @@ def test_result_rows_are_strict_json(request_file):
     assert np.isfinite(
         [x for r in map(json.loads, proc.stdout.splitlines()) for x in r["f"] if x is not None]
     ).all()
+
+
+def test_a_broken_install_is_one_line_not_a_traceback():
+    # a stale editable install without the benchmark data package: the bench module's import
+    # fails while the parser is built, before any subcommand runs
+    hide = (
+        "import importlib.util as u, sys; find = u.find_spec; "
+        "u.find_spec = lambda n, *a: None if n == 'forcedist.benchmarks' else find(n, *a); "
+        "from forcedist.cli import main; sys.exit(main(['solvers']))"
+    )
+    proc = subprocess.run([sys.executable, "-c", hide], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip() == (
+        "forcedist: error: forcedist.benchmarks (benchmarks/suites.toml) is not installed: "
+        "reinstall forcedist (in a checkout: pip install -e .)"
+    )

@@ -22,7 +22,10 @@ def _benchmarks_dir() -> Path:
     a checkout and in an installed wheel alike."""
     spec = importlib.util.find_spec("forcedist.benchmarks")
     if spec is None or not spec.submodule_search_locations:
-        raise UsageError("forcedist.benchmarks (benchmarks/suites.toml) is not installed")
+        raise UsageError(
+            "forcedist.benchmarks (benchmarks/suites.toml) is not installed: reinstall forcedist "
+            "(in a checkout: pip install -e .)"
+        )
     return Path(next(iter(spec.submodule_search_locations)))
 
 

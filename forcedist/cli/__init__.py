@@ -48,7 +48,12 @@ def main(argv: list[str] | None = None) -> int:
     # the subcommands' imports (JAX, CasADi, ...) take seconds: a Ctrl-C then exits at once
     previous = interrupt.exit_at_once()
     try:
-        args = build_parser().parse_args(argv)
+        try:  # the subcommands' modules are imported here; a broken install is a usage error
+            parser = build_parser()
+        except ForcedistError as e:
+            _say(f"forcedist: error: {e}")
+            return 2
+        args = parser.parse_args(argv)
         command = f"forcedist {args.command}"
         with interrupt.handling(f"{command}: interrupted"):
             try:
