@@ -177,7 +177,7 @@ def test_sigint_stops_bench_with_complete_rows(tmp_path):
 @pytest.mark.parametrize(
     ("args", "started"),
     [
-        (["atlas", "--points", "41", "--out", "OUT"], None),
+        (["atlas", "--points", "81", "--out", "OUT"], None),
         # codegen writes its files, then builds them for ~3 s: interrupt the build
         (["codegen", "--out", "OUT", "--check"], "Makefile"),
     ],
@@ -187,7 +187,7 @@ def test_sigint_stops_atlas_and_codegen(tmp_path, args, started):
     out = tmp_path / "out"
     proc = _popen([str(out) if a == "OUT" else a for a in args])
     if started is None:
-        time.sleep(5)  # inside the work (the imports take ~2 s, the atlas ~17 s)
+        time.sleep(5)  # inside the work (the imports take ~2 s, the 81 x 81 atlas ~70 s here)
     else:
         deadline = time.monotonic() + 120
         while not (out / started).is_file() and proc.poll() is None:
