@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from forcedist.control.cascade import CascadeParams
 from forcedist.control.finger import Finger
 from forcedist.control.loop import Disturbance, LoopRun, LoopSettings, simulate_loop
 from forcedist.control.plant import TendonSpring
@@ -33,6 +34,12 @@ class StiffnessStudyParams:
     loop: LoopSettings = field(default_factory=LoopSettings)
     guard_targets: tuple[float, ...] = (0.1, 0.3, 1.0)  # kappa of K_eff,des = kappa I (4x4)
     guard_forces: tuple[float, ...] = (5.0, 20.0, 60.0)  # N, all finger tendons at one force
+    f_min: float = 5.0  # N, the tendons' force limits
+    f_max: float = 120.0  # N
+    #: N: the distribution plans within [f_min + margin, f_max - margin], as the cascade's does,
+    #: so that the tendon loops' tracking error keeps the true forces within the limits (planned
+    #: on f_min itself, the true forces dipped to 4.86 N)
+    force_margin: float = CascadeParams.force_margin
 
 
 @dataclass
@@ -99,7 +106,10 @@ def stiffness_study(params: StiffnessStudyParams | None = None) -> StiffnessStud
         link_inertia=(params.link_inertia,),
         link_damping=(params.link_damping,),
     )
-    distribute = AntagonisticPair(params.radius, finger.tendon.spring)
+    margin = params.force_margin
+    distribute = AntagonisticPair(
+        params.radius, finger.tendon.spring, params.f_min + margin, params.f_max - margin
+    )
     runs, rows = {}, []
     for target in params.targets:
         for correction in (True, False):

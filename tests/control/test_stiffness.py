@@ -142,6 +142,14 @@ def test_deflection_confirms_the_series_model(study) -> None:
             assert row["secant_at_peaks"] == pytest.approx(row["K_eff_des"], rel=0.08)
 
 
+def test_true_forces_stay_within_the_limits(study) -> None:
+    """The disturbance drives a tendon to the planning floor f_min + margin; the tracking error
+    must not take the true force below f_min."""
+    p = study.params
+    for row in study.rows:
+        assert p.f_min <= row["f_min_seen_N"] < p.f_min + 2 * p.force_margin
+
+
 def test_guard_table_flags_every_infeasible_target(study) -> None:
     guard = study.params.loop.guard
     for row in study.guard_rows:
