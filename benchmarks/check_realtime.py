@@ -23,7 +23,6 @@ and max, and the worst-case bound of the build that runs every iteration of the 
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
 import sys
 from collections import Counter
@@ -50,21 +49,43 @@ def _option(text: str) -> tuple[str, object]:
         return key, value
 
 
-def check(model_name: str, suite_name: str, solver_name: str, options: dict) -> dict:
-    """The measures of one solver on one suite against the certified reference."""
+#: certified optima computed here (--sample), by (model, suite, request id)
+_COMPUTED: dict[tuple[str, str, str], dict | None] = {}
+
+
+def check(
+    model_name: str, suite_name: str, solver_name: str, options: dict, sample: int = 0
+) -> dict:
+    """The measures of one solver on one suite against the certified reference; ``sample`` >
+    0: for the feasible requests without a cached certified entry, the certified optimum of
+    every ``sample``-th one is computed here (``global``, serial) and the others are left out."""
     cfg = load_config()
     model = get_model(resolve_model(model_name))
     suite = make_suite(suite_name, model, dict(cfg.suite(suite_name)), cfg.seed)
     cache = load_cache(cache_path(REFERENCE_DIR, model, suite_name))
     solver = make_solver(solver_name, model, options=options)
-    rows, previous, uncertified = [], None, 0
+    best = make_solver("global", model) if sample else None
+    rows, previous, uncertified, missing, steps = [], None, 0, 0, []
     for case in suite.cases:
         result = solver.run(case.request, previous if suite.chained else None)
+        if previous is not None and case.feasible:
+            steps.append(float(np.abs(result.f - previous).max()))
         previous = result.f if np.all(np.isfinite(result.f)) else previous
         if not case.feasible:
             continue
         entry = cache.get(case.request.id)
         if entry is None or entry["hash"] != case.fingerprint or not entry["certified"]:
+            missing += 1
+            entry = None
+            if best is not None and (missing - 1) % sample == 0:
+                key = (model.name, suite_name, case.request.id)
+                if key not in _COMPUTED:  # once for all solvers of this run
+                    ref = best.run(case.request)
+                    J = ref.metrics.objective if ref.metrics is not None else None
+                    ok = ref.success and J is not None and ref.info["certified"]
+                    _COMPUTED[key] = {"objective": J} if ok else None
+                entry = _COMPUTED[key]
+        if entry is None:
             uncertified += 1
             continue
         m = result.metrics
@@ -83,12 +104,10 @@ def check(model_name: str, suite_name: str, solver_name: str, options: dict) -> 
                 "iterations": result.iterations,
                 "tau_error": m.tau_error if m else np.inf,
                 "bound": m.bound_violation if m else np.inf,
-                "f": result.f,
             }
         )
     at = np.array([r["at"] for r in rows])
     its = [r["iterations"] for r in rows]
-    steps = [float(np.abs(b["f"] - a["f"]).max()) for a, b in itertools.pairwise(rows)]
     return {
         "model": model.name,
         "suite": suite_name,
@@ -114,13 +133,19 @@ def main() -> int:
     parser.add_argument("--solvers", default="realtime,c:realtime")
     parser.add_argument("--option", type=_option, action="append", default=[])
     parser.add_argument("--timing", action="store_true", help="also time the compiled C")
+    parser.add_argument(
+        "--sample",
+        type=int,
+        default=0,
+        help="without a cached reference: certify every SAMPLE-th request here (serial)",
+    )
     parser.add_argument("--json", help="also write the measures to this file")
     args = parser.parse_args()
     options = dict(args.option)
     out, ok = [], True
     for suite_name in args.suite:
         for solver_name in args.solvers.split(","):
-            r = check(args.model, suite_name, solver_name, options)
+            r = check(args.model, suite_name, solver_name, options, args.sample)
             out.append(r)
             passed = r["share"] >= 0.99 and r["tau_error_max"] <= 1e-9 and r["bound_max"] == 0
             ok &= passed

@@ -25,8 +25,11 @@ SOLVED, INFEASIBLE, ITERATION_LIMIT, NUMERICAL_FAILURE, INVALID_INPUT = range(5)
 
 #: basin keeping on trajectories: when a previous tick is given, a further start replaces the
 #: first one (which started there) only when its objective is lower by more than
-#: KEEP_REL J + KEEP_ABS, so the forces do not jump between basins of nearly equal objective
-KEEP_REL, KEEP_ABS = 1.0e-4, 1.0e-9
+#: KEEP_REL J + KEEP_ABS, so the forces do not jump between basins of nearly equal objective.
+#: KEEP_ABS (Nm/rad)^2 is about the objective's accuracy at the tolerances where K_des is
+#: achievable (J* = 0 at several points): 1e-9 let the sheath hand's trajectory jump 73 N
+#: between two such points, 4 times in 2000 ticks; 1e-8 none
+KEEP_REL, KEEP_ABS = 1.0e-4, 1.0e-8
 
 
 def keep_score(objective: float, have_prev: float) -> float:

@@ -96,6 +96,8 @@ COLD_MARGIN, COLD_MU = 1.0, 3.0
 WARM_MARGIN, WARM_MU = 0.1, 1.0e-3
 #: the further starts lie this fraction of the way from the mid-range point to the boundary
 START_FRAC = 0.9
+#: iterations per SX block of the batched solve (:meth:`RealtimeFunctions.run_batch`)
+BATCH_BLOCK = 8
 
 
 class RealtimeFunctions(Exported):
@@ -174,11 +176,22 @@ class RealtimeFunctions(Exported):
         )
         self.fallback = rd.fallback(options)
         self.iterate = stepper(self.step, self.max_iter, self.ip.size, f"{prefix}_iterate")
+        self._block: ca.Function | None = None  # built on the first batch
 
     def _fold(self, n_calls: int) -> ca.Function:
-        """``n_calls`` applications of :attr:`iterate` on one request (an MX graph: a loop)."""
+        """At least ``n_calls`` applications of :attr:`iterate` on one request: an MX fold of
+        a block of ``BATCH_BLOCK`` applications expanded as SX (a stopped state is a fixed
+        point, so applications past ``n_calls`` change nothing; the SX block is several times
+        faster per application than a fold of single ones)."""
+        if self._block is None:
+            aug, d = ca.SX.sym("aug", self.ip.size + 2), ca.SX.sym("data", self.data_size)
+            out = aug
+            for _ in range(BATCH_BLOCK):
+                out = self.iterate(out, d)
+            self._block = function("iterate_block", [aug, d], [out])
+        count = -(-n_calls // BATCH_BLOCK)
         aug, d = ca.MX.sym("aug", self.ip.size + 2), ca.MX.sym("data", self.data_size)
-        final = self.iterate.fold(n_calls)(aug, ca.repmat(d, 1, n_calls))
+        final = self._block.fold(count)(aug, ca.repmat(d, 1, count))
         return ca.Function("iterate_fold", [aug, d], [final])
 
     def run_batch(

@@ -84,7 +84,9 @@ def test_solved_only_when_the_judge_accepts(index, requests, name, formulation, 
         ("gradient", "7.7", {"gamma2": "-1"}, "option 'gamma2': must be >= 0"),
         ("gradient", "7.7", {"record": "1"}, "option 'record' must be true or false"),
         ("gradient", "7.7", {"variant": "[1]"}, "option 'variant' must be one of"),
-        ("realtime", "7.6", {"max_iter": "0"}, "invalid option: max_iter and fallback_iter"),
+        ("realtime", "7.6", {"max_iter": "0"}, "invalid option: max_iter, start_iter and"),
+        ("realtime", "7.6", {"start_iter": "0"}, "invalid option: max_iter, start_iter and"),
+        ("realtime", "7.6", {"multistart": "2"}, "option 'multistart' must be true or false"),
     ],
 )
 def test_bad_options_are_refused_at_make_time(index, name, formulation, options, message):
