@@ -138,7 +138,7 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
     model, functions = fns.model, fns.functions()
     sizes = {k: max(getattr(f, f"sz_{k}")() for f in functions) for k in ("arg", "res", "iw", "w")}
     measures = fns.step.size1_out(2)
-    doubles = sizes["w"] + 1 + fns.data_size + 2 * fns.state_size + measures
+    doubles = sizes["w"] + 1 + fns.data_size + 2 * (fns.state_size + fns.fallback.size) + measures
     pointers = sizes["arg"] + sizes["res"]
     mid = 0.5 * (model.f_min + model.f_max)
     return {
@@ -158,6 +158,8 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         "max_iter": fns.max_iter,
         "data_size": fns.data_size,
         "state_size": fns.state_size,
+        "fallback_iter": fns.fallback.max_iter,
+        "fallback_size": fns.fallback.size,
         "measures": measures,
         **{f"sz_{k}": v for k, v in sizes.items()},
         "workspace_bytes": 8 * (doubles + pointers + sizes["iw"] + 1),

@@ -12,6 +12,7 @@ import math
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -54,6 +55,16 @@ def _callgrind_counts(program: Path, suite: Path, work: Path) -> list[int]:
                 counts.append(int(line.split()[1]))
                 break
     return counts
+
+
+def instruction_counts(
+    pkg: Package, pairs: Sequence[tuple[Request, np.ndarray | None]], work: Path
+) -> list[int]:
+    """The callgrind instruction count of one ``fd_solve`` per (request, previous forces or
+    None) pair, in the package's ``timing_callgrind`` build."""
+    suite = work / "counts.txt"
+    write_vectors(suite, pkg.functions, list(pairs), expected=False)
+    return _callgrind_counts(_make(pkg, "timing_callgrind"), suite, work)
 
 
 #: the documented worst-case bound is the largest instruction count of the forced worst-case
@@ -158,4 +169,5 @@ def c_timing(
 
 __all__ = [
     "c_timing",
+    "instruction_counts",
 ]

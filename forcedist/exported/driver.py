@@ -7,6 +7,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from forcedist.exported.closest_torque import ClosestTorque
 from forcedist.exported.sx import function
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
@@ -49,7 +50,9 @@ class Exported:
     at the cap),
     ``finish(state, data) -> (f, need_fallback, solved)``
     (``solved``: the solver's own final test, for solvers without an early convergence test)
-    and ``fallback(data) -> (f, infeasible, failed)``."""
+    and ``fallback``, the closest-torque forces (a :class:`.ClosestTorque`: its functions
+    ``start``, ``step``, ``post`` and the loop :meth:`.ClosestTorque.run` around them, which the
+    C driver repeats)."""
 
     model: HandModel
     max_iter: int
@@ -59,11 +62,11 @@ class Exported:
     start: ca.Function
     step: ca.Function
     finish: ca.Function
-    fallback: ca.Function
+    fallback: ClosestTorque
 
     def functions(self) -> list[ca.Function]:
         """The functions the C driver calls."""
-        return [self.setup, self.start, self.step, self.finish, self.fallback]
+        return [self.setup, self.start, self.step, self.finish, *self.fallback.functions()]
 
     def run(
         self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, f_prev: np.ndarray | None
@@ -116,7 +119,7 @@ class Exported:
         if solved and code == ITERATION_LIMIT:
             code = SOLVED
         if need_fallback:
-            f, infeasible, failed = (np.asarray(a).ravel() for a in self.fallback(data))
+            f, infeasible, failed = (np.asarray(a).ravel() for a in self.fallback.run(data))
             if failed[0]:
                 code = NUMERICAL_FAILURE
             elif infeasible[0]:

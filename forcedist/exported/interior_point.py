@@ -38,7 +38,7 @@ class RealtimeOptions:
     #: ||primal residual|| <= PRIMAL_TOL (2-norms)
     tol: float = 1.0e-10
     tol_dual: float = 1.0e-6
-    fallback_iter: int = 30  #: fixed iteration count of the closest-torque QP
+    fallback_iter: int = 30  #: iteration cap of the closest-torque fallback (.closest_torque)
 
     def __post_init__(self) -> None:
         if self.max_iter < 1 or self.fallback_iter < 1:

@@ -35,9 +35,9 @@ The iteration is written once, as CasADi SX functions built per model:
   change of at most ``PRIMAL_TOL``, so the bound violation is exactly 0); ``need_fallback``
   when the iterate is not primal feasible (infeasible torque, or the cap reached before
   feasibility); ``solved`` is always 0 here (the loop's test decides).
-- ``fallback(data) -> (f, infeasible, failed)``: the in-bounds forces closest to the torque
-  (2-norm), by the same interior-point step on the box in f, a fixed number of iterations (an
-  MX ``fold``, a loop in C); torque-exact forces when the torque is feasible.
+- ``fallback``: the in-bounds forces closest to the torque (2-norm), torque-exact when the
+  torque is feasible, by an interior point on the box in f with an early stop and a fixed cap
+  (:mod:`.closest_torque`: its functions start, step and post, the loop in the drivers).
 
 :meth:`.Exported.run` is the driver (input check, start, at most ``max_iter`` steps with the
 test, finish, fallback); the exported C driver of :mod:`forcedist.codegen` is the same loop

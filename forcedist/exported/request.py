@@ -7,19 +7,15 @@ import casadi as ca
 import numpy as np
 
 from forcedist.backend import CASADI
-from forcedist.exported.driver import stepper
-from forcedist.exported.interior_point import PRIMAL_TOL, BoxIP, RealtimeOptions
+from forcedist.exported.closest_torque import ClosestTorque
+from forcedist.exported.interior_point import RealtimeOptions
 from forcedist.exported.sx import (
-    clip,
-    finite,
     function,
     in_box,
     kernel_basis,
     product,
-    vmax,
     within,
 )
-from forcedist.feasibility import TORQUE_TOL
 from forcedist.formulations.base import Params
 from forcedist.model import ConstantCoupling, HandModel
 
@@ -80,50 +76,11 @@ class RequestData:
         """f = f_0 + W alpha (7.7)."""
         return self.params.f0 + self.params.basis @ alpha
 
-    def fallback(self, options: RealtimeOptions) -> ca.Function:
-        """``fallback(data) -> (f, infeasible, failed)``: min 0.5 ||(P^T f - tau) / max|P|||^2
-        s.t. f_min <= f <= f_max by ``fallback_iter`` interior-point iterations from mid-range,
-        then projected onto the torque when that stays in bounds."""
-        model, params, m = self.model, self.params, self.model.m
-        lo, hi, f_mid, d = self.lo, self.hi, self.f_mid, self.d
-        ip = BoxIP(m, m, options)
-        P = model.coupling_matrix(CASADI, params.q)
-        scale = 1.0 / vmax(ca.vec(ca.fabs(P)))
-        fstate = ca.SX.sym("fstate", ip.size)
-        fb_step = function(
-            f"{self.prefix}_fallback_step",
-            [fstate, d],
-            list(
-                ip.step(
-                    fstate,
-                    ca.DM.zeros(m),
-                    ca.DM.eye(m),
-                    lo,
-                    hi,
-                    lambda f: scale * (P.T @ f - params.tau_des),
-                )
-            ),
-        )
-        iterate = stepper(fb_step, options.fallback_iter, ip.size, f"{self.prefix}_fallback_it")
-        f_ls = ca.SX.sym("f_ls", m)
-        f_proj = self.forces(params.basis.T @ (f_ls - params.f0))
-        f_fb = clip(ca.if_else(in_box(f_proj, lo, hi, PRIMAL_TOL), f_proj, f_ls), lo, hi)
-        failed = 1 - finite(f_fb)
-        f_fb = ca.if_else(failed, f_mid, f_fb)
-        infeasible = vmax(ca.fabs(P.T @ f_fb - params.tau_des)) > TORQUE_TOL
-        post = function(f"{self.prefix}_fallback_post", [f_ls, d], [f_fb, infeasible, failed])
-        # an MX graph, so that the fixed-count fold stays a loop in the generated C
-        d_mx = ca.MX.sym("data", self.size)
-        aug0 = ca.DM(ca.vertcat(ip.initial(f_mid, ca.vertcat(f_mid - lo, hi - f_mid), 0, 1), 0, 0))
-        n_calls = options.fallback_iter + 1
-        aug = iterate.fold(n_calls)(aug0, ca.repmat(d_mx, 1, n_calls))
-        return ca.Function(
-            f"{self.prefix}_fallback",
-            [d_mx],
-            post.call([aug[:m], d_mx]),
-            ["data"],
-            ["f", "infeasible", "failed"],
-        )
+    def fallback(self, options: RealtimeOptions) -> ClosestTorque:
+        """The closest-torque fallback: the in-bounds forces closest to the torque, torque-exact
+        when the torque is feasible, in at most ``fallback_iter`` interior-point iterations
+        (:mod:`.closest_torque`)."""
+        return ClosestTorque(self.model, self.params, self.d, options, self.prefix)
 
 
 __all__ = [

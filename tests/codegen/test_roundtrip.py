@@ -9,7 +9,10 @@ import subprocess
 
 import numpy as np
 import pytest
+from scipy.optimize import lsq_linear
 
+from forcedist.bench.config import load_config
+from forcedist.bench.suites import make_suite
 from forcedist.cli import main
 from forcedist.codegen import c_timing, generate
 from forcedist.codegen.build import CompiledLibrary, compile_library
@@ -69,6 +72,33 @@ def test_realtime_round_trip(compiled, model_name, count):
             assert (code_c, it_c) == (code_py, it_py)
         previous = f_c
     assert code_c == 1  # the infeasible torque, last
+
+
+@pytest.mark.parametrize("model_name", ["awiwi-index", "awiwi-thumb"])
+def test_closest_torque_fallback_in_c(compiled, model_name):
+    """Infeasible torques (the bench's kind: 1.05-1.5 times the largest feasible torque along a
+    random direction): the C answer is the Python driver's within 1e-9 N, in bounds, status
+    infeasible_torque, with the smallest 2-norm torque error in the box (SciPy's BVLS)."""
+    pkg, lib = compiled(model_name, "realtime")
+    model = pkg.model
+    params = {**load_config().suite("random"), "n": 12, "infeasible_share": 1.0}
+    for case in make_suite("random", model, params, seed=35).cases:
+        req = case.request
+        q = model.q_nominal if req.q is None else req.q
+        f_c, code_c, _, used_fallback = lib.solve(req.tau_des, req.K_des, q, None)
+        f_py, code_py, _ = pkg.functions.run(req.tau_des, req.K_des, q, None)
+        np.testing.assert_allclose(f_c, f_py, atol=1e-9, rtol=0)
+        assert code_c == code_py == 1 and used_fallback
+        assert np.all((f_c >= model.f_min) & (f_c <= model.f_max))
+        P = model.P(q)
+        scale = 1.0 / np.abs(P).max()
+        box = (model.f_min, model.f_max)
+        best = lsq_linear(scale * P.T, scale * req.tau_des, box, method="bvls", tol=1e-15)
+        ours, ref = (
+            np.linalg.norm(P.T @ f_c - req.tau_des),
+            np.linalg.norm(P.T @ best.x - req.tau_des),
+        )
+        assert ref * (1 - 1e-9) <= ours <= ref * (1 + 1e-8)
 
 
 def test_gradient_round_trip(compiled):
