@@ -272,14 +272,24 @@ def compiled_table(
     cfg: BenchConfig,
     model: str,
 ) -> str:
+    def count(t: dict[str, Any], key: str) -> str:
+        x = t.get(f"instructions_{key}")
+        return "—" if x is None or not math.isfinite(x) else f"{x:,.0f}"
+
+    def pair(t: dict[str, Any], key: str) -> str:
+        return f"{count(t, key + '_median')} / {count(t, key + '_max')}"
+
     rows = [
         [
             f"`{name}`",
             _us(t["median_us"]),
             _us(t["p99_us"]),
             _us(t["max_us"]),
-            _num(t.get("instructions_max", math.nan)),
-            _num(t.get("instructions_worst_case", math.nan)),
+            f"{count(t, 'median')} / {count(t, 'max')}",
+            pair(t, "infeasible"),
+            pair(t, "warm"),
+            count(t, "worst_case"),
+            count(t, "bound"),
             str(t.get("cpu", "")),
         ]
         for name, t in sorted(timings.items())
@@ -291,13 +301,21 @@ def compiled_table(
             "median us",
             "p99 us",
             "max us",
-            "instructions max",
-            "instructions worst case",
+            "instructions median / max",
+            "infeasible torques median / max",
+            "warm-started median / max",
+            "worst case measured",
+            "bound",
             "cpu",
         ],
         rows,
-        "Measured in C (clock_gettime) by the generated package's timing program: no "
-        "interpreter overhead. These are the real-time figures.",
+        "Measured in C (clock_gettime) by the generated package's timing program on the "
+        "suite's feasible requests, cold: no interpreter overhead. These are the real-time "
+        "figures. Instructions (callgrind, per solve, deterministic): the same requests; the "
+        "suite's infeasible torques (closest-torque fallback); the suite's requests each "
+        "warm-started from the previous answer (a trajectory suite only); the worst case of a "
+        "build that runs every iteration of both caps, over these and adversarial requests, "
+        "and the documented bound (that times forcedist.codegen.timing.WORST_CASE_MARGIN).",
     )
     exact = timings.get(cfg.compiled["exact"])
     if exact is None:

@@ -345,7 +345,14 @@ def _optional_sections(
         compiled = {}
         for solver in cfg.compiled["solvers"]:
             try:
-                compiled[solver] = c_timing(model, solver, requests, int(cfg.compiled["repeats"]))
+                compiled[solver] = c_timing(
+                    model,
+                    solver,
+                    requests,
+                    int(cfg.compiled["repeats"]),
+                    infeasible=[c.request for c in suite.cases if not c.feasible],
+                    warm=suite.chained,
+                )
             # a solver the code generator does not export, no C compiler, a failed build:
             # noted, so that the rest of the report is still written
             except (UsageError, OSError, subprocess.CalledProcessError) as e:

@@ -67,6 +67,16 @@ def instruction_counts(
     return _callgrind_counts(_make(pkg, "timing_callgrind"), suite, work)
 
 
+def _chained(pkg: Package, requests: list[Request]) -> list[tuple[Request, np.ndarray | None]]:
+    """The requests of a trajectory, each with the previous one's answer as f_prev."""
+    pairs, prev, model = [], None, pkg.model
+    for req in requests:
+        pairs.append((req, prev))
+        q = model.q_nominal if req.q is None else req.q
+        prev = pkg.functions.run(req.tau_des, req.K_des, q, prev)[0]
+    return pairs
+
+
 #: the documented worst-case bound is the largest instruction count of the forced worst-case
 #: build (every iteration of the cap and the fallback) over the timed requests and
 #: :func:`adversarial_requests`, times this margin: libm's exp, log and sqrt cost depends on
@@ -108,6 +118,8 @@ def c_timing(
     requests: list[Request],
     repeats: int = 100,
     options: dict[str, Any] | None = None,
+    infeasible: Sequence[Request] = (),
+    warm: bool = False,
 ) -> dict[str, Any]:
     """Build (or reuse) the compiled package of ``solver_name`` (``realtime``/``c:realtime``,
     ``gradient``) and time it on ``requests`` (cold starts), each solved ``repeats`` times.
@@ -118,7 +130,11 @@ def c_timing(
     instructions_worst_case (every iteration of the cap plus the fallback, max over the
     requests and :func:`adversarial_requests`, never below instructions_max; None without
     valgrind), instructions_bound (that times :data:`WORST_CASE_MARGIN`, the documented bound)
-    and cflags."""
+    and cflags; with valgrind also instructions_infeasible_median and _max on the
+    ``infeasible`` requests (infeasible torques: the closest-torque fallback; None without
+    them) and, with ``warm`` (a trajectory: each request warm-started from the previous one's
+    answer, of the Python driver of the same functions, equal to C's to 1e-9 N),
+    instructions_warm_median and _max (else None)."""
     if not requests:
         raise UsageError("c_timing needs at least one request")
     r = resolve_export(solver_name, options)
@@ -136,6 +152,9 @@ def c_timing(
         stats = json.loads(run.stdout)
         counts: list[int] = []
         worst = bound = None
+        extra: dict[str, float | int | None] = {
+            f"instructions_{k}_{q}": None for k in ("infeasible", "warm") for q in ("median", "max")
+        }
         if shutil.which("valgrind"):
             counts = _callgrind_counts(_make(pkg, "timing_callgrind"), suite, work)
             hard = work / "adversarial.txt"
@@ -149,6 +168,15 @@ def c_timing(
                 *counts,
             )
             bound = math.ceil(WORST_CASE_MARGIN * worst)
+            for key, pairs in (
+                ("infeasible", [(r, None) for r in infeasible]),
+                ("warm", _chained(pkg, requests) if warm else []),
+            ):
+                if pairs:
+                    (work / key).mkdir()
+                    more = instruction_counts(pkg, pairs, work / key)
+                    extra[f"instructions_{key}_median"] = float(np.median(more))
+                    extra[f"instructions_{key}_max"] = max(more)
     return {
         "solver": f"c:{r.key}",
         "model": model.name,
@@ -163,6 +191,7 @@ def c_timing(
         "instructions_median": float(np.median(counts)) if counts else None,
         "instructions_worst_case": worst,
         "instructions_bound": bound,
+        **extra,
         "cflags": "-std=c99 -O2",
     }
 

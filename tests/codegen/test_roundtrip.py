@@ -203,15 +203,20 @@ def test_registered_c_solver_matches_python():
 def test_c_timing_reports_latency_and_instruction_counts():
     model = get_model("awiwi-index")
     requests = suite(model, 8, seed=34)
-    t = c_timing(model, "realtime", requests, repeats=20)
+    infeasible = [Request(r.tau_des * 100, r.K_des, r.q) for r in requests[:3]]
+    t = c_timing(model, "realtime", requests, repeats=20, infeasible=infeasible, warm=True)
     assert t["solver"] == "c:realtime" and t["requests"] == 8 and t["repeats"] == 20
     assert 0 < t["min_us"] <= t["median_us"] <= t["p99_us"] <= t["max_us"]
     assert t["iterations_max"] <= t["max_iter"]
     assert isinstance(t["cpu"], str) and t["cpu"]
     if shutil.which("valgrind"):
         assert 0 < t["instructions_max"] < t["instructions_worst_case"]
+        # the worst-case build runs every iteration of both caps: above every real solve
+        for key in ("infeasible", "warm"):
+            assert 0 < t[f"instructions_{key}_median"] <= t[f"instructions_{key}_max"]
+            assert t[f"instructions_{key}_max"] < t["instructions_worst_case"]
     else:
-        assert t["instructions_max"] is None
+        assert t["instructions_max"] is t["instructions_infeasible_max"] is None
 
 
 def test_cli_codegen(tmp_path, capsys):
