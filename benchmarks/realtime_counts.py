@@ -7,8 +7,9 @@ of :func:`forcedist.codegen.c_timing`; deterministic, so they hold on any x86-64
 Rows: feasible requests of the random suite (cold), its infeasible torques plus as many again
 from the same generator with every torque made infeasible (the fallback), the trajectory suite
 warm-started from the previous tick's answer, the stress suite (cold), and the bound (every
-iteration of the cap and the fallback, times the margin). Median and max per row, one JSON
-object on stdout; needs valgrind and a C compiler.
+iteration of the cap and the fallback, times the margin). Median and max per row, and the
+median C latency (the timing program, 20 repeats: wall clock, so it depends on the machine's
+load); one JSON object on stdout; needs valgrind and a C compiler.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import numpy as np
 from forcedist.bench.config import load_config
 from forcedist.bench.suites import make_suite
 from forcedist.codegen import c_timing, compiled_package
-from forcedist.codegen.timing import instruction_counts
+from forcedist.codegen.timing import instruction_counts, vector_timing
 from forcedist.exported import resolve_export
 from forcedist.models import get_model
 
@@ -66,6 +67,7 @@ def main() -> None:
                 "requests": len(counts),
                 "median": float(np.median(counts)),
                 "max": int(max(counts)),
+                "c_median_us": vector_timing(pkg, pairs, work, 20)["median_ns"] / 1e3,
             }
     t = c_timing(model, "realtime", feasible, repeats=20, options=options)
     rows["bound"] = {"measured": t["instructions_worst_case"], "bound": t["instructions_bound"]}

@@ -77,6 +77,22 @@ def _chained(pkg: Package, requests: list[Request]) -> list[tuple[Request, np.nd
     return pairs
 
 
+def vector_timing(
+    pkg: Package, pairs: Sequence[tuple[Request, np.ndarray | None]], work: Path, repeats: int
+) -> dict[str, Any]:
+    """The timing program's statistics (nanoseconds: median_ns, p99_ns, ...) on these
+    (request, previous forces or None) pairs, each solved ``repeats`` times."""
+    suite = work / "timed.txt"
+    write_vectors(suite, pkg.functions, list(pairs), expected=False)
+    run = subprocess.run(
+        [str(_make(pkg, "timing")), str(suite), str(repeats)],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return json.loads(run.stdout)
+
+
 #: the documented worst-case bound is the largest instruction count of the forced worst-case
 #: build (every iteration of the cap and the fallback) over the timed requests and
 #: :func:`adversarial_requests`, times this margin: libm's exp, log and sqrt cost depends on
@@ -199,4 +215,5 @@ def c_timing(
 __all__ = [
     "c_timing",
     "instruction_counts",
+    "vector_timing",
 ]
