@@ -43,25 +43,28 @@ class Ops:
     jacobian: Callable[[Callable[[Expr], Expr], Expr], Expr]
     hessian: Callable[[Callable[[Expr], Expr], Expr], Expr]
 
-    def piecewise_cubic(self, x: Expr, breaks: np.ndarray, coeffs: np.ndarray) -> Expr:
+    def piecewise_cubic(
+        self, x: Expr, breaks: np.ndarray, coeffs: np.ndarray, derivatives: bool = False
+    ) -> Any:
         """Evaluate a piecewise cubic elementwise: on [breaks[j], breaks[j+1]),
         ``sum_k coeffs[k, j] (x - breaks[j])**(3-k)`` (scipy PPoly layout). Outside, the end pieces
-        extend; callers clamp ``x`` to the breakpoints and add their own extension.
+        extend; callers clamp ``x`` to the breakpoints and add their own extension. With
+        ``derivatives``, the tuple (value, first, second derivative) from the same lookup.
 
         Cost O(log knots) per entry and derivative in every backend: a binary search for the
         segment, then one cubic (JAX: ``searchsorted``; CasADi: a call to one
         :func:`_casadi_segment` function per law, not inlined, so the generated C holds each
         table once, and the cubic in the caller's graph, so its exact first and second
-        derivatives cost no further lookups)."""
+        derivatives, by automatic differentiation or as returned here, cost no further
+        lookups)."""
         if self.name == "jax":
             from forcedist._jax import jnp
 
             idx = jnp.clip(
                 jnp.searchsorted(jnp.asarray(breaks), x, side="right") - 1, 0, len(breaks) - 2
             )
-            c = jnp.asarray(coeffs)[:, idx]
-            d = x - jnp.asarray(breaks)[idx]
-            return ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
+            parts = _cubic(jnp.asarray(coeffs)[:, idx], x - jnp.asarray(breaks)[idx], derivatives)
+            return parts if derivatives else parts[0]
         fn = _casadi_segment(
             np.asarray(breaks, float).tobytes(), np.asarray(coeffs, float).tobytes()
         )
@@ -73,26 +76,45 @@ class Ops:
         out = []
         for xi in xs:
             seg = fn(xi)
-            d = xi - seg[4]
-            out.append(((seg[0] * d + seg[1]) * d + seg[2]) * d + seg[3])
-        return out[0] if len(out) == 1 else ca.vertcat(*out)
+            out.append(_cubic([seg[k] for k in range(4)], xi - seg[4], derivatives))
+        parts = tuple(o[0] if len(out) == 1 else ca.vertcat(*o) for o in zip(*out, strict=True))
+        return parts if derivatives else parts[0]
+
+
+def _cubic(c: Any, d: Expr, derivatives: bool) -> tuple[Expr, ...]:
+    """((c0 d + c1) d + c2) d + c3 and, with ``derivatives``, its first two derivatives in d."""
+    value = ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
+    if not derivatives:
+        return (value,)
+    return value, (3.0 * c[0] * d + 2.0 * c[1]) * d + c[2], 6.0 * c[0] * d + 2.0 * c[1]
 
 
 @functools.cache
 def _casadi_segment(breaks_bytes: bytes, coeffs_bytes: bytes) -> ca.Function:
     """The segment lookup of :meth:`Ops.piecewise_cubic` as a CasADi function that SX graphs call
     rather than inline: x -> [the four coefficients of x's segment, its left break, x]. The
-    segment comes from ``low`` (a binary search; at a knot the piece to its right, as scipy's
-    PPoly) and the coefficients by an index into the table: piecewise constant, so their
+    segment j comes from ``low`` (a binary search; at a knot the piece to its right, as scipy's
+    PPoly; always in [0, knots - 2], also outside the breaks and for NaN) and the five values by
+    one index into the table, stored segment by segment: piecewise constant, so their
     derivatives are structurally zero and the cubic, evaluated in the caller's graph, is
     differentiated exactly there (the trailing x keeps the function's Jacobian structurally
     non-empty: CasADi 3.8 returns NaN forward sensitivities for a call whose Jacobian is empty)."""
     breaks = np.frombuffer(breaks_bytes)
     coeffs = np.frombuffer(coeffs_bytes).reshape(4, len(breaks) - 1)
     x = ca.MX.sym("x")
-    j = ca.fmin(ca.fmax(ca.low(ca.DM(breaks), x), 0), len(breaks) - 2)
-    table = ca.MX(ca.DM(coeffs.T.ravel()))  # segment-major: 4 j .. 4 j + 3
-    out = ca.vertcat(*[table[4 * j + k] for k in range(4)], ca.MX(ca.DM(breaks))[j], x)
+    # j: the last i <= segments - 1 with breaks[i] <= x, else 0 (also for NaN), by a fixed
+    # sequence of comparisons (no data-dependent branch) on the breaks padded with NaN (never
+    # <= x) to a power of two
+    segments = len(breaks) - 1
+    depth = max(1, int(np.ceil(np.log2(segments))))
+    padded = np.concatenate([breaks[:-1], np.full(2**depth - segments, np.nan)])
+    grid = ca.MX(ca.DM(padded))
+    j = 2 ** (depth - 1) * (float(padded[2 ** (depth - 1)]) <= x)
+    for step in (2**k for k in reversed(range(depth - 1))):
+        j = j + step * (grid[j + step] <= x)
+    table = ca.MX(ca.DM(np.vstack([coeffs, breaks[:-1]]).T.ravel()))  # 5 j .. 5 j + 4
+    base = 5 * j
+    out = ca.vertcat(*[table[base + k] for k in range(5)], x)
     name = "segment_" + hashlib.sha256(breaks_bytes + coeffs_bytes).hexdigest()[:12]
     return ca.Function(name, [x], [out], ["x"], ["segment"], {"never_inline": True})
 

@@ -20,7 +20,7 @@ import numpy as np
 import scipy.linalg
 
 from forcedist.backend import CASADI, Expr, Ops
-from forcedist.springs import SpringLaw
+from forcedist.springs import Jet, SpringLaw
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,6 +129,16 @@ class HandModel:
         if all(s is first for s in self.springs):
             return first.stiffness(ops, f)
         return ops.stack([s.stiffness(ops, f[i]) for i, s in enumerate(self.springs)])
+
+    def tendon_stiffness_jet(self, ops: Ops, f: Expr) -> Jet:
+        """(k_t(f), dk_t/df, d2k_t/df2), one entry per tendon each, every law evaluated once
+        (:meth:`SpringLaw.jet`)."""
+        first = self.springs[0]
+        if all(s is first for s in self.springs):
+            return first.jet(ops, f)
+        jets = [s.jet(ops, f[i]) for i, s in enumerate(self.springs)]
+        k, dk, d2k = (ops.stack([j[order] for j in jets]) for order in range(3))
+        return k, dk, d2k
 
     def joint_torque(self, ops: Ops, f: Expr, q: Expr) -> Expr:
         """tau = P(q)^T f."""

@@ -17,15 +17,34 @@ from scipy.interpolate import CubicHermiteSpline, PchipInterpolator, PPoly
 
 from forcedist.backend import Expr, Ops
 
+Jet = tuple[Expr, Expr, Expr]  #: (k_t, dk_t/df, d2k_t/df2), elementwise
+
 
 class SpringLaw(Protocol):
-    """A tendon stiffness law: ``stiffness(ops, f)`` maps forces (N) to k_t (N/m) elementwise."""
+    """A tendon stiffness law: ``stiffness(ops, f)`` maps forces (N) to k_t (N/m) elementwise;
+    ``jet(ops, f)`` gives k_t and its first two derivatives in f, written out, so that a caller
+    needing all three (the exported Newton step) evaluates the law once and differentiates
+    nothing (automatic differentiation of a table law's segment lookup costs further calls)."""
 
     def stiffness(self, ops: Ops, f: Expr) -> Expr: ...
 
+    def jet(self, ops: Ops, f: Expr) -> Jet: ...
 
-def _exp_continuation(ops: Ops, f: Expr, f0: float, k0: float, s0: float) -> Expr:
-    return k0 * ops.exp(s0 * (f - f0) / k0)
+
+def _exp_continuation(ops: Ops, f: Expr, f0: float, k0: float, s0: float) -> Jet:
+    """k0 exp(s0 (f - f0) / k0) and its derivatives (rate s0 / k0 times the previous one)."""
+    k = k0 * ops.exp(s0 * (f - f0) / k0)
+    rate = s0 / k0
+    return k, rate * k, rate * rate * k
+
+
+def _select(ops: Ops, condition: Expr, a: Jet, b: Jet) -> Jet:
+    """a where ``condition`` holds, else b, order by order."""
+    return (
+        ops.where(condition, a[0], b[0]),
+        ops.where(condition, a[1], b[1]),
+        ops.where(condition, a[2], b[2]),
+    )
 
 
 @dataclass(frozen=True)
@@ -42,12 +61,23 @@ class QuadraticSpring:
             raise ValueError("QuadraticSpring needs k0 > 0 and c >= 0, both finite")
 
     def stiffness(self, ops: Ops, f: Expr) -> Expr:
+        return self._evaluate(ops, f, derivatives=False)[0]
+
+    def jet(self, ops: Ops, f: Expr) -> Jet:
+        """k, dk/df = 2 c / k, d2k/df2 = -(dk/df)^2 / k inside; the exponential's below."""
+        return self._evaluate(ops, f, derivatives=True)
+
+    def _evaluate(self, ops: Ops, f: Expr, derivatives: bool) -> Jet:
+        """The jet; only its value (the derivatives 0) without ``derivatives``."""
         # each branch gets an argument it is defined at, so derivatives are exact at f = 0
-        inside = ops.sqrt(self.k0**2 + 4.0 * self.c * ops.where(f >= 0.0, f, 0.0))
+        k = ops.sqrt(self.k0**2 + 4.0 * self.c * ops.where(f >= 0.0, f, 0.0))
         below = _exp_continuation(
             ops, ops.where(f < 0.0, f, 0.0), 0.0, self.k0, 2.0 * self.c / self.k0
         )
-        return ops.where(f >= 0.0, inside, below)
+        if not derivatives:
+            return ops.where(f >= 0.0, k, below[0]), 0.0, 0.0
+        dk = 2.0 * self.c / k
+        return _select(ops, f >= 0.0, (k, dk, -dk * dk / k), below)
 
     def force(self, h: np.ndarray) -> np.ndarray:
         """Force at elongation h >= 0 (for plant models and tests)."""
@@ -107,9 +137,17 @@ class PiecewiseSpring:
         return cls.from_ppoly(PchipInterpolator(f, k), source)
 
     def stiffness(self, ops: Ops, f: Expr) -> Expr:
+        return self._evaluate(ops, f, derivatives=False)[0]
+
+    def jet(self, ops: Ops, f: Expr) -> Jet:
+        """k and its derivatives from one segment lookup: the cubic's, or the continuation's."""
+        return self._evaluate(ops, f, derivatives=True)
+
+    def _evaluate(self, ops: Ops, f: Expr, derivatives: bool) -> Jet:
+        """The jet; only its value (the derivatives 0) without ``derivatives``."""
         lo, hi = float(self.breaks[0]), float(self.breaks[-1])
         clamped = ops.where(f < lo, lo, ops.where(f > hi, hi, f))
-        inside = ops.piecewise_cubic(clamped, self.breaks, self.coeffs)
+        inside = ops.piecewise_cubic(clamped, self.breaks, self.coeffs, derivatives)
         k_lo, s_lo = float(self.coeffs[3, 0]), float(self.coeffs[2, 0])
         dx = hi - float(self.breaks[-2])
         c = self.coeffs[:, -1]
@@ -118,13 +156,16 @@ class PiecewiseSpring:
         below = _exp_continuation(ops, ops.where(f < lo, f, lo), lo, k_lo, s_lo)
         f_above = ops.where(f > hi, f, hi)
         if s_hi >= 0:
-            above = k_hi + s_hi * (f_above - hi)
+            above = (k_hi + s_hi * (f_above - hi), s_hi, 0.0)
         else:
             above = _exp_continuation(ops, f_above, hi, k_hi, s_hi)
-        return ops.where(f < lo, below, ops.where(f > hi, above, inside))
+        if not derivatives:
+            return ops.where(f < lo, below[0], ops.where(f > hi, above[0], inside)), 0.0, 0.0
+        return _select(ops, f < lo, below, _select(ops, f > hi, above, inside))
 
 
 __all__ = [
+    "Jet",
     "PiecewiseSpring",
     "QuadraticSpring",
     "SpringLaw",

@@ -18,7 +18,7 @@ from scipy.interpolate import PchipInterpolator
 from forcedist import _jax
 from forcedist.backend import CASADI, JAX
 from forcedist.models import get_model
-from forcedist.springs import PiecewiseSpring
+from forcedist.springs import PiecewiseSpring, QuadraticSpring, SpringLaw
 
 EXAMPLE = Path(__file__).parents[1] / "examples" / "calibrated-hand"
 
@@ -72,17 +72,27 @@ def _grid(law: PiecewiseSpring) -> np.ndarray:
     return np.sort(np.concatenate([b, mids, outside, [b[-1] + span]]))
 
 
-def _casadi(law: PiecewiseSpring, f: np.ndarray) -> np.ndarray:
-    x = ca.SX.sym("f")
+def _casadi_outputs(law: SpringLaw, x: ca.SX, via: str) -> list[ca.SX]:
+    """(k, dk/df, d2k/df2) at the symbol x: by automatic differentiation of the law's value
+    (``ad``) or as the law writes them out (``jet``, one evaluation of the law)."""
+    if via == "jet":
+        return list(law.jet(CASADI, x))
     k = law.stiffness(CASADI, x)
     dk = ca.gradient(k, x)
-    fn = ca.Function("k", [x], [k, dk, ca.gradient(dk, x)])
+    return [k, dk, ca.gradient(dk, x)]
+
+
+def _casadi(law: SpringLaw, f: np.ndarray, via: str = "ad") -> np.ndarray:
+    x = ca.SX.sym("f")
+    fn = ca.Function("k", [x], _casadi_outputs(law, x, via))
     return np.array([[float(v) for v in fn(fi)] for fi in f]).T
 
 
 @_jax.float64
-def _jax_values(law: PiecewiseSpring, f: np.ndarray) -> np.ndarray:
+def _jax_values(law: SpringLaw, f: np.ndarray, via: str = "ad") -> np.ndarray:
     jax, jnp = _jax.jax, _jax.jnp
+    if via == "jet":
+        return np.stack([np.asarray(v) for v in law.jet(JAX, jnp.asarray(f))])
 
     def k(x):
         return law.stiffness(JAX, x)
@@ -92,13 +102,11 @@ def _jax_values(law: PiecewiseSpring, f: np.ndarray) -> np.ndarray:
     return np.stack([np.asarray(g(jnp.asarray(f))) for g in fns])
 
 
-def _generated_c(law: PiecewiseSpring, f: np.ndarray, tmp: Path) -> np.ndarray:
+def _generated_c(law: SpringLaw, f: np.ndarray, tmp: Path, via: str = "ad") -> np.ndarray:
     """The same three outputs through CasADi's generated C, compiled and called by ctypes."""
     x = ca.SX.sym("f")
-    k = law.stiffness(CASADI, x)
-    dk = ca.gradient(k, x)
     cg = ca.CodeGenerator("law.c")
-    cg.add(ca.Function("law", [x], [ca.vertcat(k, dk, ca.gradient(dk, x))]))
+    cg.add(ca.Function("law", [x], [ca.vertcat(*_casadi_outputs(law, x, via))]))
     cg.generate(f"{tmp}/")
     subprocess.run(
         ["cc", "-std=c99", "-O2", "-fPIC", "-shared", "law.c", "-lm", "-o", "law.so"],
@@ -122,20 +130,23 @@ def _generated_c(law: PiecewiseSpring, f: np.ndarray, tmp: Path) -> np.ndarray:
 
 
 BACKENDS = {
-    "casadi": lambda law, f, tmp: _casadi(law, f),
-    "jax": lambda law, f, tmp: _jax_values(law, f),
+    "casadi": lambda law, f, tmp, via: _casadi(law, f, via),
+    "jax": lambda law, f, tmp, via: _jax_values(law, f, via),
     "c": _generated_c,
 }
 
 
+@pytest.mark.parametrize("via", ["ad", "jet"])
 @pytest.mark.parametrize("backend", list(BACKENDS))
 @pytest.mark.parametrize("law_name", list(LAWS))
-def test_law_matches_pchip_and_continuation(law_name, backend, tmp_path):
+def test_law_matches_pchip_and_continuation(law_name, backend, via, tmp_path):
+    """Both ways to the derivatives: automatic differentiation of k_t, and the law's own
+    :meth:`jet` (what the exported real-time step uses)."""
     if backend == "c" and shutil.which("cc") is None:
         pytest.skip("needs a C compiler (cc)")
     law, pchip = LAWS[law_name]
     f = _grid(law)
-    got = BACKENDS[backend](law, f, tmp_path)
+    got = BACKENDS[backend](law, f, tmp_path, via)
     want = _reference(law, pchip, f)
     scale = np.abs(want).max(axis=1, keepdims=True)
     for order in range(3):
@@ -156,7 +167,42 @@ def test_polynomial_law_is_exact_at_its_knots():
     np.testing.assert_allclose(_jax_values(law, poly(h))[:2], got[:2], rtol=1e-12)
 
 
-def test_calibrated_hand_has_eight_distinct_129_point_tables():
+@pytest.mark.parametrize(
+    "law",
+    [
+        PiecewiseSpring.from_polynomial([0.0, 1000.0, 4.0e6, 2.0e8], h_max=0.006),
+        QuadraticSpring(k0=1000.0, c=4.0e6),
+        QuadraticSpring(k0=800.0, c=0.0),
+    ],
+    ids=["polynomial", "quadratic", "linear"],
+)
+def test_jet_equals_automatic_differentiation(law):
+    """The written-out derivatives of :meth:`jet` equal CasADi's and JAX's automatic
+    differentiation of the law's value, in and beyond the calibrated range and at its ends."""
+    lo, hi = (law.breaks[0], law.breaks[-1]) if isinstance(law, PiecewiseSpring) else (0.0, 50.0)
+    f = np.concatenate([np.linspace(lo - 30.0, hi + 30.0, 301), [lo, hi, lo - 1e-9, hi + 1e-9]])
+    want = _casadi(law, f)
+    scale = np.abs(want).max(axis=1, keepdims=True)
+    for got in (_casadi(law, f, "jet"), _jax_values(law, f, "jet")):
+        for order in range(3):
+            np.testing.assert_allclose(
+                got[order], want[order], rtol=1e-12, atol=1e-13 * scale[order, 0]
+            )
+
+
+def test_realtime_step_evaluates_each_law_twice_and_differentiates_none():
+    """The exported step of the 8-table hand calls each law's segment lookup twice (k_t and
+    its derivatives at the iterate, k_t at the Armijo trial point) and no derivative of it."""
+    from forcedist.exported import build_export, resolve_export
+
+    model = get_model(str(EXAMPLE / "hand.toml"))
+    r = resolve_export("realtime", None)
+    step = build_export(model, r.key, r.formulation_options, r.options, "fd").step
+    calls = sum(step.instruction_id(k) == ca.OP_CALL for k in range(step.n_instructions()))
+    called = sorted(f.name() for f in step.find_functions())
+    assert calls == 2 * model.m
+    assert len(called) == model.m and all(name.startswith("segment_") for name in called)
+
     model = get_model(str(EXAMPLE / "hand.toml"))
     assert (model.n, model.m) == (4, 8)
     assert all(len(s.breaks) == 129 for s in model.springs)

@@ -31,6 +31,13 @@ STEP_TOL = 1.0e-4
 SHORT_STEP = 1.0 / 16
 
 
+#: ``local(y, g) -> (r_y, p, p_g)``: a model of the residual near the forces g, as an
+#: expression r_y in symbols y (the forces) and p (its parameters) with the residual's value
+#: and first two derivatives at y = g, p = p_g. :meth:`BoxIP.step` differentiates r_y in y, then
+#: substitutes (g, p_g): what p_g costs is paid once, and nothing in it is differentiated.
+LocalResidual = Callable[[ca.SX, ca.SX], tuple[ca.SX, ca.SX, ca.SX]]
+
+
 @dataclass(frozen=True)
 class RealtimeOptions:
     max_iter: int = 30  #: cap on interior-point iterations: the bounded worst case
@@ -71,26 +78,35 @@ class BoxIP:
         G: ca.SX | ca.DM,
         lo: ca.DM,
         hi: ca.DM,
-        residual: Callable,
+        residual: Callable[[ca.SX], ca.SX],
+        local: LocalResidual | None = None,
     ) -> tuple[ca.SX, ca.SX, ca.SX]:
         """(next, flag, measures); measures = [phi, primal, dual, gap] residuals at ``state``.
 
         ``residual(g)`` is the residual as a function of the constrained quantity g (the
-        forces). The Hessian model is J^T J + G^T diag(c) G with c the positive part of the
-        diagonal of sum_i r_i d^2 r_i / dg^2: exact Newton where that curvature is >= 0 (the
-        concave spring law under too little stiffness, where plain Gauss-Newton overshoots, as on
-        the thumb), Gauss-Newton where it is not. For K_q of (7.1) this second-order term is
+        forces), evaluated at the trial point of the Armijo test; its value, Jacobian and
+        curvature at g are taken from ``local`` if given (:data:`LocalResidual`; called with a
+        symbol y, like ``residual``), else from ``residual``. The Hessian model is
+        J^T J + G^T diag(c) G with c the positive part of the diagonal of
+        sum_i r_i d^2 r_i / dg^2: exact Newton where that curvature is >= 0 (the concave spring
+        law under too little stiffness, where plain Gauss-Newton overshoots, as on the thumb),
+        Gauss-Newton where it is not. For K_q of (7.1) this second-order term is
         diagonal in f (k_t acts per tendon; the derivative term is linear in f)."""
         x, s, z = self.split(state)
         m, opts = self.m, self.opts
         g = g0 + G @ x
         gs = ca.SX.sym("g", m)
-        r_g = residual(gs)
+        # residual(gs), not of g: its derivative term differentiates in q with f held fixed,
+        # and g or the trial point below may depend on q through the data
+        r_plain = residual(gs)
+        r_g, p, p_g = (r_plain, ca.SX(0, 1), ca.SX(0, 1)) if local is None else local(gs, g)
         rr = ca.SX.sym("r", r_g.numel())
-        curv_g = ca.diag(ca.hessian(ca.dot(rr, r_g), gs)[0])
-        r = ca.substitute(r_g, gs, g)
-        curv = maximum(ca.substitute(ca.substitute(curv_g, rr, r_g), gs, g), 0.0)
-        J = ca.jacobian(r, x)
+        curv_g = ca.substitute(ca.diag(ca.hessian(ca.dot(rr, r_g), gs)[0]), rr, r_g)
+        r, dr_dg, curv = ca.substitute(
+            [r_g, ca.jacobian(r_g, gs), curv_g], [ca.vertcat(gs, p)], [ca.vertcat(g, p_g)]
+        )
+        curv = maximum(curv, 0.0)
+        J = dr_dg @ G
         phi = 0.5 * ca.dot(r, r)
         grad = J.T @ r
         rp = ca.vertcat(g - lo, hi - g) - s
@@ -128,7 +144,7 @@ class BoxIP:
         infeas = ca.sum1(ca.fabs(rp))
         nu = 2 * ca.sum1(z) + 1e-6  # an exact-penalty weight needs nu > max z
         slope = minimum(ca.dot(grad, dx) - target * ca.sum1(ratio) - nu * infeas, 0.0)
-        r_full = ca.substitute(r_g, gs, g + tp * (G @ dx))
+        r_full = ca.substitute(r_plain, gs, g + tp * (G @ dx))
         change = (
             0.5 * ca.dot(r_full, r_full)
             - phi
@@ -169,5 +185,6 @@ __all__ = [
     "STEP_TOL",
     "TAU_MIN",
     "BoxIP",
+    "LocalResidual",
     "RealtimeOptions",
 ]

@@ -54,12 +54,15 @@ is what fits in fixed-size generated code).
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from forcedist.backend import CASADI
+from forcedist.backend import CASADI, Expr, Ops
 from forcedist.errors import UsageError
 from forcedist.exported.driver import (
     INVALID_INPUT,
@@ -68,11 +71,17 @@ from forcedist.exported.driver import (
     Exported,
     stepper,
 )
-from forcedist.exported.interior_point import PRIMAL_TOL, BoxIP, RealtimeOptions
+from forcedist.exported.interior_point import (
+    PRIMAL_TOL,
+    BoxIP,
+    LocalResidual,
+    RealtimeOptions,
+)
 from forcedist.exported.request import RequestData
 from forcedist.exported.sx import clip, function, in_box
 from forcedist.formulations.base import Formulation, Params, StiffnessOptions
 from forcedist.model import HandModel
+from forcedist.springs import Jet
 
 #: cold start: slack margin (N) and initial complementarity s_i z_i
 COLD_MARGIN, COLD_MU = 1.0, 3.0
@@ -117,11 +126,11 @@ class RealtimeFunctions(Exported):
             ["state"],
         )
         state = ca.SX.sym("state", self.ip.size)
-        stiffness = stiffness_residual(model, formulation, fopts, params)
+        residual, local = stiffness_residual(model, formulation, fopts, params)
         self.step = function(
             f"{prefix}_step",
             [state, d],
-            list(self.ip.step(state, params.f0, params.basis, lo, hi, stiffness)),
+            list(self.ip.step(state, params.f0, params.basis, lo, hi, residual, local)),
             ["state", "data"],
             ["next", "flag", "measures"],
         )
@@ -177,22 +186,53 @@ class RealtimeFunctions(Exported):
         return F, codes, ks
 
 
+@dataclass(frozen=True, eq=False)
+class _TaylorSpring:
+    """k(f) ~ k + dk (f - at) + d2k (f - at)^2 / 2: a law's second-order Taylor model around
+    ``at`` (CasADi expressions), exact there in value and first two derivatives."""
+
+    at: ca.SX
+    k: ca.SX
+    dk: ca.SX
+    d2k: ca.SX
+
+    def stiffness(self, ops: Ops, f: Expr) -> Expr:
+        e = f - self.at
+        return self.k + e * (self.dk + 0.5 * self.d2k * e)
+
+    def jet(self, ops: Ops, f: Expr) -> Jet:
+        e = f - self.at
+        return self.stiffness(ops, f), self.dk + self.d2k * e, self.d2k
+
+
 def stiffness_residual(
     model: HandModel, formulation: Formulation, fopts: StiffnessOptions, params: Params
-) -> Callable[[ca.SX], ca.SX]:
-    """r(f) with 0.5 ||r||^2 the (7.6) objective: the formulation's W o (K_q - K_des); with a
-    symmetric weight only the n (n + 1) / 2 unique entries, off-diagonal ones times sqrt 2."""
+) -> tuple[Callable[[ca.SX], ca.SX], LocalResidual]:
+    """(residual, local): r(f) with 0.5 ||r||^2 the (7.6) objective (the formulation's
+    W o (K_q - K_des); with a symmetric weight only the n (n + 1) / 2 unique entries,
+    off-diagonal ones times sqrt 2), and its local form for :meth:`.BoxIP.step`: r with each
+    spring law replaced by its second-order Taylor model around the forces ``at`` (symbols p =
+    [at, k_t, k_t', k_t'']), which has r's value and first two derivatives at f = at, and p's
+    values at the forces g, from one evaluation of each law there
+    (:meth:`.HandModel.tendon_stiffness_jet`): differentiating the model differentiates no
+    law, so the generated step evaluates each law's segment lookup once at g."""
     weight = fopts.weight_matrix(model.n)
     symmetric = np.allclose(weight, weight.T)
     rows, cols = np.triu_indices(model.n) if symmetric else np.indices((model.n,) * 2)
     pairs = list(zip(rows.ravel().tolist(), cols.ravel().tolist(), strict=True))
     factor = ca.DM([np.sqrt(2.0) if symmetric and i != j else 1.0 for i, j in pairs])
 
-    def residual(f: ca.SX) -> ca.SX:
-        E = formulation.terms(CASADI, model, f, params, fopts).stiffness
+    def evaluate(hand: HandModel, f: ca.SX) -> ca.SX:
+        E = formulation.terms(CASADI, hand, f, params, fopts).stiffness
         return factor * ca.vertcat(*[E[i, j] for i, j in pairs])
 
-    return residual
+    def local(f: ca.SX, g: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+        at, k, dk, d2k = (ca.SX.sym(name, model.m) for name in ("at", "k", "dk", "d2k"))
+        springs = tuple(_TaylorSpring(at[i], k[i], dk[i], d2k[i]) for i in range(model.m))
+        r = evaluate(dataclasses.replace(model, springs=springs), f)
+        return r, ca.vertcat(at, k, dk, d2k), ca.vertcat(g, *model.tendon_stiffness_jet(CASADI, g))
+
+    return functools.partial(evaluate, model), local
 
 
 __all__ = [

@@ -64,6 +64,9 @@ class AffineSpring:
     def stiffness(self, ops: Ops, f: Expr) -> Expr:
         return self.a + self.b * f
 
+    def jet(self, ops: Ops, f: Expr) -> tuple[Expr, Expr, Expr]:
+        return self.stiffness(ops, f), self.b + 0.0 * f, 0.0 * f
+
 
 def affine_fit(model: HandModel) -> tuple[np.ndarray, np.ndarray]:
     """(a, b) per tendon: the least-squares line through k_t,i(f) on [f_min,i, f_max,i]."""
