@@ -24,7 +24,10 @@ residual zero there plus a centring part. The iteration stops early at the first
 and in any case after ``fallback_iter`` iterations (the fixed cap: the drivers' loop, in Python
 :meth:`ClosestTorque.run`, in C the same loop in the generated driver, whose worst-case build
 runs every iteration). The answer is clipped to the bounds (a change of at most
-``PRIMAL_TOL``)."""
+``PRIMAL_TOL``). A feasible torque that only a corner or an edge of the box reaches is met by
+the interior iterates only in the limit: there the answer is polished, the forces within
+``SNAP`` of a bound put on it and the others moved to the torque (least norm), kept when that,
+clipped to the box, is torque-exact."""
 
 from __future__ import annotations
 
@@ -51,6 +54,8 @@ from forcedist.model import HandModel
 
 #: stop when the duality gap is at most this times phi (relative accuracy of phi)
 GAP_TOL = 1.0e-10
+#: the answer's polish: forces within this (N) of a bound are put on it
+SNAP = 1.0e-4
 #: the centring part of the start duals: START_MU (1 + max|gradient|) / s at mid-range forces
 START_MU = 0.1
 
@@ -142,9 +147,24 @@ class ClosestTorque:
             ["aug"],
         )
 
+        # the answer: the projection onto the torque when it is in the box; else the forces
+        # within SNAP of a bound put on it and the others moved (least norm) to the torque,
+        # clipped, when that is torque-exact (a torque that only a corner or an edge of the box
+        # reaches, which the interior iterates approach only in the limit); else the last
+        # iterate, clipped
         f_ls = aug[:m]
         f_proj = project(f_ls)
-        f_fb = clip(ca.if_else(in_box(f_proj, lo, hi, PRIMAL_TOL), f_proj, f_ls), lo, hi)
+        free = (f_ls - lo >= SNAP) * (hi - f_ls >= SNAP)
+        f_snap = ca.if_else(f_ls - lo < SNAP, lo, ca.if_else(hi - f_ls < SNAP, hi, f_ls))
+        A_free = A @ ca.diag(free)
+        L_free = cholesky(A_free @ A.T + 1e-12 * ca.DM.eye(model.n))
+        f_pol = clip(f_snap + A_free.T @ cholesky_solve(L_free, b - A @ f_snap), lo, hi)
+        polished = vmax(ca.fabs(P.T @ f_pol - params.tau_des)) <= TORQUE_TOL
+        f_fb = ca.if_else(
+            in_box(f_proj, lo, hi, PRIMAL_TOL),
+            clip(f_proj, lo, hi),
+            ca.if_else(polished, f_pol, clip(f_ls, lo, hi)),
+        )
         failed = 1 - finite(f_fb)
         f_fb = ca.if_else(failed, f_mid, f_fb)
         infeasible = vmax(ca.fabs(P.T @ f_fb - params.tau_des)) > TORQUE_TOL
@@ -175,6 +195,7 @@ class ClosestTorque:
 
 __all__ = [
     "GAP_TOL",
+    "SNAP",
     "START_MU",
     "ClosestTorque",
 ]

@@ -16,6 +16,7 @@ from forcedist.exported.interior_point import RealtimeOptions
 from forcedist.exported.request import RequestData
 from forcedist.feasibility import TORQUE_TOL, closest_torque_forces
 from forcedist.models import get_model
+from forcedist.problem import Request
 
 MODELS = ("awiwi-index", "awiwi-thumb")
 
@@ -69,17 +70,22 @@ def test_infeasible_torques_get_the_closest_torque(fallback):
 
 
 def test_feasible_torques_are_met_exactly(fallback):
-    """Random feasible torques and the boundary ones of :func:`adversarial_requests` (a face
-    of the force box: the feasible forces touch a bound). Corners are left out: there the
-    feasible set is a single point, which an interior point reaches only in the limit (on the
-    thumb the answer then misses the torque by ~1e-8 Nm and is flagged infeasible)."""
+    """Random feasible torques, the boundary ones of :func:`adversarial_requests` (faces and
+    corners of the force box), and 30 torques that only a corner of the box reaches (every
+    tendon at a limit: the interior iterates meet them only in the limit, the answer's polish
+    does)."""
     model, rd, fb = fallback
-    faces = [r for k, r in enumerate(adversarial_requests(model, 64, 41)) if k % 2 and k % 7 != 3]
-    for req in _requests(model, 30, 0.0, seed=41) + faces:
-        if not np.isfinite(req.tau_des).all() or np.abs(req.tau_des).max() > 1e6:
-            continue
+    rng = np.random.default_rng(43)
+    boundary = [r for r in adversarial_requests(model, 64, 41) if np.abs(r.tau_des).max() < 1e6]
+    corners = []
+    for _ in range(30):
+        q = model.q_nominal if model.constant_coupling else rng.uniform(-1.0, 1.0, model.n)
+        f = np.where(rng.random(model.m) < 0.5, model.f_min, model.f_max)
+        corners.append(Request(model.P(q).T @ f, np.eye(model.n), q))
+    for req in _requests(model, 30, 0.0, seed=41) + boundary + corners:
         _, err_lp = closest_torque_forces(model, model.P(req.q), req.tau_des)
         if err_lp > TORQUE_TOL:
+            assert req not in corners
             continue
         f, infeasible, P = _solve(model, rd, fb, req)
         assert not infeasible, req.id
