@@ -146,19 +146,18 @@ class PiecewiseSpring:
     def _evaluate(self, ops: Ops, f: Expr, derivatives: bool) -> Jet:
         """The jet; only its value (the derivatives 0) without ``derivatives``."""
         lo, hi = float(self.breaks[0]), float(self.breaks[-1])
-        clamped = ops.where(f < lo, lo, ops.where(f > hi, hi, f))
-        inside = ops.piecewise_cubic(clamped, self.breaks, self.coeffs, derivatives)
+        # outside [lo, hi] the lookup gives an end piece, whose (finite) value is not selected
+        inside = ops.piecewise_cubic(f, self.breaks, self.coeffs, derivatives)
         k_lo, s_lo = float(self.coeffs[3, 0]), float(self.coeffs[2, 0])
         dx = hi - float(self.breaks[-2])
         c = self.coeffs[:, -1]
         k_hi = float(((c[0] * dx + c[1]) * dx + c[2]) * dx + c[3])
         s_hi = float((3 * c[0] * dx + 2 * c[1]) * dx + c[2])
         below = _exp_continuation(ops, ops.where(f < lo, f, lo), lo, k_lo, s_lo)
-        f_above = ops.where(f > hi, f, hi)
         if s_hi >= 0:
-            above = (k_hi + s_hi * (f_above - hi), s_hi, 0.0)
+            above = (k_hi + s_hi * (f - hi), s_hi, 0.0)
         else:
-            above = _exp_continuation(ops, f_above, hi, k_hi, s_hi)
+            above = _exp_continuation(ops, ops.where(f > hi, f, hi), hi, k_hi, s_hi)
         if not derivatives:
             return ops.where(f < lo, below[0], ops.where(f > hi, above[0], inside)), 0.0, 0.0
         return _select(ops, f < lo, below, _select(ops, f > hi, above, inside))
