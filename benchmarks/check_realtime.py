@@ -10,14 +10,16 @@ counted).
         [--solvers realtime,c:realtime] [--option multistart=false --option max_iter=30]
     python -m forcedist.benchmarks.check_realtime ...     (installed: the same script)
 
+``--sample K``: for a suite without a cached reference (the thumb's trajectory: ``global`` takes
+seconds per tick there), the certified optimum of every K-th feasible request is computed here.
+
 "At the optimum" is the bench's: success (solved, torque and bounds within the bench's
 tolerances) and suboptimality (J - J*) / max(J*, subopt_floor) <= subopt_tol. Bar: >= 99 % of
 the certified requests of every suite at the optimum, tau_error <= 1e-9 Nm and bound_violation
 == 0 on every solved one. Prints one line per solver and suite (share, iterations median and
 max, statuses, worst suboptimality, forces steps between ticks on the trajectory); exit status
-1 if the bar is missed. ``--timing``: also the compiled solver timed in C on each suite's feasible
-requests, cold (:func:`forcedist.codegen.c_timing`: latency, callgrind instruction counts median
-and max, and the worst-case bound of the build that runs every iteration of the budget).
+1 if the bar is missed. The C instruction counts and the worst-case bound:
+``benchmarks/realtime_counts.py``.
 """
 
 from __future__ import annotations
@@ -33,7 +35,6 @@ from forcedist.bench.config import REFERENCE_DIR, load_config, resolve_model
 from forcedist.bench.metrics import suboptimality
 from forcedist.bench.reference import cache_path, load_cache
 from forcedist.bench.suites import make_suite
-from forcedist.codegen import c_timing
 from forcedist.models import get_model
 from forcedist.problem import Status
 from forcedist.solve import make_solver
@@ -132,7 +133,6 @@ def main() -> int:
     parser.add_argument("--suite", nargs="+", default=["random"])
     parser.add_argument("--solvers", default="realtime,c:realtime")
     parser.add_argument("--option", type=_option, action="append", default=[])
-    parser.add_argument("--timing", action="store_true", help="also time the compiled C")
     parser.add_argument(
         "--sample",
         type=int,
@@ -157,21 +157,6 @@ def main() -> int:
                 f"a certified reference), worst subopt {r['subopt_max']:.2e}, iterations median "
                 f"{r['iterations_median']:g} max {r['iterations_max']}, statuses {r['statuses']}"
                 f"{step}: {'PASS' if passed else 'FAIL'}",
-                flush=True,
-            )
-        if args.timing:
-            cfg = load_config()
-            model = get_model(resolve_model(args.model))
-            suite = make_suite(suite_name, model, dict(cfg.suite(suite_name)), cfg.seed)
-            requests = [c.request for c in suite.cases if c.feasible]
-            t = c_timing(model, "realtime", requests, repeats=20, options=options)
-            out.append({"suite": suite_name, "timing": t})
-            print(
-                f"{t['model']} {suite_name} C timing (cold, {t['requests']} requests, {t['cpu']}): "
-                f"median {t['median_us']:.2f} us, p99 {t['p99_us']:.2f} us; instructions median "
-                f"{t['instructions_median']:,.0f}, max {t['instructions_max']:,}; worst case "
-                f"{t['instructions_worst_case']:,}, bound {t['instructions_bound']:,} "
-                f"(max_iter {t['max_iter']}, iterations max {t['iterations_max']})",
                 flush=True,
             )
     if args.json:

@@ -9,6 +9,7 @@ import math
 import casadi as ca
 import numpy as np
 
+from forcedist.exported.closest_torque import ClosestTorque
 from forcedist.exported.sx import function
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
@@ -67,7 +68,9 @@ class Exported:
     at the cap),
     ``finish(state, data) -> (f, need_fallback, solved, objective)``
     (``solved``: the solver's own final test, for solvers without an early convergence test)
-    and ``fallback(data) -> (f, infeasible, failed)``.
+    and ``fallback``, the closest-torque forces (a :class:`.ClosestTorque`: its functions
+    ``start``, ``step``, ``post`` and the loop :meth:`.ClosestTorque.run` around them, which the
+    C driver repeats).
 
     The starts run one after the other, each to convergence or to its cap; the first start's
     answer is kept unless a later start converged to in-bounds forces of a lower objective
@@ -83,11 +86,11 @@ class Exported:
     start: ca.Function
     step: ca.Function
     finish: ca.Function
-    fallback: ca.Function
+    fallback: ClosestTorque
 
     def functions(self) -> list[ca.Function]:
         """The functions the C driver calls."""
-        return [self.setup, self.start, self.step, self.finish, self.fallback]
+        return [self.setup, self.start, self.step, self.finish, *self.fallback.functions()]
 
     def cap(self, j: int) -> int:
         """The total iteration count at which start ``j`` stops: the budget of the starts up
@@ -146,7 +149,7 @@ class Exported:
         not finite and in bounds), and then the safe forces ``f_safe`` (the C driver's
         promise); an iterate that stopped early but passes is ``iteration_limit``."""
         if need_fallback:
-            f, infeasible, failed = (np.asarray(a).ravel() for a in self.fallback(data))
+            f, infeasible, failed = (np.asarray(a).ravel() for a in self.fallback.run(data))
             if failed[0]:
                 code = NUMERICAL_FAILURE
             elif infeasible[0]:

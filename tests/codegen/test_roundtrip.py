@@ -9,7 +9,10 @@ import subprocess
 
 import numpy as np
 import pytest
+from scipy.optimize import lsq_linear
 
+from forcedist.bench.config import load_config
+from forcedist.bench.suites import make_suite
 from forcedist.cli import main
 from forcedist.codegen import c_timing, generate
 from forcedist.codegen.build import CompiledLibrary, compile_library
@@ -69,6 +72,33 @@ def test_realtime_round_trip(compiled, model_name, count):
             assert (code_c, it_c) == (code_py, it_py)
         previous = f_c
     assert code_c == 1  # the infeasible torque, last
+
+
+@pytest.mark.parametrize("model_name", ["awiwi-index", "awiwi-thumb"])
+def test_closest_torque_fallback_in_c(compiled, model_name):
+    """Infeasible torques (the bench's kind: 1.05-1.5 times the largest feasible torque along a
+    random direction): the C answer is the Python driver's within 1e-9 N, in bounds, status
+    infeasible_torque, with the smallest 2-norm torque error in the box (SciPy's BVLS)."""
+    pkg, lib = compiled(model_name, "realtime")
+    model = pkg.model
+    params = {**load_config().suite("random"), "n": 12, "infeasible_share": 1.0}
+    for case in make_suite("random", model, params, seed=35).cases:
+        req = case.request
+        q = model.q_nominal if req.q is None else req.q
+        f_c, code_c, _, used_fallback = lib.solve(req.tau_des, req.K_des, q, None)
+        f_py, code_py, _ = pkg.functions.run(req.tau_des, req.K_des, q, None)
+        np.testing.assert_allclose(f_c, f_py, atol=1e-9, rtol=0)
+        assert code_c == code_py == 1 and used_fallback
+        assert np.all((f_c >= model.f_min) & (f_c <= model.f_max))
+        P = model.P(q)
+        scale = 1.0 / np.abs(P).max()
+        box = (model.f_min, model.f_max)
+        best = lsq_linear(scale * P.T, scale * req.tau_des, box, method="bvls", tol=1e-15)
+        ours, ref = (
+            np.linalg.norm(P.T @ f_c - req.tau_des),
+            np.linalg.norm(P.T @ best.x - req.tau_des),
+        )
+        assert ref * (1 - 1e-9) <= ours <= ref * (1 + 1e-8)
 
 
 def test_gradient_round_trip(compiled):
@@ -173,15 +203,20 @@ def test_registered_c_solver_matches_python():
 def test_c_timing_reports_latency_and_instruction_counts():
     model = get_model("awiwi-index")
     requests = suite(model, 8, seed=34)
-    t = c_timing(model, "realtime", requests, repeats=20)
+    infeasible = [Request(r.tau_des * 100, r.K_des, r.q) for r in requests[:3]]
+    t = c_timing(model, "realtime", requests, repeats=20, infeasible=infeasible, warm=True)
     assert t["solver"] == "c:realtime" and t["requests"] == 8 and t["repeats"] == 20
     assert 0 < t["min_us"] <= t["median_us"] <= t["p99_us"] <= t["max_us"]
     assert t["iterations_max"] <= t["max_iter"]
     assert isinstance(t["cpu"], str) and t["cpu"]
     if shutil.which("valgrind"):
         assert 0 < t["instructions_max"] < t["instructions_worst_case"]
+        # the worst-case build runs every iteration of both caps: above every real solve
+        for key in ("infeasible", "warm"):
+            assert 0 < t[f"instructions_{key}_median"] <= t[f"instructions_{key}_max"]
+            assert t[f"instructions_{key}_max"] < t["instructions_worst_case"]
     else:
-        assert t["instructions_max"] is None
+        assert t["instructions_max"] is t["instructions_infeasible_max"] is None
 
 
 def test_cli_codegen(tmp_path, capsys):
