@@ -74,7 +74,8 @@ class Exported:
 
     The starts run one after the other, each to convergence or to its cap; the first start's
     answer is kept unless a later start converged to in-bounds forces of a lower objective
-    (:func:`keep_score`), or the first one is not primal feasible."""
+    (:func:`keep_score`). When the first start ends not primal feasible (an infeasible torque:
+    then no start can be), the further starts are skipped and the fallback runs."""
 
     model: HandModel
     max_iter: int
@@ -129,7 +130,9 @@ class Exported:
             candidate = (np.asarray(f).ravel(), code, bool(need_fallback))
             if j == 0:
                 best = candidate
-                score = math.inf if need_fallback else keep_score(float(objective), have)
+                if need_fallback:  # infeasible torque (or no feasible iterate): every start is
+                    break
+                score = keep_score(float(objective), have)
             elif code == SOLVED and not need_fallback and float(objective) < score:
                 best, score = candidate, float(objective)
         assert best is not None

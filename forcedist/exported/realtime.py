@@ -223,7 +223,9 @@ class RealtimeFunctions(Exported):
             state = self.start.map(B, "thread", threads)(data, zeros, no, np.full((1, B), j))
             offset = self.max_iter - self.cap(j)  # the stepper stops at max_iter
             fold = self._fold(self.cap(j) + 1).map(B, "thread", threads)
-            aug = np.asarray(fold(ca.vertcat(state, ca.DM.zeros(1, B), (ks + offset)[None]), data))
+            # flag 4 (stopped) where the first start ended infeasible: the further starts skipped
+            flag0 = np.where(need, 4.0, 0.0)[None]
+            aug = np.asarray(fold(ca.vertcat(state, flag0, (ks + offset)[None]), data))
             ks = aug[size + 1] - offset
             # flag 2 (a step not finite) stopped at the last finite iterate, judged like the cap
             code = np.where(aug[size] == 1, SOLVED, ITERATION_LIMIT)
