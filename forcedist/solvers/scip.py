@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from forcedist.errors import UsageError
+from forcedist.feasibility import closest_torque_forces
 from forcedist.formulations.base import Formulation, StiffnessOptions
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
@@ -62,13 +63,18 @@ class Scip:
         # the same per-request data as the branch and bound
         self.data = KernelForm(model, fopts)
 
+    def _infeasible(self, request: Request) -> Output:
+        """An infeasible torque: the in-bounds forces closest to it, as `global` answers."""
+        f, _ = closest_torque_forces(self.model, self.model.P(request.q), request.tau_des)
+        return Output(f=f, status=Status.INFEASIBLE_TORQUE, info={"certified": False})
+
     def solve(self, request: Request, warm_start: np.ndarray | None) -> Output:
         import pyscipopt  # imported here: the registry lists the solver without loading SCIP
 
         prob = self.data.problem(request)
         root = root_box(prob)
         if root is None:
-            return Output(f=np.full(self.model.m, np.nan), status=Status.INFEASIBLE_TORQUE)
+            return self._infeasible(request)
         lo, hi, _ = root
         opts = self.options
         scip = pyscipopt.Model()
@@ -104,6 +110,8 @@ class Scip:
         scip.optimize()
         status = scip.getStatus()
         if scip.getNSols() == 0:
+            if status == "infeasible":  # SCIP's proof that no in-bounds forces give the torque
+                return self._infeasible(request)
             return Output(
                 f=np.full(self.model.m, np.nan),
                 status=Status.NUMERICAL_FAILURE,

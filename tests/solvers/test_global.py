@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
+from forcedist.bench.suites import max_torque_along
 from forcedist.judge import judge
 from forcedist.models import get_model
 from forcedist.problem import Request, Status
@@ -221,6 +222,18 @@ def test_scip_agrees_with_the_branch_and_bound(name, q_range):
         assert a.info["lower_bound"] <= Jb + 1e-9
         assert b.info["lower_bound"] <= Ja + 1e-9
         assert abs(Ja - Jb) <= 1e-6 * Ja
+
+
+@pytest.mark.parametrize("solver", ["global", "scip"])
+def test_an_infeasible_torque_is_flagged_with_in_bounds_forces(solver):
+    """1.2 times the largest feasible torque along a direction: `infeasible_torque` and the
+    in-bounds forces closest to it, not a numerical failure."""
+    model = get_model("awiwi-index")
+    d = np.array([0.3, -0.5, 0.6, 0.2]) / np.linalg.norm([0.3, -0.5, 0.6, 0.2])
+    req = Request(tau_des=1.2 * max_torque_along(model, None, d) * d, K_des=np.eye(model.n))
+    result = make_solver(solver, model).run(req)
+    assert result.status == Status.INFEASIBLE_TORQUE
+    assert result.metrics.bound_violation == 0.0 and result.metrics.tau_error > 1e-3
 
 
 def test_scip_refuses_piecewise_laws():
