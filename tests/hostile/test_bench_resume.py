@@ -2,42 +2,12 @@
 duplicated, and measured again (issue 10, item 4)."""
 
 import csv
-import dataclasses
 
-import pytest
-
-from forcedist.bench.config import load_config
-from forcedist.bench.runner import run_suite
 from forcedist.bench.store import Store
 
 
-@pytest.fixture(scope="module")
-def cfg():
-    return dataclasses.replace(load_config().quick_run(), limit_all=None)
-
-
-def _run(cfg, index, out):
-    return run_suite(
-        "stress",
-        index,
-        cfg,
-        out=out,
-        command="test",
-        solvers=["torque-closed-form"],
-        formulations=["7.6"],
-        n=6,
-        progress=False,
-        reference_dir=out / "reference",
-    )
-
-
-def _rows(path):
-    with path.open(newline="") as fh:
-        return list(csv.DictReader(fh))
-
-
-def test_corrupted_cells_and_duplicates(cfg, index, tmp_path):
-    _run(cfg, index, tmp_path)
+def test_corrupted_cells_and_duplicates(run_stress, csv_rows, tmp_path):
+    run_stress(tmp_path, ["torque-closed-form"])
     path = tmp_path / "stress" / "results.csv"
     lines = path.read_text().splitlines(keepends=True)
     assert len(lines) == 7
@@ -64,9 +34,9 @@ def test_corrupted_cells_and_duplicates(cfg, index, tmp_path):
     )
     store.close()
     path.write_text("".join(corrupted))
-    run = _run(cfg, index, tmp_path)
+    run = run_stress(tmp_path, ["torque-closed-form"])
     assert sum("dropped on resume" in note for note in run.notes) == 1
-    again = _rows(path)
+    again = csv_rows(path)
     assert len(again) == 6
     assert len({(r["solver"], r["formulation"], r["index"]) for r in again}) == 6
     intact = {r["index"]: r["solve_time_us"] for r in csv.DictReader(lines[:1] + lines[4:7])}
@@ -74,8 +44,8 @@ def test_corrupted_cells_and_duplicates(cfg, index, tmp_path):
     assert all(by_index[i] == t for i, t in intact.items())  # resumed, not measured again
 
 
-def test_corrupted_sidecar_measures_again(cfg, index, tmp_path):
-    _run(cfg, index, tmp_path)
+def test_corrupted_sidecar_measures_again(run_stress, csv_rows, tmp_path):
+    run_stress(tmp_path, ["torque-closed-form"])
     sidecar = tmp_path / "stress" / "results.machine.json"
     for text in ("{not json", "[1, 2]", "\xff", "[" * 100_000):
         sidecar.write_text(text)
