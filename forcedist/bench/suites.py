@@ -106,10 +106,12 @@ def _label(model: HandModel, index: int, request: Request, kind: str) -> Case:
     return Case(index, request, kind, expected)
 
 
-def random_suite(model: HandModel, params: dict[str, Any], seed: int) -> Suite:
-    where = "suites.random"
-    count = _get(params, "n", int, where)
-    requests = random_requests(
+def _random_requests(
+    model: HandModel, params: dict[str, Any], count: int, seed: int, where: str
+) -> list[Request]:
+    """``count`` seeded random requests drawn with the suite's ``kinds``, ``force_range``,
+    ``q_range`` (position-dependent couplings only) and ``eps``."""
+    return random_requests(
         model,
         count,
         seed,
@@ -118,6 +120,12 @@ def random_suite(model: HandModel, params: dict[str, Any], seed: int) -> Suite:
         q_range=0.0 if model.constant_coupling else _get(params, "q_range", float, where),
         eps=_get(params, "eps", float, where),
     )
+
+
+def random_suite(model: HandModel, params: dict[str, Any], seed: int) -> Suite:
+    where = "suites.random"
+    count = _get(params, "n", int, where)
+    requests = _random_requests(model, params, count, seed, where)
     share = _get(params, "infeasible_share", float, where)
     lo, hi = _pair(params, "infeasible_factor", where)
     # a separate stream, so that request i is the same for every count
@@ -209,15 +217,7 @@ def multimodal_suite(model: HandModel, params: dict[str, Any], seed: int) -> Sui
     minima of (7.6) (:func:`forcedist.solvers.branch_bound.local_minima`)."""
     where = "suites.multimodal"
     count, pool = _get(params, "n", int, where), _get(params, "pool", int, where)
-    requests = random_requests(
-        model,
-        pool,
-        seed,
-        kinds=tuple(_get(params, "kinds", list, where)),
-        force_range=_pair(params, "force_range", where),
-        q_range=0.0 if model.constant_coupling else _get(params, "q_range", float, where),
-        eps=_get(params, "eps", float, where),
-    )
+    requests = _random_requests(model, params, pool, seed, where)
     form = KernelForm(model, StiffnessOptions())
     cases: list[Case] = []
     for req in requests:
