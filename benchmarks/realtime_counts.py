@@ -2,7 +2,8 @@
 counts of one ``fd_solve`` each, on the bench's suites of one model, and the worst-case bound
 of :func:`forcedist.codegen.c_timing`; deterministic, so they hold on any x86-64 machine.
 
-    .venv/bin/python benchmarks/realtime_counts.py [--model awiwi-index] [--option k=v ...]
+    .venv/bin/python benchmarks/realtime_counts.py [--model awiwi-index] [--solver realtime]
+        [--option k=v ...]
 
 Rows: feasible requests of the random suite (cold), its infeasible torques plus as many again
 from the same generator with every torque made infeasible (the fallback), the trajectory suite
@@ -32,11 +33,12 @@ from forcedist.models import get_model
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--model", default="awiwi-index")
+    parser.add_argument("--solver", default="realtime", help="an exported (7.6) solver")
     parser.add_argument("--option", action="append", default=[], help="solver option k=v")
     args = parser.parse_args()
     model, cfg = get_model(args.model), load_config()
     options = dict(pair.split("=", 1) for pair in args.option)
-    r = resolve_export("realtime", options)
+    r = resolve_export(args.solver, options)
     pkg = compiled_package(model, r.key, r.formulation_options, r.options)
     random = make_suite("random", model, dict(cfg.suite("random")), cfg.seed)
     hard = make_suite(
@@ -69,10 +71,10 @@ def main() -> None:
                 "max": int(max(counts)),
                 "c_median_us": vector_timing(pkg, pairs, work, 20)["median_ns"] / 1e3,
             }
-    t = c_timing(model, "realtime", feasible, repeats=20, options=options)
+    t = c_timing(model, args.solver, feasible, repeats=20, options=options)
     rows["bound"] = {"measured": t["instructions_worst_case"], "bound": t["instructions_bound"]}
     rows["c_median_us_feasible"] = t["median_us"]
-    print(json.dumps({"model": model.name, "options": options, **rows}, indent=1))
+    print(json.dumps({"model": model.name, "solver": r.key, "options": options, **rows}, indent=1))
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ both :mod:`forcedist.solvers` and :mod:`forcedist.codegen` and imports neither.
 
 - :mod:`.sx`: SX building blocks (comparisons, reductions, Cholesky, the kernel basis);
 - :mod:`.interior_point`: the primal-dual interior-point iteration, its options and tolerances;
+- :mod:`.active_set`: the primal active-set iteration, the alternative local method of (7.6);
 - :mod:`.driver`: the driver protocol :class:`Exported`, its loop and the status codes;
 - :mod:`.request`: the input check, per-call data and closest-torque fallback they share;
 - :mod:`.realtime`: (7.6) exactly, :class:`RealtimeFunctions`;
@@ -15,6 +16,7 @@ what builds them, :func:`build_export` builds them.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -56,6 +58,19 @@ EXPORTS: dict[str, Export] = {
         "axes), the best kept, within one fixed iteration budget.",
         aliases=("realtime",),
     ),
+    "active-set": Export(
+        "kernel-active-set",
+        RealtimeOptions,
+        "7.6",
+        functools.partial(RealtimeFunctions, method="active-set"),
+        "the exact real-time solver of (7.6), active-set iteration",
+        "The exact solver of (7.6) as `realtime` (torque exact in the kernel coordinates alpha, "
+        "force bounds hard, the same 1 + 2r structured starts and fixed iteration budget), "
+        "each start a primal active-set iteration: Gauss-Newton steps with the tendons of the "
+        "working set held on their bounds (a Schur complement on the held rows), a ratio test "
+        "adding the first bound met, the held tendon of the most negative multiplier released.",
+        aliases=("active-set",),
+    ),
     "gradient": Export(
         "gradient",
         GradientOptions,
@@ -71,7 +86,7 @@ EXPORTS: dict[str, Export] = {
 
 
 def export_key(solver: str) -> str:
-    """``realtime`` or ``gradient`` for a solver name, alias or ``c:<name>``; else a
+    """The key of :data:`EXPORTS` for a solver name, alias or ``c:<name>``; else a
     :class:`UsageError` listing what can be exported."""
     name = solver.removeprefix("c:")
     for key, spec in EXPORTS.items():

@@ -27,6 +27,10 @@ TAU_MIN = 0.995
 #: a step that moves the forces by at most this (N, 2-norm) and ends within the gap and
 #: primal tolerances ends the iteration (flag 3)
 STEP_TOL = 1.0e-4
+#: cold start: slack margin (N) and initial complementarity s_i z_i
+COLD_MARGIN, COLD_MU = 1.0, 3.0
+#: warm start from the previous tick's forces
+WARM_MARGIN, WARM_MU = 0.1, 1.0e-3
 #: the Armijo test is made on the full step; when it fails the step is cut to this fraction
 SHORT_STEP = 1.0 / 16
 
@@ -74,9 +78,23 @@ class BoxIP:
         nx, m = self.nx, self.m
         return state[:nx], state[nx : nx + 2 * m], state[nx + 2 * m :]
 
-    def initial(self, x0: Sym, c0: Sym, margin: Sym, mu0: Sym) -> ca.SX:
-        s0 = maximum(c0, margin)
-        return ca.vertcat(x0, s0, mu0 / s0)
+    def start(
+        self,
+        x0: Sym,
+        g0: ca.SX,
+        lo: ca.DM,
+        hi: ca.DM,
+        warm: ca.SX,
+        held: ca.SX,
+        x_in: ca.SX,
+        g_in: ca.SX,
+    ) -> ca.SX:
+        """The start at x0 (forces g0): slacks the distances to the bounds, at least a margin,
+        and duals for a complementarity s_i z_i; both smaller when ``warm`` (from a previous
+        tick's forces). ``held`` (the tendons expected on their bounds) and the interior point
+        x_in (forces g_in) are not used: the interior point starts anywhere."""
+        s0 = maximum(ca.vertcat(g0 - lo, hi - g0), ca.if_else(warm, WARM_MARGIN, COLD_MARGIN))
+        return ca.vertcat(x0, s0, ca.if_else(warm, WARM_MU, COLD_MU) / s0)
 
     def step(
         self,
@@ -91,29 +109,12 @@ class BoxIP:
         """(next, flag, measures); measures = [phi, primal, dual, gap] residuals at ``state``.
 
         ``residual(g)`` is the residual as a function of the constrained quantity g (the
-        forces), evaluated at the trial point of the Armijo test; its value, Jacobian and
-        curvature at g are taken from ``local`` if given (:data:`LocalResidual`; called with a
-        symbol y, like ``residual``), else from ``residual``. The Hessian model is
-        J^T J + G^T diag(c) G with c the positive part of the diagonal of
-        sum_i r_i d^2 r_i / dg^2: exact Newton where that curvature is >= 0 (the concave spring
-        law under too little stiffness, where plain Gauss-Newton overshoots, as on the thumb),
-        Gauss-Newton where it is not. For K_q of (7.1) this second-order term is
-        diagonal in f (k_t acts per tendon; the derivative term is linear in f)."""
+        forces), evaluated at the trial point of the Armijo test; ``local`` its Taylor model
+        (:data:`LocalResidual`); the Hessian model J^T J + G^T diag(curv) G of
+        :func:`residual_model`, plus the barrier terms."""
         x, s, z = self.split(state)
         m, opts = self.m, self.opts
-        g = g0 + G @ x
-        gs = ca.SX.sym("g", m)
-        # residual(gs), not of g: its derivative term differentiates in q with f held fixed,
-        # and g or the trial point below may depend on q through the data
-        r_plain = residual(gs)
-        r_g, p, p_g = (r_plain, ca.SX(0, 1), ca.SX(0, 1)) if local is None else local(gs, g)
-        rr = ca.SX.sym("r", r_g.numel())
-        curv_g = ca.substitute(ca.diag(ca.hessian(ca.dot(rr, r_g), gs)[0]), rr, r_g)
-        r, dr_dg, curv = ca.substitute(
-            [r_g, ca.jacobian(r_g, gs), curv_g], [ca.vertcat(gs, p)], [ca.vertcat(g, p_g)]
-        )
-        curv = maximum(curv, 0.0)
-        J = dr_dg @ G
+        g, r, J, curv, r_at = residual_model(x, g0, G, residual, local)
         phi = 0.5 * ca.dot(r, r)
         grad = J.T @ r
         rp = ca.vertcat(g - lo, hi - g) - s
@@ -151,7 +152,7 @@ class BoxIP:
         infeas = ca.sum1(ca.fabs(rp))
         nu = 2 * ca.sum1(z) + 1e-6  # an exact-penalty weight needs nu > max z
         slope = minimum(ca.dot(grad, dx) - target * ca.sum1(ratio) - nu * infeas, 0.0)
-        r_full = ca.substitute(r_plain, gs, g + tp * (G @ dx))
+        r_full = r_at(g + tp * (G @ dx))
         change = (
             0.5 * ca.dot(r_full, r_full)
             - phi
@@ -186,12 +187,46 @@ class BoxIP:
         return nxt, flag, measures
 
 
+def residual_model(
+    x: ca.SX,
+    g0: ca.SX | ca.DM,
+    G: ca.SX | ca.DM,
+    residual: Callable[[ca.SX], ca.SX],
+    local: LocalResidual | None,
+) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, Callable[[ca.SX], ca.SX]]:
+    """(g, r, J, curv, r_at) at g = g0 + G x, the Gauss-Newton model of the local iterations
+    (:class:`BoxIP`, :class:`.BoxActiveSet`): the residual r(g), its Jacobian J = dr/dg G, the
+    positive part curv of the diagonal of sum_i r_i d^2 r_i / dg^2 (the convex part of the
+    second-order term, so the Hessian model J^T J + G^T diag(curv) G is exact Newton where
+    that curvature is >= 0 and Gauss-Newton where it is not), and ``r_at(h)``, the plain
+    residual at other forces h (the trial point of an Armijo test). Value, Jacobian and
+    curvature come from ``local`` if given (:data:`LocalResidual`, so no spring law is
+    differentiated), else from ``residual``."""
+    g = g0 + G @ x
+    gs = ca.SX.sym("g", G.shape[0])
+    # residual(gs), not of g: its derivative term differentiates in q with f held fixed,
+    # and g or the trial point may depend on q through the data
+    r_plain = residual(gs)
+    r_g, p, p_g = (r_plain, ca.SX(0, 1), ca.SX(0, 1)) if local is None else local(gs, g)
+    rr = ca.SX.sym("r", r_g.numel())
+    curv_g = ca.substitute(ca.diag(ca.hessian(ca.dot(rr, r_g), gs)[0]), rr, r_g)
+    r, dr_dg, curv = ca.substitute(
+        [r_g, ca.jacobian(r_g, gs), curv_g], [ca.vertcat(gs, p)], [ca.vertcat(g, p_g)]
+    )
+    return g, r, dr_dg @ G, maximum(curv, 0.0), lambda h: ca.substitute(r_plain, gs, h)
+
+
 __all__ = [
+    "COLD_MARGIN",
+    "COLD_MU",
     "PRIMAL_TOL",
     "SHORT_STEP",
     "STEP_TOL",
     "TAU_MIN",
+    "WARM_MARGIN",
+    "WARM_MU",
     "BoxIP",
     "LocalResidual",
     "RealtimeOptions",
+    "residual_model",
 ]

@@ -1,4 +1,8 @@
-"""The exact real-time solver of (7.6): a primal-dual interior point in the kernel coordinates.
+"""The exact real-time solver of (7.6): a local method in the kernel coordinates, from
+structured starts. The local method is the primal-dual interior point :class:`.BoxIP`
+(``method="interior-point"``, the solver ``realtime``, described below) or the primal active
+set :class:`.BoxActiveSet` (``method="active-set"``, the solver ``active-set``: see
+:mod:`.active_set`); both run in the same starts, driver, finish, fallback, batch and C export.
 
     f(alpha) = f_0(tau) + W alpha,     W an orthonormal basis of ker P(q)^T     (7.7, errata 2)
     min_alpha  0.5 ||W_e o (K_q(f(alpha)) - K_des)||_F^2                       (7.6, errata 6)
@@ -30,7 +34,9 @@ The iteration is written once, as CasADi SX functions built per model:
   (:func:`forcedist.feasibility.midrange_forces`); start j = 1 .. 2r (r = m - rank P) from
   that mid-range point moved ``START_FRAC`` of the way to the boundary of the force polytope
   along +e_i or -e_i of the kernel coordinates (i = (j - 1) // 2; :func:`ray_length`, a
-  ratio test), cold; state = [alpha, s, z].
+  ratio test), cold; state = [alpha, s, z] (the active set: [alpha, working set,
+  multipliers], the working set the tendons of f_prev on their bounds, or those that bound
+  the ray).
 - ``step(state, data) -> (next, flag, measures)``: the convergence test at ``state`` (flag 1),
   else the iteration (flag 0; 3 when the step settled the iteration, ``STEP_TOL``; 2 when
   ``next`` is not finite).
@@ -80,6 +86,7 @@ import numpy as np
 
 from forcedist.backend import CASADI, Expr, Ops
 from forcedist.errors import UsageError
+from forcedist.exported.active_set import BoxActiveSet
 from forcedist.exported.driver import (
     INVALID_INPUT,
     ITERATION_LIMIT,
@@ -99,10 +106,13 @@ from forcedist.formulations.base import Formulation, Params, StiffnessOptions
 from forcedist.model import HandModel
 from forcedist.springs import Jet
 
-#: cold start: slack margin (N) and initial complementarity s_i z_i
-COLD_MARGIN, COLD_MU = 1.0, 3.0
-#: warm start from the previous tick's forces
-WARM_MARGIN, WARM_MU = 0.1, 1.0e-3
+#: the local methods, by the ``method`` of :class:`RealtimeFunctions`: each offers ``size``,
+#: ``split(state)`` (x first), ``start(x0, g0, lo, hi, warm, held, x_in, g_in)`` and
+#: ``step(state, g0, G, lo, hi, residual, local) -> (next, flag, measures)``
+METHODS: dict[str, type[BoxIP] | type[BoxActiveSet]] = {
+    "interior-point": BoxIP,
+    "active-set": BoxActiveSet,
+}
 #: the further starts lie this fraction of the way from the mid-range point to the boundary
 START_FRAC = 0.9
 #: iterations per SX block of the batched solve (:meth:`RealtimeFunctions.run_batch`)
@@ -119,6 +129,7 @@ class RealtimeFunctions(Exported):
         fopts: StiffnessOptions,
         options: RealtimeOptions,
         prefix: str = "fd",
+        method: str = "interior-point",
     ) -> None:
         if fopts.norm != "fro":
             raise UsageError("solver 'realtime' solves (7.6) with norm=fro only, not (7.10)")
@@ -128,8 +139,8 @@ class RealtimeFunctions(Exported):
         self.start_iter = options.start_iter
         self.max_iter = options.max_iter + (self.starts - 1) * options.start_iter
         rd = RequestData(model, prefix)
-        self.ip = BoxIP(r, model.m, options)
-        self.state_size, self.data_size = self.ip.size, rd.size
+        self.iteration = METHODS[method](r, model.m, options)
+        self.state_size, self.data_size = self.iteration.size, rd.size
         d, params, lo, hi = rd.d, rd.params, rd.lo, rd.hi
         self.setup = rd.setup
 
@@ -140,40 +151,33 @@ class RealtimeFunctions(Exported):
         # polytope's boundary along +-e_i of the kernel coordinates (i = (j - 1) // 2)
         axis, sign = ca.floor((index - 1) / 2), 1 - 2 * ca.fmod(index - 1, 2)
         direction = ca.vertcat(*[sign * (axis == i) for i in range(r)])
-        a0 = ca.if_else(
-            index == 0,
-            a_first,
-            a_mid
-            + START_FRAC
-            * ray_length(rd.forces(a_mid), params.basis @ direction, lo, hi)
-            * direction,
-        )
+        reach = ray_length(rd.forces(a_mid), params.basis @ direction, lo, hi) * direction
+        a0 = ca.if_else(index == 0, a_first, a_mid + START_FRAC * reach)
         g0 = rd.forces(a0)
         warm = (index == 0) * rd.prev_ok
+        # the tendons expected on their bounds: the previous tick's (warm), or those that bound
+        # the ray of a further start (where it meets the polytope's boundary)
+        edge = ca.if_else(
+            index == 0, ca.if_else(warm, rd.f_prev, rd.f_mid), rd.forces(a_mid + reach)
+        )
+        held = (edge >= hi - PRIMAL_TOL) - (edge <= lo + PRIMAL_TOL)
         self.start = function(
             f"{prefix}_start",
             [d, rd.f_prev, rd.have_prev, index],
-            [
-                self.ip.initial(
-                    a0,
-                    ca.vertcat(g0 - lo, hi - g0),
-                    ca.if_else(warm, WARM_MARGIN, COLD_MARGIN),
-                    ca.if_else(warm, WARM_MU, COLD_MU),
-                )
-            ],
+            [self.iteration.start(a0, g0, lo, hi, warm, held, a_mid, rd.forces(a_mid))],
             ["data", "f_prev", "have_prev", "index"],
             ["state"],
         )
-        state = ca.SX.sym("state", self.ip.size)
+        state = ca.SX.sym("state", self.iteration.size)
         residual, local = stiffness_residual(model, formulation, fopts, params)
         self.step = function(
             f"{prefix}_step",
             [state, d],
-            list(self.ip.step(state, params.f0, params.basis, lo, hi, residual, local)),
+            list(self.iteration.step(state, params.f0, params.basis, lo, hi, residual, local)),
             ["state", "data"],
             ["next", "flag", "measures"],
         )
-        f_raw = rd.forces(self.ip.split(state)[0])
+        f_raw = rd.forces(self.iteration.split(state)[0])
         f_out = clip(f_raw, lo, hi)
         r_out = residual(f_out)
         self.finish = function(
@@ -184,7 +188,7 @@ class RealtimeFunctions(Exported):
             ["f", "need_fallback", "solved", "objective"],
         )
         self.fallback = rd.fallback(options)
-        self.iterate = stepper(self.step, self.max_iter, self.ip.size, f"{prefix}_iterate")
+        self.iterate = stepper(self.step, self.max_iter, self.state_size, f"{prefix}_iterate")
         self._block: ca.Function | None = None  # built on the first batch
 
     def _fold(self, n_calls: int) -> ca.Function:
@@ -193,13 +197,13 @@ class RealtimeFunctions(Exported):
         point, so applications past ``n_calls`` change nothing; the SX block is several times
         faster per application than a fold of single ones)."""
         if self._block is None:
-            aug, d = ca.SX.sym("aug", self.ip.size + 2), ca.SX.sym("data", self.data_size)
+            aug, d = ca.SX.sym("aug", self.state_size + 2), ca.SX.sym("data", self.data_size)
             out = aug
             for _ in range(BATCH_BLOCK):
                 out = self.iterate(out, d)
             self._block = function("iterate_block", [aug, d], [out])
         count = -(-n_calls // BATCH_BLOCK)
-        aug, d = ca.MX.sym("aug", self.ip.size + 2), ca.MX.sym("data", self.data_size)
+        aug, d = ca.MX.sym("aug", self.state_size + 2), ca.MX.sym("data", self.data_size)
         final = self._block.fold(count)(aug, ca.repmat(d, 1, count))
         return ca.Function("iterate_fold", [aug, d], [final])
 
@@ -211,7 +215,7 @@ class RealtimeFunctions(Exported):
         :attr:`iterate` (its count offset so that it stops at the total :meth:`cap`), then the
         choice of :meth:`Exported.run`: (F (B x m), codes, iterations), equal to :meth:`run`
         request by request."""
-        B, m, size = tau.shape[0], self.model.m, self.ip.size
+        B, m, size = tau.shape[0], self.model.m, self.state_size
         K_cols = np.transpose(K_des, (0, 2, 1)).reshape(B, -1).T  # column-major per request
         zeros, no = np.zeros((m, B)), np.zeros((1, B))
         data, valid, f_safe = self.setup.map(B, "thread", threads)(tau.T, K_cols, q.T, zeros, no)
@@ -303,11 +307,8 @@ def stiffness_residual(
 
 
 __all__ = [
-    "COLD_MARGIN",
-    "COLD_MU",
+    "METHODS",
     "START_FRAC",
-    "WARM_MARGIN",
-    "WARM_MU",
     "RealtimeFunctions",
     "ray_length",
     "stiffness_residual",

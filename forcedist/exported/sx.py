@@ -85,15 +85,27 @@ def cholesky(M: ca.SX) -> list[list[ca.SX]]:
     return L
 
 
-def cholesky_solve(L: list[list[ca.SX]], b: ca.SX) -> ca.SX:
+def forward_solve(L: list[list[ca.SX]], b: ca.SX) -> ca.SX:
+    """y with L y = b (L lower triangular, from :func:`cholesky`)."""
     r = len(L)
     y = [ca.SX(0)] * r
     for i in range(r):
         y[i] = (b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))) / L[i][i]
+    return ca.vertcat(*y)
+
+
+def backward_solve(L: list[list[ca.SX]], y: ca.SX) -> ca.SX:
+    """x with L^T x = y."""
+    r = len(L)
     x = [ca.SX(0)] * r
     for i in reversed(range(r)):
         x[i] = (y[i] - sum((L[k][i] * x[k] for k in range(i + 1, r)), ca.SX(0))) / L[i][i]
     return ca.vertcat(*x)
+
+
+def cholesky_solve(L: list[list[ca.SX]], b: ca.SX) -> ca.SX:
+    """x with L L^T x = b."""
+    return backward_solve(L, forward_solve(L, b))
 
 
 def function(
@@ -144,11 +156,13 @@ def kernel_basis(P: ca.SX, blocks: tuple) -> tuple[ca.SX, ca.SX]:
 
 __all__ = [
     "Sym",
+    "backward_solve",
     "broadcast",
     "cholesky",
     "cholesky_solve",
     "clip",
     "finite",
+    "forward_solve",
     "function",
     "in_box",
     "kernel_basis",

@@ -1,5 +1,6 @@
 """The exported solvers compiled to C and run in-process: ``c:realtime`` ((7.6), the exact
-interior point) and ``c:gradient`` ((7.7), Algorithm 2). Building one generates the package
+interior point), ``c:active-set`` (the same with the active-set local method) and
+``c:gradient`` ((7.7), Algorithm 2). Building one generates the package
 (:mod:`forcedist.codegen`), compiles it with the strict C99 flags on first use, caches it, and
 loads it with ctypes; ``solve`` then is one C call (``<prefix>_solve_ws``) on buffers bound
 once (:class:`~forcedist.codegen.build.CompiledLibrary`), ``solve_batch`` a chunked two-thread C
@@ -59,6 +60,18 @@ class CompiledRealtime(_Compiled):
 
 
 @register(
+    "c:active-set",
+    formulations=("7.6",),
+    optimality="local",
+    options=RealtimeOptions,
+    requires=("casadi",),
+    summary="the exact solver `active-set` as generated C, compiled and cached, called via ctypes",
+)
+class CompiledActiveSet(_Compiled):
+    export = "active-set"
+
+
+@register(
     "c:gradient",
     formulations=("7.7",),
     options=GradientOptions,
@@ -70,6 +83,7 @@ class CompiledGradient(_Compiled):
 
 
 __all__ = [
+    "CompiledActiveSet",
     "CompiledGradient",
     "CompiledRealtime",
 ]

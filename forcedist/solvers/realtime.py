@@ -1,7 +1,8 @@
 """The exact real-time solver of (7.6) registered as ``kernel-interior-point`` (alias
-``realtime``): a thin adapter around :class:`forcedist.exported.realtime.RealtimeFunctions`,
+``realtime``) and, with the active-set local method, ``kernel-active-set`` (alias
+``active-set``): thin adapters around :class:`forcedist.exported.realtime.RealtimeFunctions`,
 the CasADi functions the code generator also exports (method, guarantees and limits: see
-:mod:`forcedist.exported.realtime`)."""
+:mod:`forcedist.exported.realtime` and :mod:`forcedist.exported.active_set`)."""
 
 from __future__ import annotations
 
@@ -25,6 +26,8 @@ from forcedist.solvers.registry import Output, register
     summary="(7.6) exactly: multi-start interior point in the kernel of P^T, fixed budget (C)",
 )
 class KernelInteriorPoint:
+    method = "interior-point"
+
     def __init__(
         self,
         model: HandModel,
@@ -33,7 +36,7 @@ class KernelInteriorPoint:
         options: RealtimeOptions,
     ) -> None:
         self.model = model
-        self.functions = RealtimeFunctions(model, formulation, fopts, options)
+        self.functions = RealtimeFunctions(model, formulation, fopts, options, method=self.method)
 
     def solve(self, request: Request, warm_start: np.ndarray | None) -> Output:
         q = self.model.q_nominal if request.q is None else request.q
@@ -47,6 +50,22 @@ class KernelInteriorPoint:
         return F, [STATUS_CODES[c] for c in codes]
 
 
+@register(
+    "kernel-active-set",
+    aliases=("active-set",),
+    formulations=("7.6",),
+    optimality="local",
+    options=RealtimeOptions,
+    requires=("casadi",),
+    summary="(7.6) exactly: multi-start primal active set in the kernel of P^T, fixed budget (C)",
+)
+class KernelActiveSet(KernelInteriorPoint):
+    """The same solver with the active-set iteration (:mod:`forcedist.exported.active_set`)."""
+
+    method = "active-set"
+
+
 __all__ = [
+    "KernelActiveSet",
     "KernelInteriorPoint",
 ]

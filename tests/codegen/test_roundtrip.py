@@ -54,11 +54,20 @@ def suite(model, count, seed):
     return random_requests(model, count, seed, q_range=0.0 if model.constant_coupling else 0.4)
 
 
-@pytest.mark.parametrize(("model_name", "count"), [("awiwi-index", 60), ("awiwi-thumb", 30)])
-def test_realtime_round_trip(compiled, model_name, count):
+@pytest.mark.parametrize(
+    ("model_name", "count", "solver"),
+    [
+        ("awiwi-index", 60, "realtime"),
+        ("awiwi-thumb", 30, "realtime"),
+        ("awiwi-index", 20, "active-set"),
+        ("awiwi-thumb", 10, "active-set"),
+    ],
+)
+def test_realtime_round_trip(compiled, model_name, count, solver):
     """Seeded requests, cold and warm-started from the previous answer, plus an infeasible
-    torque: the C forces equal the Python driver's within 1e-9 N, with the same statuses."""
-    pkg, lib = compiled(model_name, "realtime")
+    torque: the C forces equal the Python driver's within 1e-9 N, with the same statuses
+    (either local method of the exact solver)."""
+    pkg, lib = compiled(model_name, solver)
     model = pkg.model
     requests = suite(model, count, seed=30)
     requests.append(Request(requests[0].tau_des * 100, requests[0].K_des, requests[0].q))
@@ -74,12 +83,15 @@ def test_realtime_round_trip(compiled, model_name, count):
     assert code_c == 1  # the infeasible torque, last
 
 
-@pytest.mark.parametrize("model_name", ["awiwi-index", "awiwi-thumb"])
-def test_closest_torque_fallback_in_c(compiled, model_name):
+@pytest.mark.parametrize(
+    ("model_name", "solver"),
+    [("awiwi-index", "realtime"), ("awiwi-thumb", "realtime"), ("awiwi-index", "active-set")],
+)
+def test_closest_torque_fallback_in_c(compiled, model_name, solver):
     """Infeasible torques (the bench's kind: 1.05-1.5 times the largest feasible torque along a
     random direction): the C answer is the Python driver's within 1e-9 N, in bounds, status
     infeasible_torque, with the smallest 2-norm torque error in the box (SciPy's BVLS)."""
-    pkg, lib = compiled(model_name, "realtime")
+    pkg, lib = compiled(model_name, solver)
     model = pkg.model
     params = {**load_config().suite("random"), "n": 12, "infeasible_share": 1.0}
     for case in make_suite("random", model, params, seed=35).cases:
@@ -157,12 +169,17 @@ def _hostile(model, count: int, rng) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 
 @pytest.mark.parametrize(
-    ("model_name", "count"), [("awiwi-index", 100_000), ("awiwi-thumb", 30_000)]
+    ("model_name", "count", "solver"),
+    [
+        ("awiwi-index", 100_000, "realtime"),
+        ("awiwi-thumb", 30_000, "realtime"),
+        ("awiwi-index", 30_000, "active-set"),
+    ],
 )
-def test_fuzz_hostile_inputs(compiled, model_name, count):
+def test_fuzz_hostile_inputs(compiled, model_name, count, solver):
     """Batched C calls on hostile inputs: no crash, finite forces inside the limits, a status
     for each, the iteration cap never exceeded; then per-call hostile previous forces."""
-    pkg, lib = compiled(model_name, "realtime")
+    pkg, lib = compiled(model_name, solver)
     model, rng = pkg.model, np.random.default_rng(32)
     tau, K, q = _hostile(model, count, rng)
     forces, codes, iterations = lib.solve_batch(tau, K, q)
@@ -200,12 +217,13 @@ def test_registered_c_solver_matches_python():
     )
 
 
-def test_c_timing_reports_latency_and_instruction_counts():
+@pytest.mark.parametrize("solver", ["realtime", "active-set"])
+def test_c_timing_reports_latency_and_instruction_counts(solver):
     model = get_model("awiwi-index")
     requests = suite(model, 8, seed=34)
     infeasible = [Request(r.tau_des * 100, r.K_des, r.q) for r in requests[:3]]
-    t = c_timing(model, "realtime", requests, repeats=20, infeasible=infeasible, warm=True)
-    assert t["solver"] == "c:realtime" and t["requests"] == 8 and t["repeats"] == 20
+    t = c_timing(model, solver, requests, repeats=20, infeasible=infeasible, warm=True)
+    assert t["solver"] == f"c:{solver}" and t["requests"] == 8 and t["repeats"] == 20
     assert 0 < t["min_us"] <= t["median_us"] <= t["p99_us"] <= t["max_us"]
     assert t["iterations_max"] <= t["max_iter"]
     assert isinstance(t["cpu"], str) and t["cpu"]
@@ -226,5 +244,8 @@ def test_cli_codegen(tmp_path, capsys):
     )
     assert (out / "fd.h").is_file() and (out / "fd_casadi.c").is_file()
     assert "int fd_solve(" in (out / "fd.h").read_text()
+    out = tmp_path / "active-set"
+    assert main(["codegen", "--solver", "active-set", "--out", str(out)]) == 0
+    assert "active-set iteration" in (out / "fd.c").read_text()
     assert main(["codegen", "--solver", "ipopt", "--out", str(tmp_path / "x")]) == 2
     assert "cannot be exported" in capsys.readouterr().err

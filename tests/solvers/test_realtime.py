@@ -1,5 +1,6 @@
-"""The exact real-time solver of (7.6) (``realtime``) against IPOPT, on seeded suites of both
-models and on constructed active sets. Budget: ~15 s on 2 cores."""
+"""The exact real-time solver of (7.6) against IPOPT, with either local method (``realtime``,
+the interior point, and ``active-set``), on seeded suites of both models and on constructed
+active sets. Budget: ~30 s on 2 cores."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ import numpy as np
 import pytest
 
 from forcedist.backend import CASADI
+from forcedist.bench.config import load_config
+from forcedist.bench.suites import make_suite
 from forcedist.errors import UsageError
 from forcedist.exported.driver import KEEP_ABS, KEEP_REL
 from forcedist.exported.sx import kernel_basis
@@ -22,12 +25,14 @@ from forcedist.sampling import random_requests
 from forcedist.solve import make_solver
 
 MODELS = ("awiwi-index", "awiwi-thumb")
+#: the exact solver with each local method (the same starts, driver and fallback)
+METHODS = ("realtime", "active-set")
 
 
-@pytest.fixture(scope="module", params=MODELS)
+@pytest.fixture(scope="module", params=[(m, s) for m in MODELS for s in METHODS], ids=str)
 def solvers(request):
-    model = get_model(request.param)
-    return model, make_solver("realtime", model), make_solver("ipopt", model)
+    model = get_model(request.param[0])
+    return model, make_solver(request.param[1], model), make_solver("ipopt", model)
 
 
 def suite(model, count: int, seed: int):
@@ -42,8 +47,10 @@ def active_set(model, f, tol=1e-6) -> set[int]:
 def test_alias_and_registration():
     model = get_model("awiwi-index")
     assert make_solver("realtime", model).name == "kernel-interior-point"
-    with pytest.raises(UsageError, match="norm=fro"):
-        make_solver("realtime", model, options={"norm": "max"})
+    assert make_solver("active-set", model).name == "kernel-active-set"
+    for name in METHODS:
+        with pytest.raises(UsageError, match="norm=fro"):
+            make_solver(name, model, options={"norm": "max"})
 
 
 def test_matches_ipopt_on_the_seeded_suite(solvers):
@@ -84,9 +91,10 @@ def _interior_request(model):
     return f_in, tau, K
 
 
-def test_no_active_bound_when_the_stiffness_is_achievable():
+@pytest.mark.parametrize("solver", METHODS)
+def test_no_active_bound_when_the_stiffness_is_achievable(solver):
     model = get_model("awiwi-index")
-    rt, ip = make_solver("realtime", model), make_solver("ipopt", model)
+    rt, ip = make_solver(solver, model), make_solver("ipopt", model)
     _, tau, K = _interior_request(model)
     req = Request(tau, K)
     ours, ref = rt.run(req), ip.run(req)
@@ -94,12 +102,13 @@ def test_no_active_bound_when_the_stiffness_is_achievable():
     assert active_set(model, ours.f) == active_set(model, ref.f) == set()
 
 
+@pytest.mark.parametrize("solver", METHODS)
 @pytest.mark.parametrize("tendon", [3, 4])
-def test_one_active_bound(tendon):
+def test_one_active_bound(tendon, solver):
     """K_des = K_q(f_t) for torque-exact target forces f_t with one tendon 3 N below f_min
     (the spring law is defined there, errata 9): the optimum holds that tendon at f_min."""
     model = get_model("awiwi-index")
-    rt, ip = make_solver("realtime", model), make_solver("ipopt", model)
+    rt, ip = make_solver(solver, model), make_solver("ipopt", model)
     f_in, _, _ = _interior_request(model)
     _, W = model.torque_basis()
     d = W @ W[tendon]  # the kernel direction that moves this tendon most
@@ -112,12 +121,13 @@ def test_one_active_bound(tendon):
     assert ours.metrics.objective > 1e-3  # the bound costs stiffness: it is really active
 
 
+@pytest.mark.parametrize("solver", METHODS)
 @pytest.mark.parametrize("scale", [0.3, 3.0])
-def test_many_active_bounds(scale):
+def test_many_active_bounds(scale, solver):
     """A stiffness far below (0.3x) or above (3x) what mid-range forces give: four bounds (the
     kernel dimension) active at the optimum, the same as IPOPT's."""
     model = get_model("awiwi-index")
-    rt, ip = make_solver("realtime", model), make_solver("ipopt", model)
+    rt, ip = make_solver(solver, model), make_solver("ipopt", model)
     _, tau, _ = _interior_request(model)
     K = scale * model.evaluate(np.full(model.m, 60.0))[2]
     ours, ref = rt.run(Request(tau, K)), ip.run(Request(tau, K))
@@ -131,9 +141,10 @@ def test_many_active_bounds(scale):
 def test_warm_start_same_answer_fewer_iterations(solvers, multistart):
     """A smooth 100-tick trajectory, each tick warm-started from the previous answer: the same
     objective as a cold start and fewer iterations in total (for the first start: the further
-    starts are cold whatever the previous tick, so with them the saving is smaller)."""
+    starts are cold whatever the previous tick, and take what it saves of the shared budget,
+    so with them the saving is small: 2.4 % for the active set on the thumb)."""
     model = solvers[0]
-    rt = make_solver("realtime", model, options={"multistart": multistart})
+    rt = make_solver(solvers[1].name, model, options={"multistart": multistart})
     cold_total = warm_total = 0
     previous = None
     for k in range(100):
@@ -150,7 +161,8 @@ def test_warm_start_same_answer_fewer_iterations(solvers, multistart):
         assert warm.metrics.bound_violation == 0.0
         cold_total += cold.iterations
         warm_total += warm.iterations
-    assert warm_total < (0.97 if multistart else 0.8) * cold_total
+    multi = 0.97 if solvers[1].name == "kernel-interior-point" else 0.99
+    assert warm_total < (multi if multistart else 0.8) * cold_total
 
 
 def test_warm_start_from_the_solution_itself(solvers):
@@ -179,14 +191,15 @@ def test_infeasible_torque(solvers, factor):
     assert ours_2 <= np.linalg.norm(P.T @ f_lp - tau) * (1 + 1e-9) + 1e-12
 
 
+@pytest.mark.parametrize("solver", METHODS)
 @pytest.mark.parametrize("multistart", [False, True])
-def test_iteration_cap_keeps_forces_safe(multistart):
+def test_iteration_cap_keeps_forces_safe(multistart, solver):
     """Two iterations (and one more per further start) are not enough: status
     iteration_limit, still exact torque (fallback to the torque-only forces when the iterate
     is not yet feasible) and in bounds; the total over the starts stays within the budget."""
     model = get_model("awiwi-index")
     options = {"max_iter": 2, "start_iter": 1, "multistart": multistart}
-    rt = make_solver("realtime", model, options=options)
+    rt = make_solver(solver, model, options=options)
     budget = rt.impl.functions.max_iter
     assert budget == (2 + 2 * model.kernel_dim if multistart else 2)
     for req in random_requests(model, 10, seed=23):
@@ -242,6 +255,23 @@ def test_batch_equals_one_at_a_time(solvers):
 FINGER = str(Path(__file__).resolve().parents[2] / "examples" / "finger-3t" / "hand.toml")
 
 
+@pytest.mark.parametrize("model_name", [FINGER, "awiwi-thumb"])
+def test_both_methods_reach_the_same_optimum_on_multimodal_requests(model_name):
+    """The bench's multimodal requests (several local minima of (7.6)): the active-set method
+    from the same starts returns the interior point's objective (within 1e-6 relative or 1e-9
+    absolute), torque-exact and in bounds."""
+    model = get_model(model_name)
+    cfg = load_config()
+    cases = make_suite("multimodal", model, dict(cfg.suite("multimodal")), cfg.seed).cases
+    ip, act = make_solver("realtime", model), make_solver("active-set", model)
+    for case in cases[:20]:
+        a, b = act.run(case.request), ip.run(case.request)
+        assert a.status == b.status == Status.SOLVED, case.request.id
+        assert a.metrics.tau_error <= 1e-9 and a.metrics.bound_violation == 0.0
+        gap = abs(a.metrics.objective - b.metrics.objective)
+        assert gap <= max(1e-6 * b.metrics.objective, 1e-9), case.request.id
+
+
 def _basins(model, s: float):
     """The example finger's ``two-minima`` request with K_des[0, 0] moved by ``s``, and the
     two local minima of (7.6) there (A: the flexor at f_min, B: the extensor at f_max), each
@@ -268,7 +298,7 @@ def _crossing(model, margin: float) -> float:
     return hi
 
 
-@pytest.mark.parametrize("solver", ["realtime", "c:realtime"])
+@pytest.mark.parametrize("solver", ["realtime", "c:realtime", "c:active-set"])
 def test_trajectory_keeps_its_basin_unless_another_is_clearly_better(solver):
     """Basin keeping (the driver's KEEP_REL): warm-started in basin A where basin B is lower by
     half the margin, the forces stay in A (a cold solve returns B); where B is lower by ten

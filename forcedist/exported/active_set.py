@@ -1,0 +1,223 @@
+"""The primal active-set iteration of the exported solvers (:class:`BoxActiveSet`), the
+alternative to the interior point :class:`.BoxIP` for (7.6) in the kernel coordinates:
+
+    min_x 0.5 ||r(g)||^2,  g = g0 + G x  (G orthonormal),  lo <= g <= hi
+
+State [x, w, mu]: w (m entries in {-1, 0, +1}) is the working set, tendon i held at its lower
+bound (-1), free (0) or held at its upper bound (+1); mu the multipliers of the held rows. One
+iteration, fixed size (masks and ``if_else``, no data-dependent loops):
+
+1. the Gauss-Newton model of :func:`.residual_model` (H = J^T J + G^T diag(curv) G, gradient
+   J^T r) and the Newton step with the held rows moved onto their bounds, (G dx)_i = b_i
+   (b_i the held tendon's distance to its bound: 0 once there; the rows are linear, so a full
+   step meets them, and an infeasible start holds its violated tendons, a phase 1), by an
+   augmented Lagrangian on the held rows: one r x r Cholesky solve of
+   H + rho G^T diag(held) G with the previous multipliers; at its fixed point the held rows are
+   met exactly (rho = ``RHO`` times the model's scale leaves them about lambda / rho off after
+   a tendon is added, met on the next iteration);
+2. the multipliers lambda_i = -w_i mu_i (>= 0 at a KKT point): the held tendon on its bound
+   of the most negative one is released, without a step (not waiting for a stationary point
+   of the working set: measured, that saves iterations and cycles no more);
+3. a ratio test on the free tendons (the first bound the step meets joins the working set)
+   and an Armijo test of phi + nu ||b||_1 on the step (cut to ``SHORT_STEP`` when it fails,
+   then no tendon is added).
+
+Flags as for :meth:`.BoxIP.step`. Converged at ``state`` (1): in bounds, the held tendons on
+their bounds (``PRIMAL_TOL``, 1-norm), ||grad - G^T mu|| <= tol_dual (1 + ||grad||), every
+lambda >= -tol_dual (1 + ||grad||) (the KKT conditions with the held tendons as the active
+bounds) and a Newton step of at most ``STEP_TOL`` (where the model is flat a small gradient
+can be far from the stationary point: the thumb). Converged at ``next`` (3): a full step of at most ``STEP_TOL`` that meets the held
+rows, nothing released or added, every lambda in tolerance. Stopped (2): ``next`` is not
+finite, or the held rows are not met and the step cannot meet them (inconsistent: an
+infeasible torque, as a rule): ``state`` is not primal feasible, so the driver runs the
+closest-torque fallback at once instead of spending the budget.
+
+The starts (:meth:`BoxActiveSet.start`) hold the tendons expected on their bounds: on a
+trajectory the previous tick's (which rarely change between ticks: most ticks take one step
+and one check), for a further start the tendons bounding its ray, so that each further start
+explores a face of the force polytope of its own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import casadi as ca
+
+from forcedist.exported.interior_point import (
+    PRIMAL_TOL,
+    SHORT_STEP,
+    STEP_TOL,
+    LocalResidual,
+    RealtimeOptions,
+    residual_model,
+)
+from forcedist.exported.sx import (
+    Sym,
+    cholesky,
+    cholesky_solve,
+    finite,
+    in_box,
+    maximum,
+    minimum,
+    vmax,
+)
+
+#: relative regularisation of the Hessian model (J^T J can be singular on the working set's
+#: null space)
+REG = 1.0e-12
+#: the penalty of the held rows relative to the Hessian model's trace
+RHO = 1.0e10
+
+
+class BoxActiveSet:
+    """One primal active-set iteration for min 0.5 ||r(g)||^2, g = g0 + G x, lo <= g <= hi
+    (see the module docstring). State [x, w (m), mu (m)]."""
+
+    def __init__(self, nx: int, m: int, opts: RealtimeOptions) -> None:
+        self.nx, self.m, self.opts = nx, m, opts
+        self.size = nx + 2 * m
+
+    def split(self, state: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+        nx, m = self.nx, self.m
+        return state[:nx], state[nx : nx + m], state[nx + m :]
+
+    def start(
+        self,
+        x0: Sym,
+        g0: ca.SX,
+        lo: ca.DM,
+        hi: ca.DM,
+        warm: ca.SX,
+        held: ca.SX,
+        x_in: ca.SX,
+        g_in: ca.SX,
+    ) -> ca.SX:
+        """The start at x0 (forces g0), moved towards x_in (forces g_in, the mid-range point)
+        just far enough to be in bounds when x_in is (a ratio test); holding the tendons still
+        out of bounds there (phase 1) and those where ``held`` is -1 (at f_min) or +1 (at
+        f_max), the tendons expected on their bounds (the previous tick's working set, or the
+        face a further start lies near); mu = 0."""
+        low, high = g0 < lo, g0 > hi
+        gap = ca.if_else(low, lo - g0, ca.if_else(high, g0 - hi, 0.0))
+        toward = ca.if_else(low, g_in - g0, ca.if_else(high, g0 - g_in, 1.0))
+        theta = vmax(ca.if_else(low + high, gap / ca.if_else(toward > 0, toward, 1.0), 0.0))
+        theta = ca.if_else(in_box(g_in, lo, hi, 0.0) * (theta <= 1), theta, 0.0)
+        x = x0 + theta * (x_in - x0)
+        g = g0 + theta * (g_in - g0)
+        below = ca.if_else(g < lo, 1, held < 0)
+        above = ca.if_else(g > hi, 1, held > 0)
+        return ca.vertcat(x, above * (1 - below) - below, ca.SX.zeros(self.m))
+
+    def step(
+        self,
+        state: ca.SX,
+        g0: ca.SX | ca.DM,
+        G: ca.SX | ca.DM,
+        lo: ca.DM,
+        hi: ca.DM,
+        residual: Callable[[ca.SX], ca.SX],
+        local: LocalResidual | None = None,
+    ) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """(next, flag, measures); measures = [phi, primal, dual, min lambda] at ``state``
+        (``residual`` and ``local`` as for :meth:`.BoxIP.step`)."""
+        x, w, mu = self.split(state)
+        m, opts = self.m, self.opts
+        g, r, J, curv, r_at = residual_model(x, g0, G, residual, local)
+        phi = 0.5 * ca.dot(r, r)
+        grad = J.T @ r
+        held = w * w
+        bound = ca.if_else(w < 0, lo, hi)
+        b = held * (bound - g)
+        # the Newton step with the held rows by an augmented Lagrangian: the penalty rho on
+        # the held rows' residual and the multipliers mu of the previous iteration; at a fixed
+        # point mu_new = mu, so the held rows are met exactly and mu_new are the multipliers
+        JJ = J.T @ J
+        rho = RHO * (1 + ca.trace(JJ) + ca.sum1(curv))
+        L = cholesky(JJ + G.T @ ca.diag(curv + REG * (1 + ca.trace(JJ)) + rho * held) @ G)
+        dx = cholesky_solve(L, G.T @ (held * (mu + rho * b)) - grad)
+        Gd = G @ dx
+        mu_new = held * (mu + rho * (b - Gd))
+        lam = -w * mu_new
+        scale = 1 + ca.norm_2(grad)
+        tol_lam = -opts.tol_dual * scale
+        # release the held tendon on its bound of the most negative multiplier (no step
+        # this iteration)
+        lam = ca.if_else(ca.fabs(b) <= PRIMAL_TOL, lam, 0.0)
+        worst, pick = ca.SX(0.0), ca.SX(-1.0)
+        for i in range(m):
+            lower = lam[i] < worst
+            worst, pick = ca.if_else(lower, lam[i], worst), ca.if_else(lower, i, pick)
+        release = worst < tol_lam
+        # ratio test on the free tendons
+        eps = 1e-14
+        room = ca.if_else(Gd < 0, lo - g, hi - g)
+        t_row = ca.if_else(held + (ca.fabs(Gd) <= eps), 2.0, maximum(room / Gd, 0.0))
+        t, add = ca.SX(1.0), ca.SX(-1.0)
+        for i in range(m):
+            blocks = t_row[i] < t
+            t, add = ca.if_else(blocks, t_row[i], t), ca.if_else(blocks, i, add)
+        # the held rows are not met and the step cannot meet them (they are inconsistent):
+        # held tendons inside their bounds are released (a guess of the working set that does
+        # not fit, e.g. the previous tick's degenerate vertex), no step; when only violated
+        # ones are left (an infeasible torque, as a rule) the iteration stops (flag 2) at
+        # ``state``, which is not primal feasible, so the driver runs the fallback at once
+        infeas = ca.sum1(ca.fabs(b))
+        inconsistent = (
+            (infeas > PRIMAL_TOL)
+            * (ca.sum1(ca.fabs(b - held * Gd)) > 1e-3 * infeas + 10 * PRIMAL_TOL)
+            * (1 - release)
+        )
+        violated = held * ((g < lo - PRIMAL_TOL) + (g > hi + PRIMAL_TOL))
+        reset = inconsistent * (ca.sum1(held - violated) > 0)
+        stalled = inconsistent * (1 - reset)
+        keep = 1 - release - reset
+        t = ca.if_else(keep, t, 0.0)
+        # Armijo on phi + nu ||b||_1 (b becomes (1 - t) b on a step t)
+        nu = 2 * ca.sum1(ca.fabs(mu_new)) + 1e-6
+        slope = minimum(ca.dot(grad, dx) - nu * infeas, 0.0)
+        r_trial = r_at(g + t * Gd)
+        change = 0.5 * ca.dot(r_trial, r_trial) - phi - nu * t * infeas
+        accept = change <= 1e-4 * t * slope
+        index = ca.DM(range(m))
+        w_next = ca.if_else(
+            (index == pick) * release + reset * (1 - violated),
+            0.0,
+            ca.if_else((index == add) * accept * keep, ca.if_else(Gd > 0, 1.0, -1.0), w),
+        )
+        t = ca.if_else(accept, t, SHORT_STEP * t)
+        nxt = ca.vertcat(x + t * dx, w_next, ca.if_else((w_next == 0) + reset, 0.0, mu_new))
+        primal = ca.sum1(ca.fabs(b) + maximum(lo - g, 0.0) + maximum(g - hi, 0.0))
+        # the KKT residual with the multipliers mu_new (= H dx of the model without rho)
+        dual = ca.norm_2(G.T @ mu_new - grad) / scale
+        measures = ca.vertcat(phi, primal, dual, worst)
+        # the step bound too: where the model is flat a small gradient can still be far from
+        # the stationary point (the thumb)
+        converged = (
+            (primal <= PRIMAL_TOL)
+            * (dual <= opts.tol_dual)
+            * (ca.dot(dx, dx) <= STEP_TOL**2)
+            * (worst >= tol_lam)
+            * finite(ca.vertcat(phi, grad))
+        )
+        # converged at next: a full step, nothing released or added, of at most STEP_TOL,
+        # that meets the held rows (mu settled)
+        settled = (
+            accept
+            * (t == 1)
+            * keep
+            * (ca.dot(dx, dx) <= STEP_TOL**2)
+            * (ca.sum1(ca.fabs(held * (b - Gd))) <= 0.1 * PRIMAL_TOL)
+            * (worst >= tol_lam)
+        )
+        flag = ca.if_else(
+            converged, 1, ca.if_else(finite(nxt) * (1 - stalled), ca.if_else(settled, 3, 0), 2)
+        )
+        return nxt, flag, measures
+
+
+__all__ = [
+    "REG",
+    "RHO",
+    "BoxActiveSet",
+]
