@@ -17,7 +17,8 @@ iteration, fixed size (masks and ``if_else``, no data-dependent loops):
    a tendon is added, met on the next iteration);
 2. the multipliers lambda_i = -w_i mu_i (>= 0 at a KKT point): the held tendon on its bound
    of the most negative one is released, without a step (not waiting for a stationary point
-   of the working set: measured, that saves iterations and cycles no more);
+   of the working set: measured, that takes fewer iterations, and no cycling was seen on the
+   bench's suites);
 3. a ratio test on the free tendons (the first bound the step meets joins the working set)
    and an Armijo test of phi + nu ||b||_1 on the step (cut to ``SHORT_STEP`` when it fails,
    then no tendon is added).
@@ -26,16 +27,22 @@ Flags as for :meth:`.BoxIP.step`. Converged at ``state`` (1): in bounds, the hel
 their bounds (``PRIMAL_TOL``, 1-norm), ||grad - G^T mu|| <= tol_dual (1 + ||grad||), every
 lambda >= -tol_dual (1 + ||grad||) (the KKT conditions with the held tendons as the active
 bounds) and a Newton step of at most ``STEP_TOL`` (where the model is flat a small gradient
-can be far from the stationary point: the thumb). Converged at ``next`` (3): a full step of at most ``STEP_TOL`` that meets the held
-rows, nothing released or added, every lambda in tolerance. Stopped (2): ``next`` is not
-finite, or the held rows are not met and the step cannot meet them (inconsistent: an
-infeasible torque, as a rule): ``state`` is not primal feasible, so the driver runs the
-closest-torque fallback at once instead of spending the budget.
+can be far from the stationary point: the thumb). Converged at ``next`` (3): a full step of
+at most ``STEP_TOL`` that meets the held rows, nothing released or added, every lambda in
+tolerance. When the held rows cannot be met (the step leaves them where they are:
+inconsistent), the held tendons inside their bounds are released, without a step (a guess of
+the working set that does not fit, such as a degenerate vertex of the previous tick); when
+only violated ones are left (an infeasible torque, as a rule) the iteration stops (2) at
+``state``, which is not primal feasible, so the driver runs the closest-torque fallback at
+once instead of spending the budget. Flag 2 also when ``next`` is not finite.
 
-The starts (:meth:`BoxActiveSet.start`) hold the tendons expected on their bounds: on a
-trajectory the previous tick's (which rarely change between ticks: most ticks take one step
-and one check), for a further start the tendons bounding its ray, so that each further start
-explores a face of the force polytope of its own.
+The starts (:meth:`BoxActiveSet.start`) begin in bounds where they can (moved towards the
+mid-range point by a ratio test) and hold the tendons expected on their bounds: on a
+trajectory the previous tick's (measured on the first 300 ticks of awiwi-index's trajectory
+suite: a median of three step evaluations a tick, two steps and the final test, against six
+cold); for a further
+start the tendons bounding its ray, so that each further start explores a face of the force
+polytope of its own (without that, the thumb's multimodal suite missed one optimum in 60).
 """
 
 from __future__ import annotations

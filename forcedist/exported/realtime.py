@@ -39,7 +39,8 @@ The iteration is written once, as CasADi SX functions built per model:
   the ray).
 - ``step(state, data) -> (next, flag, measures)``: the convergence test at ``state`` (flag 1),
   else the iteration (flag 0; 3 when the step settled the iteration, ``STEP_TOL``; 2 when
-  ``next`` is not finite).
+  ``next`` is not finite, and for the active set when its held rows cannot be met: the
+  state then is not primal feasible, so the fallback runs).
 - ``finish(state, data) -> (f, need_fallback, solved, objective)``: the forces clipped to
   [f_min, f_max] (a change of at most ``PRIMAL_TOL``, so the bound violation is exactly 0);
   ``need_fallback`` when the iterate is not primal feasible (infeasible torque, or the cap
