@@ -15,7 +15,7 @@ import numpy as np
 from forcedist.codegen import firmware
 from forcedist.errors import FieldError
 from forcedist.exported import EXPORTS, build_export, resolve_export
-from forcedist.exported.driver import KEEP_ABS, KEEP_REL, Exported
+from forcedist.exported.driver import KEEP_ABS, KEEP_REL, ZERO_ABS, Exported
 from forcedist.exported.request import INPUT_LIMIT
 from forcedist.model import HandModel
 from forcedist.problem import Request
@@ -145,6 +145,8 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         + 2 * (fns.state_size + fns.fallback.size)
         + measures
         + model.m
+        + fns.starts * fns.join_size
+        + 1
     )
     pointers = sizes["arg"] + sizes["res"]
     mid = 0.5 * (model.f_min + model.f_max)
@@ -167,6 +169,9 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         "start_iter": fns.start_iter,
         "keep_rel": repr(KEEP_REL),
         "keep_abs": repr(KEEP_ABS),
+        "zero_abs": repr(ZERO_ABS),
+        "join_tol": repr(fns.join_tol),
+        "join_size": fns.join_size,
         "data_size": fns.data_size,
         "state_size": fns.state_size,
         "fallback_iter": fns.fallback.max_iter,

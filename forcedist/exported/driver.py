@@ -31,6 +31,16 @@ SOLVED, INFEASIBLE, ITERATION_LIMIT, NUMERICAL_FAILURE, INVALID_INPUT = range(5)
 #: achievable (J* = 0 at several points): 1e-9 let the sheath hand's trajectory jump 73 N
 #: between two such points, 4 times in 2000 ticks; 1e-8 none
 KEEP_REL, KEEP_ABS = 1.0e-4, 1.0e-8
+#: a further start is run only while the best score is above this: the objective is a sum of
+#: squares (>= 0), so no start can then be lower by more than ZERO_ABS (Nm/rad)^2, the bench's
+#: absolute optimality tolerance (subopt_floor x subopt_tol = 1e-9) with a margin
+ZERO_ABS = 1.0e-10
+#: a further start stops (joins) once its kernel coordinates are within JOIN_FRAC of the smallest
+#: force range (2-norm; W is orthonormal, so it is the forces' distance: 1.15 N on the Awiwi
+#: fingers) of a converged start's answer: it is converging there, and ends no lower. The nearest
+#: two distinct local minima measured on the multimodal suites of benchmarks/suites.toml were
+#: 3.6 N apart (sheath-hand, random; 23-36 N on the others)
+JOIN_FRAC = 0.01
 
 
 def keep_score(objective: float, have_prev: float) -> float:
@@ -39,22 +49,39 @@ def keep_score(objective: float, have_prev: float) -> float:
     return objective - have_prev * (KEEP_REL * abs(objective) + KEEP_ABS)
 
 
-def stepper(step: ca.Function, max_iter: int, size: int, name: str) -> ca.Function:
-    """The driver's stopping rule around ``step``: [state, flag, k] -> the same, where flag is 0
-    (running), 1 (converged), 2 (failed) or 4 (k reached ``max_iter``), decided as
-    :meth:`Exported.run` does; a stopped state is a fixed point, so ``max_iter + 1``
-    applications equal the driver's loop with early exit."""
+def joins(x: ca.SX, known: ca.SX, r: int, tol: float) -> ca.SX:
+    """1 when the kernel coordinates ``x`` (r) are within ``tol`` of one of the converged starts
+    in ``known`` (columns [y (r); valid (1)], one per start; invalid columns ignored)."""
+    cols = known.shape[0] // (r + 1)
+    out = ca.SX(0)
+    for c in range(cols):
+        y, valid = known[c * (r + 1) : c * (r + 1) + r], known[c * (r + 1) + r]
+        d = x - y
+        out = ca.fmax(out, valid * (ca.dot(d, d) <= tol**2))
+    return out
+
+
+def stepper(
+    step: ca.Function, max_iter: int, size: int, r: int, starts: int, join_tol: float
+) -> ca.Function:
+    """The driver's stopping rule around ``step``: [state, flag, k], known -> the same, where flag
+    is 0 (running), 1 (converged), 2 (failed), 4 (k reached ``max_iter``) or 5 (joined a
+    converged start in ``known``, :func:`joins`), decided as :meth:`Exported.run` does; a
+    stopped state is a fixed point, so ``max_iter + 1`` applications equal the driver's loop
+    with early exit."""
     aug, d = ca.SX.sym("aug", size + 2), ca.SX.sym("data", step.size1_in(1))
+    known = ca.SX.sym("known", starts * (r + 1))
     state, flag, k = aug[:size], aug[size], aug[size + 1]
     nxt, raw, _ = step(state, d)
     limit = (raw != 1) * (k >= max_iter)
     fail = (raw == 2) * (1 - limit)
     advance = (flag == 0) * (raw != 1) * (1 - limit) * (1 - fail)
     new_flag = ca.if_else(raw == 1, 1, 4 * limit + 2 * fail + (raw == 3) * (1 - limit))
+    new_flag = ca.if_else(advance * (raw == 0) * joins(nxt[:r], known, r, join_tol), 5, new_flag)
     out = ca.vertcat(
         ca.if_else(advance, nxt, state), ca.if_else(flag == 0, new_flag, flag), k + advance
     )
-    return function(name, [aug, d], [out], ["aug", "data"], ["next"])
+    return function("iterate", [aug, d, known], [out], ["aug", "data", "known"], ["next"])
 
 
 class Exported:
@@ -75,12 +102,17 @@ class Exported:
     The starts run one after the other, each to convergence or to its cap; the first start's
     answer is kept unless a later start converged to in-bounds forces of a lower objective
     (:func:`keep_score`). When the first start ends not primal feasible (an infeasible torque:
-    then no start can be), the further starts are skipped and the fallback runs."""
+    then no start can be), the further starts are skipped and the fallback runs. They are
+    skipped too once the best objective is at most :data:`ZERO_ABS` (none can be lower), and a
+    further start stops when its iterate comes within ``join_tol`` of a converged start's
+    answer (:data:`JOIN_FRAC`: it is heading there)."""
 
     model: HandModel
     max_iter: int
     starts: int = 1
     start_iter: int = 0
+    join_size: int = 0  #: the leading state entries that are the kernel coordinates
+    join_tol: float = 0.0  #: a further start this close to a converged one stops (JOIN_FRAC)
     state_size: int
     data_size: int
     setup: ca.Function
@@ -108,9 +140,14 @@ class Exported:
         if not valid:
             return np.asarray(f_safe).ravel(), INVALID_INPUT, 0
         k, score, best = 0, math.inf, None
+        known: list[np.ndarray] = []  # the kernel coordinates of the converged starts
+        r = self.join_size
         for j in range(self.starts):
+            if j > 0 and score <= ZERO_ABS:
+                break
             state = self.start(data, f_prev, have, j)
             code = ITERATION_LIMIT
+            joined = False
             while True:
                 nxt, flag = self.step(state, data)[:2]
                 if flag == 1:
@@ -124,6 +161,14 @@ class Exported:
                 if flag == 3:
                     code = SOLVED
                     break
+                x = np.asarray(state).ravel()[:r]
+                if any(np.sum((x - y) ** 2) <= self.join_tol**2 for y in known):
+                    joined = True
+                    break
+            if joined:
+                continue
+            if code == SOLVED:
+                known.append(np.asarray(state).ravel()[:r])
             f, need_fallback, solved, objective = self.finish(state, data)
             if solved and code == ITERATION_LIMIT:
                 code = SOLVED
@@ -183,13 +228,16 @@ __all__ = [
     "INFEASIBLE",
     "INVALID_INPUT",
     "ITERATION_LIMIT",
+    "JOIN_FRAC",
     "KEEP_ABS",
     "KEEP_REL",
     "NUMERICAL_FAILURE",
     "SOLVED",
     "STATUS_CODES",
+    "ZERO_ABS",
     "Exported",
     "batch_arrays",
+    "joins",
     "keep_score",
     "stepper",
 ]

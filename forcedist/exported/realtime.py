@@ -83,7 +83,9 @@ from forcedist.errors import UsageError
 from forcedist.exported.driver import (
     INVALID_INPUT,
     ITERATION_LIMIT,
+    JOIN_FRAC,
     SOLVED,
+    ZERO_ABS,
     Exported,
     stepper,
 )
@@ -126,6 +128,8 @@ class RealtimeFunctions(Exported):
         self.model, self.options = model, options
         self.starts = 1 + 2 * r if options.multistart else 1
         self.start_iter = options.start_iter
+        self.join_size = r
+        self.join_tol = JOIN_FRAC * float(np.min(model.f_max - model.f_min))
         self.max_iter = options.max_iter + (self.starts - 1) * options.start_iter
         rd = RequestData(model, prefix)
         self.ip = BoxIP(r, model.m, options)
@@ -184,7 +188,9 @@ class RealtimeFunctions(Exported):
             ["f", "need_fallback", "solved", "objective"],
         )
         self.fallback = rd.fallback(options)
-        self.iterate = stepper(self.step, self.max_iter, self.ip.size, f"{prefix}_iterate")
+        self.iterate = stepper(
+            self.step, self.max_iter, self.ip.size, r, self.starts, self.join_tol
+        )
         self._block: ca.Function | None = None  # built on the first batch
 
     def _fold(self, n_calls: int) -> ca.Function:
@@ -192,16 +198,19 @@ class RealtimeFunctions(Exported):
         a block of ``BATCH_BLOCK`` applications expanded as SX (a stopped state is a fixed
         point, so applications past ``n_calls`` change nothing; the SX block is several times
         faster per application than a fold of single ones)."""
+        known_size = self.iterate.size1_in(2)
         if self._block is None:
             aug, d = ca.SX.sym("aug", self.ip.size + 2), ca.SX.sym("data", self.data_size)
+            known = ca.SX.sym("known", known_size)
             out = aug
             for _ in range(BATCH_BLOCK):
-                out = self.iterate(out, d)
-            self._block = function("iterate_block", [aug, d], [out])
+                out = self.iterate(out, d, known)
+            self._block = function("iterate_block", [aug, d, known], [out])
         count = -(-n_calls // BATCH_BLOCK)
         aug, d = ca.MX.sym("aug", self.ip.size + 2), ca.MX.sym("data", self.data_size)
-        final = self._block.fold(count)(aug, ca.repmat(d, 1, count))
-        return ca.Function("iterate_fold", [aug, d], [final])
+        known = ca.MX.sym("known", known_size)
+        final = self._block.fold(count)(aug, ca.repmat(d, 1, count), ca.repmat(known, 1, count))
+        return ca.Function("iterate_fold", [aug, d, known], [final])
 
     def run_batch(
         self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, threads: int = 2
@@ -211,7 +220,7 @@ class RealtimeFunctions(Exported):
         :attr:`iterate` (its count offset so that it stops at the total :meth:`cap`), then the
         choice of :meth:`Exported.run`: (F (B x m), codes, iterations), equal to :meth:`run`
         request by request."""
-        B, m, size = tau.shape[0], self.model.m, self.ip.size
+        B, m, size, r = tau.shape[0], self.model.m, self.ip.size, self.join_size
         K_cols = np.transpose(K_des, (0, 2, 1)).reshape(B, -1).T  # column-major per request
         zeros, no = np.zeros((m, B)), np.zeros((1, B))
         data, valid, f_safe = self.setup.map(B, "thread", threads)(tau.T, K_cols, q.T, zeros, no)
@@ -219,16 +228,20 @@ class RealtimeFunctions(Exported):
         ks = np.zeros(B)
         score = np.full(B, np.inf)
         F, codes, need = np.zeros((B, m)), np.full(B, ITERATION_LIMIT), np.zeros(B, bool)
+        known = np.zeros((self.starts, r + 1, B))  # per start: [kernel coordinates; converged]
         for j in range(self.starts):
             state = self.start.map(B, "thread", threads)(data, zeros, no, np.full((1, B), j))
             offset = self.max_iter - self.cap(j)  # the stepper stops at max_iter
             fold = self._fold(self.cap(j) + 1).map(B, "thread", threads)
-            # flag 4 (stopped) where the first start ended infeasible: the further starts skipped
-            flag0 = np.where(need, 4.0, 0.0)[None]
-            aug = np.asarray(fold(ca.vertcat(state, flag0, (ks + offset)[None]), data))
+            # flag 4 (stopped) where the further starts are skipped: the first start ended
+            # infeasible, or no start can be lower (:data:`.ZERO_ABS`)
+            flag0 = np.where(need | (j > 0) & (score <= ZERO_ABS), 4.0, 0.0)[None]
+            state = ca.vertcat(state, flag0, (ks + offset)[None])
+            aug = np.asarray(fold(state, data, known.reshape(-1, B)))
             ks = aug[size + 1] - offset
             # flag 2 (a step not finite) stopped at the last finite iterate, judged like the cap
             code = np.where(aug[size] == 1, SOLVED, ITERATION_LIMIT)
+            known[j, :r], known[j, r] = aug[:r], code == SOLVED
             f, nf, _, objective = (np.asarray(a) for a in finish(aug[:size], data))
             nf, objective = nf.ravel() != 0, objective.ravel()
             take = np.ones(B, bool) if j == 0 else (code == SOLVED) & ~nf & (objective < score)
