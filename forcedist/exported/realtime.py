@@ -50,7 +50,11 @@ iterations, each further start ``start_iter`` more plus what the earlier ones le
 converged to in-bounds forces with a lower objective, by more than ``KEEP_REL`` J + ``KEEP_ABS``
 when a previous tick was given (basin keeping: on a trajectory the forces stay in the previous
 tick's basin unless another is clearly better; :func:`.driver.keep_score`); the fallback when
-the chosen iterate is not primal feasible. ``multistart = False`` runs start 0 only (the
+the chosen iterate is not primal feasible. Two rules cut the further starts short without
+changing the answer beyond tolerance: none runs once the best objective is at most
+``ZERO_ABS`` (a sum of squares: none can be lower), and one stops when its iterate comes
+within ``JOIN_FRAC`` of the smallest force range of a converged start's answer (it is
+converging there; :mod:`.driver`). ``multistart = False`` runs start 0 only (the
 single-start solver). The exported C driver of :mod:`forcedist.codegen` is the same loop around
 the same functions. ``solve_batch`` maps, per start, a fixed-count ``fold`` of the same step with
 the driver's stopping rule folded in (:func:`.stepper`), then the same choice, so its answers

@@ -12,7 +12,7 @@ import pytest
 
 from forcedist.backend import CASADI
 from forcedist.errors import UsageError
-from forcedist.exported.driver import KEEP_ABS, KEEP_REL
+from forcedist.exported.driver import KEEP_ABS, KEEP_REL, ZERO_ABS
 from forcedist.exported.sx import kernel_basis
 from forcedist.feasibility import closest_torque_forces, midrange_forces
 from forcedist.judge import judge
@@ -92,6 +92,42 @@ def test_no_active_bound_when_the_stiffness_is_achievable():
     ours, ref = rt.run(req), ip.run(req)
     assert ours.metrics.objective <= 1e-12
     assert active_set(model, ours.f) == active_set(model, ref.f) == set()
+
+
+@pytest.mark.parametrize("solver", ["realtime", "c:realtime"])
+def test_no_further_start_when_the_stiffness_is_achieved(solver):
+    """J = 0 at the first start's answer: no start can be lower (ZERO_ABS), so the further
+    starts are skipped: the multi-start answer and iteration count are the single start's.
+    Where K_des is not achievable (K_des scaled by 3) they run: more iterations."""
+    model = get_model("awiwi-index")
+    multi = make_solver(solver, model)
+    single = make_solver(solver, model, options={"multistart": False})
+    _, tau, K = _interior_request(model)
+    a, b = multi.run(Request(tau, K)), single.run(Request(tau, K))
+    assert a.metrics.objective <= ZERO_ABS
+    assert a.iterations == b.iterations
+    np.testing.assert_array_equal(a.f, b.f)
+    a, b = multi.run(Request(tau, 3 * K)), single.run(Request(tau, 3 * K))
+    assert a.iterations > b.iterations
+
+
+def test_joining_starts_change_no_answer(solvers):
+    """A further start stops once it comes within join_tol of a converged start (JOIN_FRAC):
+    on seeded requests the answers are those of the same starts each run to convergence
+    (join_tol = 0; the same objective, forces within 1e-3 N where the minimum is a flat
+    valley), in fewer iterations in all."""
+    model, rt, _ = solvers
+    full = make_solver("realtime", model)
+    full.impl.functions.join_tol = 0.0
+    assert rt.impl.functions.join_tol == pytest.approx(0.01 * 115.0)
+    fewer = []
+    for req in suite(model, 12, seed=31):
+        ours, ref = rt.run(req), full.run(req)
+        assert ours.status == ref.status == Status.SOLVED
+        assert ours.metrics.objective == pytest.approx(ref.metrics.objective, rel=1e-9, abs=1e-12)
+        np.testing.assert_allclose(ours.f, ref.f, atol=1e-3)
+        fewer.append(ours.iterations < ref.iterations)
+    assert all(fewer)
 
 
 @pytest.mark.parametrize("tendon", [3, 4])
