@@ -130,6 +130,7 @@ class BenchConfig:
             **self.compiled,
             "repeats": _get(q, "compiled_repeats", int, "quick"),
             "suites": _strings(q, "compiled_suites", "quick"),
+            "solvers": _strings(q, "compiled_solvers", "quick"),
         }
         batch = {**self.batch, "requests": _get(q, "batch_requests", int, "quick")}
         return replace(

@@ -343,13 +343,17 @@ def _optional_sections(
     requests = [c.request for c in suite.cases if c.feasible]
     if suite.name in cfg.compiled["suites"]:
         compiled = {}
+        labelled = {p.label: p for p in cfg.profiles}
         for solver in cfg.compiled["solvers"]:
+            # a profile's label: its solver with its options (e.g. the single start)
+            profile = labelled.get(solver)
             try:
                 compiled[solver] = c_timing(
                     model,
-                    solver,
+                    profile.solver if profile else solver,
                     requests,
                     int(cfg.compiled["repeats"]),
+                    options=profile.options if profile else None,
                     infeasible=[c.request for c in suite.cases if not c.feasible],
                     warm=suite.chained,
                 )
