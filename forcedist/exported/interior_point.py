@@ -50,8 +50,10 @@ class RealtimeOptions:
     #: the further 2r structured starts (:mod:`forcedist.exported.realtime`); False: the first
     #: start only (the single-start solver)
     multistart: bool = True
-    #: iterations each further start adds to the total budget (with what earlier starts left)
-    start_iter: int = 8
+    #: iterations each further start adds to the total budget (with what earlier starts left,
+    #: which the joins of :mod:`.driver` make most of it): 3 to 8 reached the same shares at the
+    #: certified optimum on every suite (benchmarks/check_realtime.py); 4 keeps a margin
+    start_iter: int = 4
     #: converged when s^T z <= tol (1 + phi), ||dual residual|| <= tol_dual (1 + ||J^T r||) and
     #: ||primal residual|| <= PRIMAL_TOL (2-norms)
     tol: float = 1.0e-10
@@ -198,7 +200,10 @@ def residual_model(
     (:class:`BoxIP`, :class:`.BoxActiveSet`): the residual r(g), its Jacobian J = dr/dg G, the
     positive part curv of the diagonal of sum_i r_i d^2 r_i / dg^2 (the convex part of the
     second-order term, so the Hessian model J^T J + G^T diag(curv) G is exact Newton where
-    that curvature is >= 0 and Gauss-Newton where it is not), and ``r_at(h)``, the plain
+    that curvature is >= 0, as for the concave spring law under too little stiffness where
+    plain Gauss-Newton overshoots (the thumb), and Gauss-Newton where it is not; for K_q of
+    (7.1) the second-order term is diagonal in f: k_t acts per tendon and the derivative term
+    is linear in f), and ``r_at(h)``, the plain
     residual at other forces h (the trial point of an Armijo test). Value, Jacobian and
     curvature come from ``local`` if given (:data:`LocalResidual`, so no spring law is
     differentiated), else from ``residual``."""
