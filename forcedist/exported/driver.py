@@ -91,7 +91,8 @@ class Exported:
     after the first adds, see :meth:`cap`), ``state_size``, ``data_size`` and the functions
     ``setup``, ``start(data, f_prev, have_prev, index) -> state``,
     ``step(state, data) -> (next, flag, ...)`` (flag 0 go on, 1 converged: ``state`` is the
-    answer, 3 converged: ``next`` is the answer, 2 ``next`` not finite: ``state`` is judged as
+    answer, 3 converged: ``next`` is the answer, 2 stop (``next`` not finite, or the method
+    cannot go on, e.g. the active set's stall): ``state`` is judged as
     at the cap),
     ``finish(state, data) -> (f, need_fallback, solved, objective)``
     (``solved``: the solver's own final test, for solvers without an early convergence test)
@@ -155,7 +156,7 @@ class Exported:
                     break
                 if k >= self.cap(j):
                     break
-                if flag == 2:  # the step is not finite: the last finite iterate is judged below
+                if flag == 2:  # stop (a step not finite, a stall): this iterate is judged below
                     break
                 state, k = nxt, k + 1
                 if flag == 3:

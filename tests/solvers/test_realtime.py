@@ -102,7 +102,7 @@ def test_no_active_bound_when_the_stiffness_is_achievable(solver):
     assert active_set(model, ours.f) == active_set(model, ref.f) == set()
 
 
-@pytest.mark.parametrize("solver", ["realtime", "c:realtime"])
+@pytest.mark.parametrize("solver", ["realtime", "c:realtime", "active-set", "c:active-set"])
 def test_no_further_start_when_the_stiffness_is_achieved(solver):
     """J = 0 at the first start's answer: no start can be lower (ZERO_ABS), so the further
     starts are skipped: the multi-start answer and iteration count are the single start's.
