@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from forcedist.bench.config import load_config
+from forcedist.bench.harness import profiles
 from forcedist.bench.reference import global_optimum, model_key
 from forcedist.bench.suites import closure, make_suite, max_torque_along
 from forcedist.errors import FieldError
@@ -88,3 +89,12 @@ def test_stress_kinds(index, cfg):
         assert opt.objective < 1e-9 * np.sum(c.request.K_des**2)
         f = np.asarray(opt.f)
         assert np.min(np.minimum(f - index.f_min, index.f_max - f)) < 0.1
+
+
+def test_every_profile_of_the_default_run_has_its_solver(cfg):
+    """A profile names a registered solver (not an alias), or the bench skips it with a note."""
+    _, notes = profiles(cfg)
+    assert [n for n in notes if n.startswith("profile")] == []
+    assert {"realtime[single-start]", "active-set[single-start]"} <= {
+        p.label for p in profiles(cfg)[0]
+    }
