@@ -61,6 +61,7 @@ from forcedist.exported.interior_point import (
 )
 from forcedist.exported.sx import (
     Sym,
+    argmin,
     cholesky,
     cholesky_solve,
     finite,
@@ -151,19 +152,13 @@ class BoxActiveSet:
         # release the held tendon on its bound of the most negative multiplier (no step
         # this iteration)
         lam = ca.if_else(ca.fabs(b) <= PRIMAL_TOL, lam, 0.0)
-        worst, pick = ca.SX(0.0), ca.SX(-1.0)
-        for i in range(m):
-            lower = lam[i] < worst
-            worst, pick = ca.if_else(lower, lam[i], worst), ca.if_else(lower, i, pick)
+        worst, pick = argmin(lam, 0.0)
         release = worst < tol_lam
         # ratio test on the free tendons
         eps = 1e-14
         room = ca.if_else(Gd < 0, lo - g, hi - g)
         t_row = ca.if_else(held + (ca.fabs(Gd) <= eps), 2.0, maximum(room / Gd, 0.0))
-        t, add = ca.SX(1.0), ca.SX(-1.0)
-        for i in range(m):
-            blocks = t_row[i] < t
-            t, add = ca.if_else(blocks, t_row[i], t), ca.if_else(blocks, i, add)
+        t, add = argmin(t_row, 1.0)
         # the held rows are not met and the step cannot meet them (they are inconsistent):
         # held tendons inside their bounds are released (a guess of the working set that does
         # not fit, e.g. the previous tick's degenerate vertex), no step; when only violated

@@ -31,7 +31,8 @@ SOLVED, INFEASIBLE, ITERATION_LIMIT, NUMERICAL_FAILURE, INVALID_INPUT = range(5)
 #: achievable (J* = 0 at several points): 1e-9 let the sheath hand's trajectory jump 73 N
 #: between two such points, 4 times in 2000 ticks; 1e-8 none
 KEEP_REL, KEEP_ABS = 1.0e-4, 1.0e-8
-#: a further start is run only while the best score is above this: the objective is a sum of
+#: a further start is run only while the best score (:func:`keep_score` of the first start, or
+#: a later start's objective) is above this: the objective is a sum of
 #: squares (>= 0), so no start can then be lower by more than ZERO_ABS (Nm/rad)^2, the bench's
 #: absolute optimality tolerance (subopt_floor x subopt_tol = 1e-9) with a margin
 ZERO_ABS = 1.0e-10
@@ -142,11 +143,11 @@ class Exported:
             return np.asarray(f_safe).ravel(), INVALID_INPUT, 0
         k, score, best = 0, math.inf, None
         known: list[np.ndarray] = []  # the kernel coordinates of the converged starts
-        r = self.join_size
+        r, tol2 = self.join_size, self.join_tol**2
         for j in range(self.starts):
             if j > 0 and score <= ZERO_ABS:
                 break
-            state = self.start(data, f_prev, have, j)
+            state = np.asarray(self.start(data, f_prev, have, j)).ravel()
             code = ITERATION_LIMIT
             joined = False
             while True:
@@ -158,18 +159,17 @@ class Exported:
                     break
                 if flag == 2:  # stop (a step not finite, a stall): this iterate is judged below
                     break
-                state, k = nxt, k + 1
+                state, k = np.asarray(nxt).ravel(), k + 1
                 if flag == 3:
                     code = SOLVED
                     break
-                x = np.asarray(state).ravel()[:r]
-                if any(np.sum((x - y) ** 2) <= self.join_tol**2 for y in known):
+                if known and any(np.sum((state[:r] - y) ** 2) <= tol2 for y in known):
                     joined = True
                     break
             if joined:
                 continue
             if code == SOLVED:
-                known.append(np.asarray(state).ravel()[:r])
+                known.append(state[:r])
             f, need_fallback, solved, objective = self.finish(state, data)
             if solved and code == ITERATION_LIMIT:
                 code = SOLVED

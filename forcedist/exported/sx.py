@@ -44,6 +44,15 @@ def vmin(x: ca.SX) -> ca.SX:
     return out
 
 
+def argmin(x: ca.SX, bound: Sym) -> tuple[ca.SX, ca.SX]:
+    """(smallest entry of x below ``bound``, its first index), or (bound, -1) when none is."""
+    best, index = ca.SX(bound), ca.SX(-1.0)
+    for i in range(x.numel()):
+        lower = x[i] < best
+        best, index = ca.if_else(lower, x[i], best), ca.if_else(lower, i, index)
+    return best, index
+
+
 def product(x: ca.SX) -> ca.SX:
     out = x[0]
     for i in range(1, x.numel()):
@@ -156,6 +165,7 @@ def kernel_basis(P: ca.SX, blocks: tuple) -> tuple[ca.SX, ca.SX]:
 
 __all__ = [
     "Sym",
+    "argmin",
     "backward_solve",
     "broadcast",
     "cholesky",
