@@ -58,16 +58,23 @@ def main(argv: list[str] | None = None) -> int:
         with interrupt.handling(f"{command}: interrupted"):
             try:
                 return int(args.run(args))
-            except ForcedistError as e:
-                _say(f"{command}: error: {e}")
-                return 2
             except KeyboardInterrupt:
                 _say(f"{command}: interrupted")
                 return 130
-            except OSError as e:  # an unwritable or full output, a vanished input
-                where = f" {e.filename}" if e.filename else ""
-                _say(f"{command}: error: cannot access{where}: {e.strerror or e}")
-                return 2
+            except Exception as e:
+                # a library that catches the interrupt raises its own error instead (CasADi's
+                # conversion of a DM to numpy a TypeError): after a Ctrl-C it is the interrupt
+                if interrupt.requested():
+                    _say(f"{command}: interrupted")
+                    return 130
+                if isinstance(e, ForcedistError):
+                    _say(f"{command}: error: {e}")
+                    return 2
+                if isinstance(e, OSError):  # an unwritable or full output, a vanished input
+                    where = f" {e.filename}" if e.filename else ""
+                    _say(f"{command}: error: cannot access{where}: {e.strerror or e}")
+                    return 2
+                raise
     finally:
         if previous is not None:  # for callers in the same process (tests)
             signal.signal(signal.SIGINT, previous)

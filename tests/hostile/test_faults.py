@@ -200,6 +200,35 @@ def test_sigint_stops_atlas_and_codegen(tmp_path, args, started):
     assert proc.returncode == 130, err
 
 
+def test_an_error_a_library_makes_of_the_interrupt_is_the_interrupt(monkeypatch, capsys):
+    """A Ctrl-C that arrives inside a CasADi call comes back as CasADi's own error (a TypeError
+    from its DM-to-numpy conversion, seen once in CI during the atlas): with the interrupt
+    recorded, exit 130 and one line, no traceback; the same error without an interrupt is not
+    swallowed."""
+    import argparse
+
+    from forcedist import cli, interrupt
+
+    def run(args):
+        if args.interrupted:
+            interrupt._requested.set()  # what the SIGINT handler records
+        raise TypeError("Implicit conversion of symbolic CasADi type to numeric matrix")
+
+    def parser(interrupted: bool):
+        ns = argparse.Namespace(command="atlas", run=run, interrupted=interrupted)
+        return type("P", (), {"parse_args": lambda self, argv: ns})()
+
+    try:
+        monkeypatch.setattr(cli, "build_parser", lambda: parser(True))
+        assert main([]) == 130
+        assert capsys.readouterr().err == "forcedist atlas: interrupted\n"
+    finally:
+        interrupt._requested.clear()
+    monkeypatch.setattr(cli, "build_parser", lambda: parser(False))
+    with pytest.raises(TypeError):
+        main([])
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
