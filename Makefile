@@ -4,15 +4,17 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: bench test lint install install-check results firmware-check fuzz
+.PHONY: bench test lint install install-check results firmware-check fuzz lock test-latest
 
 #: inputs of the long sanitizer fuzz run of the generated C (make fuzz)
 FUZZ_INPUTS ?= 1000000
 
-$(VENV)/.installed: pyproject.toml setup.py
+# the pinned versions of constraints.txt: a fresh clone installs what the tests and the committed
+# results were run with, not whatever the registry serves that day
+$(VENV)/.installed: pyproject.toml setup.py constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev]'
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[dev]'
 	touch $@
 
 install: $(VENV)/.installed
@@ -40,6 +42,21 @@ test: $(VENV)/.installed
 firmware-check: $(VENV)/.installed
 	firmware/toolchain.sh
 	$(BIN)/python firmware/check.py
+
+# constraints.txt anew from the current .venv (after an upgrade made on purpose)
+lock: $(VENV)/.installed
+	{ grep '^#' constraints.txt; $(BIN)/pip freeze --exclude-editable; } > constraints.tmp
+	mv constraints.tmp constraints.txt
+
+# the tests against the newest releases of every dependency, in their own .venv-latest: shows
+# upstream drift before it reaches constraints.txt (not part of CI)
+test-latest:
+	rm -rf .venv-latest
+	$(PYTHON) -m venv .venv-latest
+	.venv-latest/bin/pip install --quiet --upgrade pip
+	.venv-latest/bin/pip install --quiet -e '.[dev]'
+	.venv-latest/bin/pip freeze --exclude-editable | grep -iE '^(casadi|jax|cvxpy|mujoco|numpy|scipy|highspy|qpsolvers)=='
+	.venv-latest/bin/python -m pytest -q
 
 lint: $(VENV)/.installed
 	$(BIN)/ruff check --fix .

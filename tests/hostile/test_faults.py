@@ -80,14 +80,46 @@ def test_full_stdout_is_one_line(one_request):
     )
 
 
+# A solver whose C library writes to file descriptor 1 during the solve (printf, flushed, and a
+# raw write): the contract is that stdout still carries only the JSON lines, whatever a library
+# prints, so the test plants the noise rather than relying on one upstream's banner.
+_NOISY_SOLVE = """
+import ctypes, os, sys
+from forcedist.solvers import get_solver
+cls = get_solver("realtime").cls
+solve = cls.solve
+libc = ctypes.CDLL(None)
+def noisy(self, *args, **kwargs):
+    libc.printf(b"banner from C\\n")
+    libc.fflush(None)
+    os.write(1, b"raw write to fd 1\\n")
+    print("print from Python")
+    return solve(self, *args, **kwargs)
+cls.solve = noisy
+from forcedist.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 def test_stdout_carries_only_json_lines(one_request):
-    """sqp-highs (HiGHS's banner, printed from C) and an OSQP warning: stdout stays JSON."""
+    """Whatever a library prints during a solve goes to stderr: stdout stays JSON, for a
+    planted C-level writer and for real solvers that print (HiGHS, OSQP, IPOPT)."""
+    proc = subprocess.run(
+        [sys.executable, "-c", _NOISY_SOLVE, "solve", "-s", "realtime", "-i", one_request],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    rows = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert len(rows) == 1 and rows[0]["status"] == "solved"
+    for noise in ("banner from C", "raw write to fd 1", "print from Python"):
+        assert noise in proc.stderr
     for solver in ("sqp-highs", "sqp-osqp", "ipopt"):
         proc = forcedist("solve", "-s", solver, "-i", one_request)
         assert proc.returncode == 0, proc.stderr
         rows = [json.loads(line) for line in proc.stdout.splitlines()]
         assert len(rows) == 1 and rows[0]["status"] == "solved"
-    assert "HiGHS" in forcedist("solve", "-s", "sqp-highs", "-i", one_request).stderr
 
 
 @pytest.fixture(scope="module")
