@@ -42,6 +42,8 @@ class SuiteRun:
     recommendation: dict[str, Any] | None = None
     ranking: list[dict[str, Any]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    #: rows measured by this run (the others were resumed from the CSV)
+    rows_run: int = 0
 
 
 def _plan(
@@ -109,6 +111,7 @@ def _measure(
         best = _reference(suite, model, reference_dir, progress, write=False)
         run.notes.append(_agreement(best))
         total = sum(len(todo) for todo, _ in plan.values())
+        run.rows_run = total
         labels = label_achievable(model, [c.request for c in suite.cases]) if total else []
         with tqdm(
             total=total,

@@ -144,7 +144,7 @@ def random_suite(model: HandModel, params: dict[str, Any], seed: int) -> Suite:
 def trajectory_suite(model: HandModel, params: dict[str, Any], seed: int) -> Suite:
     where = "suites.trajectory"
     rate = float(_get(params, "rate_hz", int, where))
-    ticks = params["n"] if "n" in params else round(_get(params, "duration_s", float, where) * rate)
+    ticks = suite_size("trajectory", params)
     rng = np.random.default_rng(seed)
     lo, hi = _pair(params, "grasp_force_range", where)
     f_free = np.full(model.m, _get(params, "free_force", float, where))
@@ -236,6 +236,16 @@ SUITES: dict[str, Callable[[HandModel, dict[str, Any], int], Suite]] = {
 }
 
 
+def suite_size(name: str, params: dict[str, Any]) -> int:
+    """How many requests suite ``name`` has with ``params``, without drawing them: ``n``, or
+    for the trajectory without ``n`` its ticks, ``duration_s x rate_hz``."""
+    where = f"suites.{name}"
+    if name == "trajectory" and "n" not in params:
+        rate = _get(params, "rate_hz", int, where)
+        return round(_get(params, "duration_s", float, where) * rate)
+    return _get(params, "n", int, where)
+
+
 def make_suite(name: str, model: HandModel, params: dict[str, Any], seed: int) -> Suite:
     """The requests of suite ``name`` for ``model``."""
     if name not in SUITES:
@@ -251,5 +261,6 @@ __all__ = [
     "max_torque_along",
     "random_suite",
     "stress_suite",
+    "suite_size",
     "trajectory_suite",
 ]

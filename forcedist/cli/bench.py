@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import argparse
 import math
+import time
 from pathlib import Path
 
 from forcedist.bench.config import DEFAULT_CONFIG, REFERENCE_DIR, load_config
+from forcedist.bench.plan import describe, load_timings, planned_run, record_timing
 from forcedist.bench.runner import SuiteRun, make_reference, run_bench
 from forcedist.errors import UsageError
 from forcedist.models import get_model
@@ -78,6 +80,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--config", default=str(DEFAULT_CONFIG), help="benchmark configuration (TOML)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--plan",
+        action="store_true",
+        help="print what would run (requests x configurations per model and suite) and the "
+        "estimate from the last measured runs in <out>/timings.json, then stop",
+    )
     p.set_defaults(run=run)
 
 
@@ -113,9 +121,28 @@ def run(args: argparse.Namespace) -> int:
         command += f" --suite {args.suite}"
     if args.model:
         command += f" --model {args.model}"
+    models = {name: get_model(name) for name, _ in plan}
+    out = Path(args.out)
+    if not args.make_reference:
+        sizes = {
+            (name, suite): planned_run(
+                models[name],
+                suite,
+                cfg,
+                solvers=_list(args.solvers),
+                formulations=_list(args.formulations),
+                n=args.n,
+                quick=args.quick,
+            )
+            for name, suites in plan
+            for suite in suites
+        }
+        print("\n".join(describe(list(sizes.values()), load_timings(out))), flush=True)
+        if args.plan:
+            return 0
     started: set[str] = set()  # --fresh restarts a suite's CSV once, not for every model
     for name, suites in plan:
-        model = get_model(name)
+        model = models[name]
         if args.make_reference:
             for path in make_reference(
                 model,
@@ -130,11 +157,12 @@ def run(args: argparse.Namespace) -> int:
                 print(f"wrote {path}")
             continue
         for suite in suites:
+            t0 = time.monotonic()
             (r,) = run_bench(
                 model,
                 [suite],
                 cfg,
-                out=Path(args.out),
+                out=out,
                 command=command,
                 solvers=_list(args.solvers),
                 formulations=_list(args.formulations),
@@ -145,6 +173,7 @@ def run(args: argparse.Namespace) -> int:
                 progress=not args.no_progress,
             )
             started.add(suite)
+            record_timing(out, sizes[name, suite], r.rows_run, time.monotonic() - t0)
             print(f"{suite} on {name}: wrote {r.folder}/ (report.md, summary.json, results.csv)")
             if args.recommend and suite == cfg.recommend_suite:
                 _print_recommendation(r, model.name, cfg.recommend_budget, args.out)
