@@ -123,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
         command += f" --model {args.model}"
     models = {name: get_model(name) for name, _ in plan}
     out = Path(args.out)
+    sizes = {}
     if not args.make_reference:
         sizes = {
             (name, suite): planned_run(

@@ -44,8 +44,7 @@ class RequestData:
         parts = [tau, ca.vec(0.5 * (Km + Km.T)), q]
         coupling = model.coupling
         if isinstance(coupling, ConstantCoupling):
-            pinv, W = (ca.DM(a) for a in model.torque_basis())
-            parts.append(pinv @ tau)
+            parts.append(ca.DM(model.torque_basis()[0]) @ tau)
         else:
             pinv_q, W_q = kernel_basis(model.coupling_matrix(CASADI, q), coupling.block_structure)
             parts += [pinv_q @ tau, ca.vec(W_q)]
@@ -66,7 +65,9 @@ class RequestData:
             K_des=ca.reshape(p[1], n, n),
             q=p[2],
             f0=p[3],
-            basis=W if model.constant_coupling else ca.reshape(p[4], m, r),
+            basis=ca.DM(model.torque_basis()[1])
+            if model.constant_coupling
+            else ca.reshape(p[4], m, r),
         )
         #: the start forces: the previous ones when in bounds, else mid-range (projected onto
         #: the torque by the callers: midrange_forces of :mod:`forcedist.feasibility`)

@@ -191,7 +191,11 @@ class Dykstra(_Baseline):
             if np.max(np.abs(P.T @ x - tau)) <= TORQUE_TOL:
                 return self.output(request, x, Status.SOLVED, k, "")
         return self.output(
-            request, x, Status.ITERATION_LIMIT, k, "torque not reached in the iterations"
+            request,
+            x,
+            Status.ITERATION_LIMIT,
+            self.options.iterations,
+            "torque not reached in the iterations",
         )
 
 
