@@ -52,7 +52,7 @@ class RealtimeOptions:
     multistart: bool = True
     #: iterations each further start adds to the total budget (with what earlier starts left,
     #: which the joins of :mod:`.driver` make most of it): 3 to 8 reached the same shares at the
-    #: certified optimum on every suite (benchmarks/check_realtime.py); 4 keeps a margin
+    #: certified optimum on every suite (benchmarks/tools/check_realtime.py); 4 keeps a margin
     start_iter: int = 4
     #: converged when s^T z <= tol (1 + phi), ||dual residual|| <= tol_dual (1 + ||J^T r||) and
     #: ||primal residual|| <= PRIMAL_TOL (2-norms)

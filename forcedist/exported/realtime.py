@@ -72,8 +72,8 @@ Guarantees: exact torque (to rounding) and hard bounds on every answer, in at mo
 bounded worst case). Not guaranteed: the global optimum. Each start ends at a stationary point
 (the answer is labelled ``local``); (7.6) can have several local minima (the multimodality of
 the README), and the structured starts find the global one on every request of the benchmark's
-suites measured against the certified references (``benchmarks/check_realtime.py``), which is a
-measurement, not a certificate (``global`` certifies). The max-norm (7.10) is not handled
+suites measured against the certified references (``benchmarks/tools/check_realtime.py``),
+which is a measurement, not a certificate (``global`` certifies). The max-norm (7.10) is not handled
 (``norm = "max"`` is refused). An infeasible torque returns the in-bounds forces minimising the
 2-norm torque error (the LP of :mod:`forcedist.feasibility` minimises the max-abs error; the QP
 is what fits in fixed-size generated code).

@@ -1,7 +1,7 @@
 """What generating and building the C of a model costs, and the latency of the result, side by
 side for several models in one run (issue 13: calibrated springs at real-time speed):
 
-    .venv/bin/python benchmarks/codegen_cost.py examples/calibrated-hand/hand.toml awiwi-index
+    .venv/bin/python benchmarks/tools/codegen_cost.py examples/calibrated-hand/hand.toml awiwi-index
 
 Per model: ``forcedist codegen`` wall time, CPU time and peak memory (``/usr/bin/time -v``), the
 size of the generated ``fd_casadi.c``, the same for the first build (``make timing``, the

@@ -6,9 +6,9 @@ of the cached reference (benchmarks/reference/<model>-<suite>.json, made by
 ``forcedist bench --make-reference``; requests without a certified entry are left out and
 counted).
 
-    .venv/bin/python benchmarks/check_realtime.py --model awiwi-thumb --suite random multimodal
+    .venv/bin/python benchmarks/tools/check_realtime.py --model awiwi-thumb \
+        --suite random multimodal
         [--solvers realtime,c:realtime] [--option multistart=false --option max_iter=30]
-    python -m forcedist.benchmarks.check_realtime ...     (installed: the same script)
 
 ``--sample K``: for a suite without a cached reference (the thumb's trajectory: ``global`` takes
 seconds per tick there), the certified optimum of every K-th feasible request is computed here.
@@ -19,7 +19,7 @@ the certified requests of every suite at the optimum, tau_error <= 1e-9 Nm and b
 == 0 on every solved one. Prints one line per solver and suite (share, iterations median and
 max, statuses, worst suboptimality, forces steps between ticks on the trajectory); exit status
 1 if the bar is missed. The C instruction counts and the worst-case bound:
-``benchmarks/realtime_counts.py``.
+``benchmarks/tools/realtime_counts.py``.
 """
 
 from __future__ import annotations

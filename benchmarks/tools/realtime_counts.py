@@ -2,7 +2,7 @@
 counts of one ``fd_solve`` each, on the bench's suites of one model, and the worst-case bound
 of :func:`forcedist.codegen.c_timing`; deterministic, so they hold on any x86-64 machine.
 
-    .venv/bin/python benchmarks/realtime_counts.py [--model awiwi-index] [--solver realtime]
+    .venv/bin/python benchmarks/tools/realtime_counts.py [--model awiwi-index] [--solver realtime]
         [--option k=v ...]
 
 Rows: feasible requests of the random suite (cold), its infeasible torques plus as many again
