@@ -37,11 +37,18 @@ ARG_PATTERN = re.compile(r"[A-Za-z0-9_./+-]{1,200}")
 MAGNITUDE_LIMIT = 1.0e12
 #: the largest model file or spring-table file read (bytes)
 TEXT_FILE_LIMIT = 1 << 20
+#: the most joints or tendons a model may name (a TOML list, an MJCF file)
+NAME_LIST_LIMIT = 256
+
+
+def is_name(value: Any) -> bool:
+    """Whether ``value`` is a valid name (see :data:`NAME_PATTERN`; no ``..``)."""
+    return isinstance(value, str) and bool(NAME_PATTERN.fullmatch(value)) and ".." not in value
 
 
 def check_name(value: Any, field: str = "name", source: str = "") -> str:
     """``value`` if it is a valid name (see :data:`NAME_PATTERN`), else a :class:`FieldError`."""
-    if not isinstance(value, str) or not NAME_PATTERN.fullmatch(value) or ".." in value:
+    if not is_name(value):
         raise FieldError(
             field,
             "must be 1-64 letters, digits, '_', '.' or '-', starting with a letter or digit",
@@ -213,11 +220,13 @@ def _kind(value: Any) -> str:
 __all__ = [
     "ARG_PATTERN",
     "MAGNITUDE_LIMIT",
+    "NAME_LIST_LIMIT",
     "NAME_PATTERN",
     "TEXT_FILE_LIMIT",
     "check_name",
     "echo_arg",
     "inside",
+    "is_name",
     "is_real",
     "read_text",
     "real",

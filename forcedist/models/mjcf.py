@@ -1,10 +1,12 @@
 """Tendon geometry from an MJCF file (MuJoCo's XML format).
 
-MuJoCo compiles the file (defaults, includes, angle units, frames: everything its parser
-handles); forcedist then writes the compiled kinematic tree as symbolic tendon lengths h(q),
-once against :class:`~forcedist.backend.Ops`, so CasADi and JAX both get P(q) = dh/dq and the
-derivative term of (7.1) by automatic differentiation (:class:`~forcedist.model.LengthCoupling`),
-as for the built-in thumb. The kinematics are MuJoCo's ``mj_kinematics`` for hinge joints:
+MuJoCo compiles the file (defaults, angle units, frames: everything its parser handles), after
+:mod:`~forcedist.models.mjcf_source` has cleaned and bounded it (MuJoCo opens no file; actuators,
+sensors, meshes ... are left out); forcedist then writes the compiled kinematic tree as symbolic
+tendon lengths h(q), once against :class:`~forcedist.backend.Ops`, so CasADi and JAX both get
+P(q) = dh/dq and the derivative term of (7.1) by automatic differentiation
+(:class:`~forcedist.model.LengthCoupling`), as for the built-in thumb. The kinematics are
+MuJoCo's ``mj_kinematics`` for hinge joints:
 
     x_b = x_parent + R_parent p_b,   R_b = R_parent R(quat_b)       (body frame, at q = ref)
     per hinge j of body b, in order:  anchor = x_b + R_b a_j,  R_b <- R_b Rot(axis_j, q_j - ref_j),
@@ -26,7 +28,6 @@ Joints that the model does not list are held at their reference position.
 from __future__ import annotations
 
 import itertools
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,9 +36,8 @@ import numpy as np
 from forcedist.backend import Expr, Ops
 from forcedist.errors import FieldError
 from forcedist.model import ConstantCoupling, Coupling, LengthCoupling, length_blocks
-
-#: names that may reach reports, file names and generated sources
-NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-]{0,63}")
+from forcedist.models.mjcf_source import check_compiled, clean_mjcf, compile_mjcf
+from forcedist.validate import is_name
 
 Scalar = float | Expr
 Vec = tuple[Scalar, Scalar, Scalar]
@@ -47,7 +47,8 @@ Mat = tuple[Vec, Vec, Vec]
 @dataclass(frozen=True)
 class MjcfHand:
     """What a model takes from an MJCF file: names, the coupling, the reference joint
-    position (MuJoCo's ``qpos0``) and the joint ranges (NaN where a joint is unlimited)."""
+    position (MuJoCo's ``qpos0``), the joint ranges (NaN where a joint is unlimited) and what
+    was left out of the compile ("3 actuators")."""
 
     path: Path
     joints: tuple[str, ...]
@@ -55,6 +56,7 @@ class MjcfHand:
     coupling: Coupling
     q_ref: np.ndarray
     q_range: np.ndarray  # n x 2
+    ignored: tuple[str, ...] = ()
 
 
 def load_mjcf(
@@ -64,15 +66,14 @@ def load_mjcf(
     src: str = "<mjcf>",
     field: str = "mjcf",
 ) -> MjcfHand:
-    """Compile ``path`` with MuJoCo and read its hinge joints and tendons. ``joints`` and
-    ``tendons`` choose and order them (default: every hinge joint and every tendon, in file
-    order). Every problem is a :class:`FieldError` on ``field``."""
+    """Clean ``path`` and compile it with MuJoCo, and read its hinge joints and tendons.
+    ``joints`` and ``tendons`` choose and order them (default: every hinge joint and every
+    tendon, in file order). Every problem is a :class:`FieldError` on ``field``."""
     import mujoco
 
-    try:
-        mj = mujoco.MjModel.from_xml_path(str(path))  # pyright: ignore[reportAttributeAccessIssue]  (compiled bindings)
-    except (ValueError, OSError) as e:  # MuJoCo's compiler errors name file, line and element
-        raise FieldError(field, f"MuJoCo cannot compile {path.name}: {e}", src) from e
+    source = clean_mjcf(path, field, src)
+    mj = compile_mjcf(source, mujoco, path.name, field, src)
+    check_compiled(mj, mujoco, field, src)
     geometry = _Geometry(mj, mujoco, src, field)
     all_joints = geometry.joint_names
     all_tendons = geometry.tendon_names
@@ -92,6 +93,7 @@ def load_mjcf(
         coupling=geometry.coupling(),
         q_ref=geometry.q_ref,
         q_range=geometry.q_range,
+        ignored=source.ignored,
     )
 
 
@@ -106,8 +108,13 @@ class _Geometry:
             text = mujoco.mj_id2name(mj, kind, i)
             if not text:
                 raise FieldError(field, f"{what} number {i} has no name (name every {what})", src)
-            if not NAME.fullmatch(text):
-                raise FieldError(field, f"{what} name {text!r}: use letters, digits, _ . -", src)
+            if not is_name(text):
+                raise FieldError(
+                    field,
+                    f"{what} name {text!r}: use 1-64 letters, digits, _ . -, starting with a "
+                    "letter or digit, no '..'",
+                    src,
+                )
             return text
 
         hinge = int(mujoco.mjtJoint.mjJNT_HINGE)
@@ -305,7 +312,6 @@ def _axis_rotation(ops: Ops, axis: Vec, theta: Scalar) -> Mat:
 
 
 __all__ = [
-    "NAME",
     "Mat",
     "MjcfHand",
     "Scalar",

@@ -37,7 +37,6 @@ file's folder; files are UTF-8 (a byte order mark is skipped) of at most
 
 from __future__ import annotations
 
-import re
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -49,7 +48,15 @@ from forcedist.model import ConstantCoupling, Coupling, HandModel
 from forcedist.models.mjcf import MjcfHand, load_mjcf
 from forcedist.models.routing import Crossing, Pulley, Routing, ViaPoints
 from forcedist.springs import PiecewiseSpring, QuadraticSpring, SpringLaw
-from forcedist.validate import check_name, inside, read_text, real, real_array, slug
+from forcedist.validate import (
+    NAME_LIST_LIMIT,
+    check_name,
+    inside,
+    read_text,
+    real,
+    real_array,
+    slug,
+)
 
 _LAW_KEYS = {
     "quadratic": {"law", "k0", "c"},
@@ -88,11 +95,13 @@ def model_from_dict(data: dict[str, Any], src: str = "<dict>", base: Path = Path
     unknown = sorted(set(data) - _TOP_LEVEL)
     if unknown:
         raise FieldError(unknown[0], f"unknown field (known: {', '.join(sorted(_TOP_LEVEL))})", src)
-    q_range = None
+    q_range, description = None, f"user model from {src}"
     if "mjcf" in data:
         hand = _mjcf(data, src, base)
         joints, tendons, coupling, q_nominal = hand.joints, hand.tendons, hand.coupling, hand.q_ref
         q_range, rank_field = hand.q_range, "mjcf"
+        if hand.ignored:
+            description += f" (MJCF, ignored: {', '.join(hand.ignored)})"
     else:
         joints = _names(data, "joints", src)
         tendons = _names(data, "tendons", src)
@@ -124,11 +133,21 @@ def model_from_dict(data: dict[str, Any], src: str = "<dict>", base: Path = Path
         springs=springs,
         coupling=coupling,
         q_nominal=q_nominal,
-        description=f"user model from {src}",
+        description=description,
         source=src,
         q_range=q_range,
     )
-    rank = np.linalg.matrix_rank(model.P(q_nominal))
+    P = model.P(q_nominal)
+    broken = np.flatnonzero(~np.isfinite(P).all(axis=1))
+    if broken.size:  # sqrt(0) has no derivative: coinciding via points or sites
+        tendon = tendons[int(broken[0])]
+        raise FieldError(
+            f"routing.{tendon}" if rank_field == "routing" else rank_field,
+            f"tendon {tendon!r} has no moment arm at q_nominal (a segment of zero length there: "
+            "via points or sites that coincide)",
+            src,
+        )
+    rank = np.linalg.matrix_rank(P)
     if rank < n:
         raise FieldError(
             rank_field,
@@ -149,10 +168,6 @@ def _mjcf(data: dict[str, Any], src: str, base: Path) -> MjcfHand:
     path = inside(base, value, "mjcf", src)
     if not path.exists():
         raise FieldError("mjcf", f"cannot read {path} (no such file)", src)
-    text = read_text(path, "mjcf", src)  # a regular UTF-8 file of at most 1 MiB
-    if re.search(r"<\s*include\b|\bfile\s*=", text):
-        # MuJoCo would open those files itself, past the checks above
-        raise FieldError("mjcf", f"{path.name} names other files (include, file=): refused", src)
     chosen = {k: _names(data, k, src) for k in ("joints", "tendons") if k in data}
     return load_mjcf(path, chosen.get("joints"), chosen.get("tendons"), src)
 
@@ -208,8 +223,8 @@ def _require(data: dict[str, Any], key: str, src: str) -> Any:
 
 def _names(data: dict[str, Any], key: str, src: str) -> tuple[str, ...]:
     value = _require(data, key, src)
-    if not isinstance(value, list) or not value or len(value) > 256:
-        raise FieldError(key, "must be a non-empty list of names (at most 256)", src)
+    if not isinstance(value, list) or not value or len(value) > NAME_LIST_LIMIT:
+        raise FieldError(key, f"must be a non-empty list of names (at most {NAME_LIST_LIMIT})", src)
     for i, v in enumerate(value):
         check_name(v, f"{key}[{i}]", src)
     if len(set(value)) != len(value):
