@@ -34,7 +34,7 @@ import re
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 from xml.etree import ElementTree as ET
 from xml.parsers import expat
 from xml.sax.saxutils import quoteattr
@@ -144,7 +144,7 @@ def _parse(text: str, name: str, field: str, src: str) -> tuple[ET.Element, dict
     lines: dict[int, int] = {}
     depth = 0
 
-    def refuse(*_: Any) -> None:
+    def refuse(*_: Any) -> NoReturn:
         raise FieldError(
             field,
             f"{name} line {parser.CurrentLineNumber}: DOCTYPE and entity declarations are refused",
