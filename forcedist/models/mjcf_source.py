@@ -5,6 +5,9 @@ Before MuJoCo sees the file (:func:`clean_mjcf`):
 
 - it is parsed with the standard library's expat, DOCTYPE and entity declarations refused (no
   entity expansion, no external entity), nesting at most :data:`DEPTH_LIMIT` levels;
+- each ``<include file=...>`` is replaced by that file's elements, as MuJoCo does, when the file
+  is a regular file inside the model's folder (no absolute path, no ``..`` or symbolic link
+  out of it, no FIFO or device), read and parsed the same way, at most :data:`INCLUDE_LIMIT`;
 - what the distribution does not use is removed and counted (:attr:`MjcfSource.ignored`):
   actuators and muscles (so no muscle length range is computed), sensors, keyframes, contact
   pairs and excludes, equality constraints (they restrict which postures occur, not h(q) at a
@@ -12,8 +15,7 @@ Before MuJoCo sees the file (:func:`clean_mjcf`):
   a placeholder tetrahedron of the same name (a mesh shapes no joint or site frame), so no mesh
   file is read; the ``*dir`` attributes of ``<compiler>`` go with them;
 - anything left that would make MuJoCo open a file is refused with the element named: an
-  attribute named ``file`` or ``file...`` (every one of MJCF's, matched by name) and
-  ``<include>``;
+  attribute named ``file`` or ``file...`` (every one of MJCF's, matched by name);
 - every number is finite and of magnitude at most :data:`~forcedist.validate.MAGNITUDE_LIMIT`,
   as in a TOML model;
 - the elements MuJoCo would create, ``<replicate>`` expanded, are at most
@@ -42,10 +44,12 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from forcedist.errors import FieldError
-from forcedist.validate import MAGNITUDE_LIMIT, NAME_LIST_LIMIT, read_text
+from forcedist.validate import MAGNITUDE_LIMIT, NAME_LIST_LIMIT, inside, read_text
 
-#: the deepest element nesting parsed
+#: the deepest element nesting (included files included)
 DEPTH_LIMIT = 512
+#: the most files one model may include
+INCLUDE_LIMIT = 32
 #: the most elements MuJoCo may create from one file (``<replicate>`` expanded)
 ELEMENT_LIMIT = 50_000
 #: the most elements ``<replicate>`` may create
@@ -96,16 +100,13 @@ class MjcfSource:
 def clean_mjcf(path: Path, field: str = "mjcf", src: str = "") -> MjcfSource:
     """Read, parse, clean and bound the MJCF file ``path`` (see the module docstring); every
     problem is a :class:`FieldError` on ``field``."""
-    text = read_text(path, field, src)  # a regular UTF-8 file of at most 1 MiB
-    root, lines = _parse(text, path.name, field, src)
-    if root.tag != "mujoco":
-        raise FieldError(field, f"{path.name}: the root element is <{root.tag}>, not <mujoco>", src)
+    origins: dict[int, tuple[str, int]] = {}
+    root = _read(path, path.name, origins, field, src)
+    _include(root, 1, path.parent, {path.resolve()}, origins, field, src)
     counts: Counter[str] = Counter()
     _strip(root, counts)
     for el in root.iter():
-        where = _where(el, lines, path.name)
-        if el.tag == "include":
-            raise FieldError(field, f"{where}: <include> refused (put the model in one file)", src)
+        where = _where(el, origins)
         for attr, value in el.attrib.items():
             if attr.startswith("file"):
                 raise FieldError(
@@ -116,7 +117,7 @@ def clean_mjcf(path: Path, field: str = "mjcf", src: str = "") -> MjcfSource:
                 )
             if not _NAMES.fullmatch(attr):
                 _check_numbers(value, f"{where} {attr}", field, src)
-    created, replicated = _expanded(root, path.name, lines, field, src)
+    created, replicated = _expanded(root, origins, field, src)
     if replicated > REPLICATE_LIMIT:
         raise FieldError(
             field,
@@ -133,46 +134,78 @@ def clean_mjcf(path: Path, field: str = "mjcf", src: str = "") -> MjcfSource:
     )
     if counts["mesh"]:
         ignored += (f"{counts['mesh']} mesh file{'s' * (counts['mesh'] != 1)} (placeholders)",)
-    return MjcfSource(xml=_serialize(root, lines), ignored=ignored)
+    return MjcfSource(xml=_serialize(root, origins, path.name), ignored=ignored)
 
 
-def _parse(text: str, name: str, field: str, src: str) -> tuple[ET.Element, dict[int, int]]:
-    """The element tree of ``text`` and each element's line (by ``id``), DOCTYPE and entity
-    declarations refused before anything is expanded."""
+def _read(
+    path: Path, label: str, origins: dict[int, tuple[str, int]], field: str, src: str
+) -> ET.Element:
+    """The ``<mujoco>`` element of one file (a regular UTF-8 file of at most 1 MiB), each
+    element's file and line recorded in ``origins`` (by ``id``); DOCTYPE and entity
+    declarations are refused before anything is expanded."""
+    text = read_text(path, field, src)
     parser = expat.ParserCreate()
     builder = ET.TreeBuilder()
-    lines: dict[int, int] = {}
-    depth = 0
 
     def refuse(*_: Any) -> NoReturn:
         raise FieldError(
             field,
-            f"{name} line {parser.CurrentLineNumber}: DOCTYPE and entity declarations are refused",
+            f"{label} line {parser.CurrentLineNumber}: DOCTYPE and entity declarations are refused",
             src,
         )
 
     def start(tag: str, attrib: dict[str, str]) -> None:
-        nonlocal depth
-        depth += 1
-        if depth > DEPTH_LIMIT:
-            raise FieldError(field, f"{name}: elements nested deeper than {DEPTH_LIMIT}", src)
-        lines[id(builder.start(tag, attrib))] = parser.CurrentLineNumber
-
-    def end(tag: str) -> None:
-        nonlocal depth
-        depth -= 1
-        builder.end(tag)
+        origins[id(builder.start(tag, attrib))] = (label, parser.CurrentLineNumber)
 
     parser.StartDoctypeDeclHandler = refuse
     parser.EntityDeclHandler = refuse
     parser.ExternalEntityRefHandler = refuse
     parser.StartElementHandler = start
-    parser.EndElementHandler = end
+    parser.EndElementHandler = builder.end
     try:
         parser.Parse(text, True)
     except expat.ExpatError as e:
-        raise FieldError(field, f"{name} is not valid XML ({e})", src) from e
-    return builder.close(), lines
+        raise FieldError(field, f"{label} is not valid XML ({e})", src) from e
+    root = builder.close()
+    if root.tag != "mujoco":
+        raise FieldError(field, f"{label}: the root element is <{root.tag}>, not <mujoco>", src)
+    return root
+
+
+def _include(
+    el: ET.Element,
+    depth: int,
+    base: Path,
+    seen: set[Path],
+    origins: dict[int, tuple[str, int]],
+    field: str,
+    src: str,
+) -> None:
+    """Replace each ``<include file=...>`` below ``el`` by the children of that file's
+    ``<mujoco>`` (as MuJoCo does; the name relative to the main file's folder, which the file
+    must be inside), at most INCLUDE_LIMIT files, each once, nesting at most DEPTH_LIMIT."""
+    if depth > DEPTH_LIMIT:
+        raise FieldError(field, f"{_where(el, origins)}: nested deeper than {DEPTH_LIMIT}", src)
+    children: list[ET.Element] = []
+    for child in el:
+        if child.tag != "include":
+            _include(child, depth + 1, base, seen, origins, field, src)
+            children.append(child)
+            continue
+        where, name = _where(child, origins), child.attrib.get("file", "")
+        try:
+            path = inside(base, name, field, src)
+        except FieldError as e:
+            raise FieldError(field, f"{where} file={name!r}: {e.problem}", src) from e
+        if path in seen:
+            raise FieldError(field, f"{where} file={name!r}: included twice", src)
+        if len(seen) > INCLUDE_LIMIT:
+            raise FieldError(field, f"{where}: more than {INCLUDE_LIMIT} included files", src)
+        seen.add(path)
+        included = _read(path, name, origins, field, src)
+        _include(included, depth, base, seen, origins, field, src)
+        children.extend(included)
+    el[:] = children
 
 
 def _strip(el: ET.Element, counts: Counter[str]) -> None:
@@ -227,38 +260,39 @@ def _check_numbers(value: str, what: str, field: str, src: str) -> None:
 
 
 def _expanded(
-    el: ET.Element, name: str, lines: dict[int, int], field: str, src: str
+    el: ET.Element, origins: dict[int, tuple[str, int]], field: str, src: str
 ) -> tuple[int, int]:
     """(elements MuJoCo creates from ``el``, those of them that ``<replicate>`` creates)."""
     created, replicated = 1, 0
     for child in el:
-        c, r = _expanded(child, name, lines, field, src)
+        c, r = _expanded(child, origins, field, src)
         created, replicated = created + c, replicated + r
     if el.tag == "replicate":
         count = el.attrib.get("count", "")
         if not count.isdigit():
-            where = _where(el, lines, name)
+            where = _where(el, origins)
             raise FieldError(field, f"{where} count={count!r}: must be a whole number", src)
         created = int(count) * (created - 1)
         replicated = created
     return created, replicated
 
 
-def _where(el: ET.Element, lines: dict[int, int], name: str) -> str:
-    label = f" name={el.attrib['name']!r}" if "name" in el.attrib else ""
-    return f"{name} line {lines.get(id(el), '?')}: <{el.tag}{label}>"
+def _where(el: ET.Element, origins: dict[int, tuple[str, int]]) -> str:
+    label, line = origins.get(id(el), ("?", 0))
+    name = f" name={el.attrib['name']!r}" if "name" in el.attrib else ""
+    return f"{label} line {line}: <{el.tag}{name}>"
 
 
-def _serialize(root: ET.Element, lines: dict[int, int]) -> str:
-    """The tree as XML, each element on its line of the original file, so that MuJoCo's
+def _serialize(root: ET.Element, origins: dict[int, tuple[str, int]], main: str) -> str:
+    """The tree as XML, each element of the main file on its line there, so that MuJoCo's
     errors ("line 12") point into the user's file."""
     out: list[str] = []
     line = 1
 
     def write(el: ET.Element) -> None:
         nonlocal line
-        target = lines.get(id(el), line)
-        if target > line:
+        label, target = origins.get(id(el), ("", 0))
+        if label == main and target > line:
             out.append("\n" * (target - line))
             line = target
         attrs = "".join(f" {k}={quoteattr(v)}" for k, v in el.attrib.items())
@@ -325,6 +359,7 @@ def check_compiled(mj: Any, mujoco: Any, field: str, src: str) -> None:
 __all__ = [
     "DEPTH_LIMIT",
     "ELEMENT_LIMIT",
+    "INCLUDE_LIMIT",
     "REPLICATE_LIMIT",
     "MjcfSource",
     "check_compiled",

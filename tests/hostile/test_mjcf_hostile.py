@@ -189,7 +189,7 @@ def test_no_file_that_the_model_names_is_opened(case, tmp_path, capsys):
         ),
         ("<asset><model name='m' file='{fifo}'/></asset>", "<model name='m'> file="),
         ("<asset><hfield name='h' filenew='{fifo}' size='1 1 1 1'/></asset>", "filenew="),
-        ("<include file='{fifo}'/>", "<include> refused"),
+        ("<include file='{fifo}'/>", "<include> file="),
     ],
 )
 def test_other_file_attributes_are_refused_by_element(part, message, tmp_path):
@@ -202,6 +202,47 @@ def test_other_file_attributes_are_refused_by_element(part, message, tmp_path):
             load_mjcf(xml)
     assert not opened
     assert "hand.xml line 17" in str(err.value)
+
+
+TENDONS = '<mujoco><tendon><fixed name="g"><joint joint="j" coef="0.02"/></fixed></tendon></mujoco>'
+
+
+def test_an_included_file_inside_the_folder_is_read(tmp_path):
+    """A hand split over files (MuJoCo's published models are) loads; includes are spliced
+    before MuJoCo sees the model, relative to the main file's folder."""
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "tendons.xml").write_text(TENDONS)
+    (tmp_path / "parts" / "more.xml").write_text(
+        '<mujoco><include file="parts/tendons.xml"/></mujoco>'
+    )
+    model = load_toml(_files(tmp_path, _hand(extra='<include file="parts/more.xml"/>')))
+    assert model.tendons == ("t", "f", "g")
+
+
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [
+        ("../outside/tendons.xml", "is outside the model file's folder"),
+        ("{outside}/tendons.xml", "must be a relative path inside the model file's folder"),
+        ("link.xml", "is outside the model file's folder"),  # a symbolic link out
+        ("pipe.xml", "is not a regular file"),  # a FIFO: refused without blocking
+        ("hand.xml", "included twice"),
+        ("empty.xml", "not valid XML"),
+        ("other.xml", "the root element is <robot>"),
+    ],
+)
+def test_an_include_that_leaves_the_folder_is_refused(name, message, tmp_path, capsys):
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    (outside / "tendons.xml").write_text(TENDONS)
+    model = tmp_path / "model"
+    model.mkdir()
+    (model / "link.xml").symlink_to(outside / "tendons.xml")
+    os.mkfifo(model / "pipe.xml")
+    (model / "empty.xml").write_text("")
+    (model / "other.xml").write_text("<robot/>")
+    xml = _hand(extra=f'<include file="{name.format(outside=outside)}"/>')
+    _refused(model, xml, message, capsys)
 
 
 @pytest.mark.parametrize(
