@@ -32,7 +32,9 @@ rules (:mod:`forcedist.validate`): ``name``, joint and tendon names match
 every number is a TOML integer or float (not a string or boolean), finite, of magnitude at most
 :data:`~forcedist.validate.MAGNITUDE_LIMIT`; a table ``file`` is a regular file inside this
 file's folder; files are UTF-8 (a byte order mark is skipped) of at most
-:data:`~forcedist.validate.TEXT_FILE_LIMIT` bytes.
+:data:`~forcedist.validate.TEXT_FILE_LIMIT` bytes; an ``mjcf`` file is read under the same
+rules, cleaned and bounded before MuJoCo compiles it (:mod:`forcedist.models.mjcf_source`: MuJoCo
+opens no file it names); P at ``q_nominal`` is finite (no tendon segment of zero length there).
 """
 
 from __future__ import annotations
