@@ -457,9 +457,20 @@ def test_muscles_keyframes_sensors_and_the_like_are_ignored_and_said(tmp_path, c
     )
 
 
-def test_mujoco_writes_no_log_into_the_working_folder(tmp_path, monkeypatch):
-    """A keyframe of NaN made MuJoCo warn and write MUJOCO_LOG.TXT into the working folder."""
-    path = _files(tmp_path / "model", _hand(extra='<keyframe><key qpos="nan"/></keyframe>'))
+@pytest.mark.parametrize(
+    "parts",
+    [
+        {"extra": '<keyframe><key qpos="nan"/></keyframe>'},  # left out, so never compiled
+        {  # compiled: MuJoCo warns of a singular inertia matrix (two hinges on one axis)
+            "body": '<joint name="k" axis="0 1 0"/>',
+            "tendon": '<fixed name="g"><joint joint="k" coef="0.01"/></fixed>',
+        },
+    ],
+    ids=["keyframe-nan", "singular-inertia"],
+)
+def test_mujoco_writes_no_log_into_the_working_folder(parts, tmp_path, monkeypatch):
+    """MuJoCo's warnings went to MUJOCO_LOG.TXT in the working folder."""
+    path = _files(tmp_path / "model", _hand(**parts))
     work = tmp_path / "work"
     work.mkdir()
     monkeypatch.chdir(work)
