@@ -65,13 +65,15 @@ def load_mjcf(
     tendons: tuple[str, ...] | None = None,
     src: str = "<mjcf>",
     field: str = "mjcf",
+    folder: Path | None = None,
 ) -> MjcfHand:
     """Clean ``path`` and compile it with MuJoCo, and read its hinge joints and tendons.
     ``joints`` and ``tendons`` choose and order them (default: every hinge joint and every
-    tendon, in file order). Every problem is a :class:`FieldError` on ``field``."""
+    tendon, in file order); files it includes must be inside ``folder`` (default: its own).
+    Every problem is a :class:`FieldError` on ``field``."""
     import mujoco
 
-    source = clean_mjcf(path, field, src)
+    source = clean_mjcf(path, field, src, folder)
     mj = compile_mjcf(source, mujoco, path.name, field, src)
     check_compiled(mj, mujoco, field, src)
     geometry = _Geometry(mj, mujoco, src, field)

@@ -32,6 +32,7 @@ reference angles and ranges (the reference angles become ``q_nominal``).
 from __future__ import annotations
 
 import math
+import os
 import re
 from collections import Counter
 from dataclasses import dataclass
@@ -97,12 +98,19 @@ class MjcfSource:
     ignored: tuple[str, ...]
 
 
-def clean_mjcf(path: Path, field: str = "mjcf", src: str = "") -> MjcfSource:
-    """Read, parse, clean and bound the MJCF file ``path`` (see the module docstring); every
-    problem is a :class:`FieldError` on ``field``."""
+def clean_mjcf(
+    path: Path, field: str = "mjcf", src: str = "", folder: Path | None = None
+) -> MjcfSource:
+    """Read, parse, clean and bound the MJCF file ``path`` (see the module docstring); included
+    files must be inside ``folder`` (default: the file's own; a TOML model gives its folder, so
+    that a package's files may include ``../shared/assets.xml``). Every problem is a
+    :class:`FieldError` on ``field``."""
     origins: dict[int, tuple[str, int]] = {}
     root = _read(path, path.name, origins, field, src)
-    _include(root, 1, path.parent, {path.resolve()}, origins, field, src)
+    folder = (folder or path.parent).resolve()
+    # MuJoCo resolves includes against the main file's folder: that folder, relative to ``folder``
+    here = Path(os.path.relpath(path.parent.resolve(), folder))
+    _include(root, 1, folder, here, {path.resolve()}, origins, field, src)
     counts: Counter[str] = Counter()
     _strip(root, counts)
     for el in root.iter():
@@ -175,26 +183,28 @@ def _read(
 def _include(
     el: ET.Element,
     depth: int,
-    base: Path,
+    folder: Path,
+    here: Path,
     seen: set[Path],
     origins: dict[int, tuple[str, int]],
     field: str,
     src: str,
 ) -> None:
     """Replace each ``<include file=...>`` below ``el`` by the children of that file's
-    ``<mujoco>`` (as MuJoCo does; the name relative to the main file's folder, which the file
-    must be inside), at most INCLUDE_LIMIT files, each once, nesting at most DEPTH_LIMIT."""
+    ``<mujoco>`` (as MuJoCo does, the name relative to the main file's folder ``here``, itself
+    relative to ``folder``, which the file must be inside), at most INCLUDE_LIMIT files, each
+    once, nesting at most DEPTH_LIMIT."""
     if depth > DEPTH_LIMIT:
         raise FieldError(field, f"{_where(el, origins)}: nested deeper than {DEPTH_LIMIT}", src)
     children: list[ET.Element] = []
     for child in el:
         if child.tag != "include":
-            _include(child, depth + 1, base, seen, origins, field, src)
+            _include(child, depth + 1, folder, here, seen, origins, field, src)
             children.append(child)
             continue
         where, name = _where(child, origins), child.attrib.get("file", "")
         try:
-            path = inside(base, name, field, src)
+            path = inside(folder, str(here / name) if name else name, field, src)
         except FieldError as e:
             raise FieldError(field, f"{where} file={name!r}: {e.problem}", src) from e
         if path in seen:
@@ -203,7 +213,7 @@ def _include(
             raise FieldError(field, f"{where}: more than {INCLUDE_LIMIT} included files", src)
         seen.add(path)
         included = _read(path, name, origins, field, src)
-        _include(included, depth, base, seen, origins, field, src)
+        _include(included, depth, folder, here, seen, origins, field, src)
         children.extend(included)
     el[:] = children
 

@@ -171,7 +171,7 @@ def _mjcf(data: dict[str, Any], src: str, base: Path) -> MjcfHand:
     if not path.exists():
         raise FieldError("mjcf", f"cannot read {path} (no such file)", src)
     chosen = {k: _names(data, k, src) for k in ("joints", "tendons") if k in data}
-    return load_mjcf(path, chosen.get("joints"), chosen.get("tendons"), src)
+    return load_mjcf(path, chosen.get("joints"), chosen.get("tendons"), src, folder=base)
 
 
 def _routing(table: Any, joints: tuple[str, ...], tendons: tuple[str, ...], src: str) -> Coupling:

@@ -220,6 +220,27 @@ def test_an_included_file_inside_the_folder_is_read(tmp_path):
 
 
 @pytest.mark.parametrize(
+    ("name", "loads"), [("../shared/tendons.xml", True), ("../../tendons.xml", False)]
+)
+def test_includes_may_reach_the_toml_models_folder_not_beyond(name, loads, tmp_path):
+    """A package's MJCF in a subfolder includes shared files beside it (MyoSuite's layout):
+    the TOML model's folder bounds what may be read, not the MJCF file's."""
+    package = tmp_path / "package"
+    for folder in ("hands", "shared"):
+        (package / folder).mkdir(parents=True)
+    (package / "shared" / "tendons.xml").write_text(TENDONS)
+    (tmp_path / "tendons.xml").write_text(TENDONS)
+    (package / "hands" / "hand.xml").write_text(_hand(extra=f'<include file="{name}"/>'))
+    path = package / "hand.toml"
+    path.write_text(TOML.format(lines="").replace('"hand.xml"', '"hands/hand.xml"'))
+    if loads:
+        assert load_toml(path).tendons == ("t", "f", "g")
+    else:
+        with pytest.raises(FieldError, match="is outside the model file's folder"):
+            load_toml(path)
+
+
+@pytest.mark.parametrize(
     ("name", "message"),
     [
         ("../outside/tendons.xml", "is outside the model file's folder"),
