@@ -6,8 +6,9 @@ Before MuJoCo sees the file (:func:`clean_mjcf`):
 - it is parsed with the standard library's expat, DOCTYPE and entity declarations refused (no
   entity expansion, no external entity), nesting at most :data:`DEPTH_LIMIT` levels;
 - each ``<include file=...>`` is replaced by that file's elements, as MuJoCo does, when the file
-  is a regular file inside the model's folder (no absolute path, no ``..`` or symbolic link
-  out of it, no FIFO or device), read and parsed the same way, at most :data:`INCLUDE_LIMIT`;
+  is a regular file inside the model's folder (the TOML model's, or the MJCF file's own when it
+  is loaded alone: no absolute path, no ``..`` or symbolic link out of it, no FIFO or device),
+  read and parsed the same way, at most :data:`INCLUDE_LIMIT` files;
 - what the distribution does not use is removed and counted (:attr:`MjcfSource.ignored`):
   actuators and muscles (so no muscle length range is computed), sensors, keyframes, contact
   pairs and excludes, equality constraints (they restrict which postures occur, not h(q) at a
