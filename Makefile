@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: bench test lint install install-check results firmware-check fuzz lock test-latest
+.PHONY: bench test lint install install-check results firmware-check fuzz lock test-latest docs docs-check
 
 #: inputs of the long sanitizer fuzz run of the generated C (make fuzz)
 FUZZ_INPUTS ?= 1000000
@@ -18,6 +18,11 @@ $(VENV)/.installed: pyproject.toml setup.py constraints.txt
 	touch $@
 
 install: $(VENV)/.installed
+
+# the documentation's tools (the docs extra), on top of the dev install
+$(VENV)/.docs-installed: $(VENV)/.installed
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[dev,docs]'
+	touch $@
 
 bench: $(VENV)/.installed
 	$(BIN)/forcedist bench
@@ -36,6 +41,15 @@ test: $(VENV)/.installed
 	$(BIN)/ruff format --check .
 	$(BIN)/basedpyright
 	$(BIN)/python -m pytest -q
+
+# the documentation site into site/ (mkdocs.yml, docs/), offline, every warning an error
+docs: $(VENV)/.docs-installed
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
+
+# the built site in headless Chromium (Debian's /usr/bin/chromium: apt-get install chromium):
+# every page loads without a console error, images render, the search works
+docs-check: docs
+	$(BIN)/python -m pytest -q tests/docs/test_site.py
 
 # the generated C on a Cortex-M7: strict gcc/clang builds, the cross build, the test vectors on an
 # emulated board (QEMU), the README footprint (firmware/check.py); installs its tools (apt)

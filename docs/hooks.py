@@ -1,0 +1,100 @@
+"""MkDocs hooks: the pages' generated parts, made at build time from the project itself.
+
+- every ``results/**/*.md`` and figure becomes a page or file of the site under ``results/``
+  (the reports the project's commands wrote, rendered as they are, never copied by hand);
+  the notebooks are ``docs/notebooks/``, links to ``notebooks/*.ipynb`` (mkdocs-jupyter renders
+  them as committed);
+- ``<!-- generated: NAME -->`` in a page is replaced by the table or text ``NAME`` below: the
+  solver table from :data:`forcedist.solvers.REGISTRY`, the CLI reference from the argparse
+  parser's ``format_help``, the firmware footprint from ``results/firmware/footprint.md``
+  (written by ``make firmware-check``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+from collections.abc import Callable
+from pathlib import Path
+
+from mkdocs.config.defaults import MkDocsConfig
+from mkdocs.structure.files import File, Files
+from mkdocs.structure.pages import Page
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "results"
+#: what the site takes from results/: the reports and the figures they show
+RESULT_SUFFIXES = (".md", ".png")
+#: the CLI reference's line width, the same wherever the docs are built
+HELP_COLUMNS = "100"
+PLACEHOLDER = re.compile(r"<!-- generated: ([a-z-]+) -->")
+
+
+def on_files(files: Files, config: MkDocsConfig) -> Files:
+    for path in sorted(RESULTS.rglob("*")):
+        if path.is_file() and path.suffix in RESULT_SUFFIXES:
+            uri = path.relative_to(ROOT).as_posix()
+            files.append(File.generated(config, uri, abs_src_path=str(path)))
+    return files
+
+
+def solver_table() -> str:
+    from forcedist.solvers import REGISTRY
+
+    rows = [
+        "| solver | aliases | formulations | optimality | what it is |",
+        "|---|---|---|---|---|",
+    ]
+    for name, spec in sorted(REGISTRY.items()):
+        aliases = ", ".join(f"`{a}`" for a in spec.aliases)
+        formulations = ", ".join(f"({f})" for f in spec.formulations)
+        summary = spec.summary.replace("|", "\\|")
+        rows.append(f"| `{name}` | {aliases} | {formulations} | `{spec.optimality}` | {summary} |")
+    return "\n".join(rows)
+
+
+def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return dict(action.choices)
+    return {}
+
+
+def cli_reference() -> str:
+    from forcedist.cli import build_parser
+
+    os.environ["COLUMNS"] = HELP_COLUMNS
+    parser = build_parser()
+    parts = ["## `forcedist`", "", "```text", parser.format_help().rstrip(), "```"]
+    for name, sub in _subcommands(parser).items():
+        parts += ["", f"## `forcedist {name}`", "", "```text", sub.format_help().rstrip(), "```"]
+    return "\n".join(parts)
+
+
+def firmware_footprint() -> str:
+    table = RESULTS / "firmware" / "footprint.md"
+    if not table.is_file():
+        return (
+            '!!! note "Not measured in this checkout"\n\n'
+            "    `make firmware-check` writes `results/firmware/footprint.md`; the table "
+            "appears here once it has run."
+        )
+    return table.read_text(encoding="utf-8")
+
+
+GENERATORS: dict[str, Callable[[], str]] = {
+    "solvers": solver_table,
+    "cli": cli_reference,
+    "firmware-footprint": firmware_footprint,
+}
+
+
+def on_page_markdown(markdown: str, page: Page, config: MkDocsConfig, files: Files) -> str:
+    def fill(match: re.Match[str]) -> str:
+        name = match.group(1)
+        if name not in GENERATORS:
+            raise ValueError(f"{page.file.src_uri}: no generator named {name!r}")
+        return GENERATORS[name]()
+
+    return PLACEHOLDER.sub(fill, markdown)
