@@ -14,6 +14,9 @@ writes is checked to
 4. state its footprint in its README: the section equals a fresh
    :func:`forcedist.codegen.firmware.footprint` measurement.
 
+The footprints measured are written to ``results/firmware/footprint.md`` and ``footprint.json``
+(``--footprint-out``), which the documentation site shows.
+
 Prints one line per check and a summary; exit status 0 when everything passed, 1 when a check
 failed, 2 when a tool is missing (``firmware/toolchain.sh`` installs them).
 """
@@ -21,6 +24,8 @@ failed, 2 when a tool is missing (``firmware/toolchain.sh`` installs them).
 from __future__ import annotations
 
 import argparse
+import datetime
+import json
 import shutil
 import subprocess
 import sys
@@ -34,12 +39,14 @@ from forcedist.codegen.firmware import (
     CROSS_CC,
     SECTIONS,
     STRICT_CFLAGS,
+    Footprint,
     cross_objects,
     footprint,
 )
 from forcedist.models import BUILTIN, get_model
 
 HERE = Path(__file__).resolve().parent
+FOOTPRINT_OUT = HERE.parent / "results" / "firmware"
 HOST_COMPILERS = ("gcc", "clang")
 TOOLS = (*HOST_COMPILERS, CROSS_CC, "arm-none-eabi-objdump", "qemu-system-arm", "make")
 QEMU = (
@@ -103,7 +110,8 @@ class Checks:
         return ok
 
 
-def check_package(model_name: str, solver: str, root: Path, checks: Checks) -> None:
+def check_package(model_name: str, solver: str, root: Path, checks: Checks) -> Footprint | None:
+    """Runs the checks on one package; its footprint when it got that far."""
     model = get_model(model_name)
     tag = f"{model_name}/{solver}"
     pkg_dir = root / f"{model_name}-{solver}"
@@ -143,7 +151,7 @@ def check_package(model_name: str, solver: str, root: Path, checks: Checks) -> N
         objects = cross_objects(pkg_dir, pkg.prefix, work)
     except RuntimeError as e:
         checks.record(f"{tag} {CROSS_CC} strict cross-compile", False, output=str(e))
-        return
+        return None
     checks.record(
         f"{tag} {CROSS_CC} {' '.join(CORTEX_M7)} strict",
         True,
@@ -175,7 +183,7 @@ def check_package(model_name: str, solver: str, root: Path, checks: Checks) -> N
         done = run(cmd, work)
         if done.returncode != 0:
             checks.record(f"{tag} board build", False, output=done.stderr)
-            return
+            return None
     try:
         done = run([*QEMU, "board.elf"], work, timeout=QEMU_TIMEOUT_S)
         text, code = done.stdout + done.stderr, done.returncode
@@ -200,6 +208,60 @@ def check_package(model_name: str, solver: str, root: Path, checks: Checks) -> N
         f"{measured.workspace_bytes} B, stack {measured.stack_bytes} B, linked +"
         f"{measured.linked.flash} B flash",
     )
+    return measured
+
+
+def write_footprints(measured: dict[tuple[str, str], Footprint], out: Path) -> None:
+    """The footprint of every package checked, as a table (``footprint.md``, shown by the docs)
+    and as data (``footprint.json``)."""
+    out.mkdir(parents=True, exist_ok=True)
+    compilers = sorted({f.compiler for f in measured.values()})
+    flags = " ".join((*STRICT_CFLAGS, *CORTEX_M7, *SECTIONS))
+    rows = []
+    for (model_name, solver), f in measured.items():
+        flash = sum(s.flash for s in f.objects.values())
+        ram = sum(s.ram for s in f.objects.values())
+        rows.append(
+            f"| `{model_name}` | `{solver}` | {flash:,} | {ram:,} | {f.workspace_bytes:,} | "
+            f"{f.stack_bytes:,} | {f.linked.flash:,} |"
+        )
+    date = datetime.datetime.now(datetime.UTC).date().isoformat()
+    lines = [
+        f"Written by `make firmware-check` (`firmware/check.py`) on {date}: `{CROSS_CC} {flags}`, "
+        f"{'; '.join(compilers)}. Flash = text + data and RAM = data + bss of the package's "
+        "objects; the workspace is the static one of the solve (within the RAM); the stack is "
+        "the package's deepest call chain without libm's frames; linked is what an image that "
+        "calls the solve grows by over an empty `main`, libm included.",
+        "",
+        "| model | solver | flash (B) | RAM (B) | workspace (B) | stack (B) | linked flash (B) |",
+        "|---|---|---:|---:|---:|---:|---:|",
+        *rows,
+    ]
+    (out / "footprint.md").write_text("\n".join(lines) + "\n")
+    data = {
+        "date": date,
+        "compiler": compilers,
+        "flags": flags,
+        "packages": [
+            {
+                "model": model_name,
+                "solver": solver,
+                "flash": sum(s.flash for s in f.objects.values()),
+                "ram": sum(s.ram for s in f.objects.values()),
+                "workspace": f.workspace_bytes,
+                "stack": f.stack_bytes,
+                "stack_leaves": list(f.stack_leaves),
+                "linked_flash": f.linked.flash,
+                "linked_ram": f.linked.ram,
+                "objects": {
+                    name: {"text": s.text, "data": s.data, "bss": s.bss}
+                    for name, s in f.objects.items()
+                },
+            }
+            for (model_name, solver), f in measured.items()
+        ],
+    }
+    (out / "footprint.json").write_text(json.dumps(data, indent=2) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -207,6 +269,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--models", default=",".join(BUILTIN), help="comma-separated")
     parser.add_argument("--solvers", default=",".join(EXPORTS), help="comma-separated")
     parser.add_argument("--keep", help="write the packages and builds here (default: a temp dir)")
+    parser.add_argument(
+        "--footprint-out",
+        type=Path,
+        default=FOOTPRINT_OUT,
+        help="write footprint.md and footprint.json here (default: results/firmware)",
+    )
     args = parser.parse_args(argv)
     missing = [t for t in TOOLS if shutil.which(t) is None]
     if missing:
@@ -214,12 +282,17 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     t0 = time.perf_counter()
     checks = Checks()
+    measured: dict[tuple[str, str], Footprint] = {}
     with tempfile.TemporaryDirectory(prefix="fd-firmware-") as tmp:
         root = Path(args.keep) if args.keep else Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
         for model_name in args.models.split(","):
             for solver in args.solvers.split(","):
-                check_package(model_name, solver, root, checks)
+                package = check_package(model_name, solver, root, checks)
+                if package is not None:
+                    measured[model_name, solver] = package
+    if measured:
+        write_footprints(measured, args.footprint_out)
     seconds = time.perf_counter() - t0
     passed = checks.count - len(checks.failed)
     print(f"firmware-check: {passed}/{checks.count} checks passed in {seconds:.0f} s")
