@@ -7,7 +7,8 @@
 - ``<!-- generated: NAME -->`` in a page is replaced by the table or text ``NAME`` below: the
   solver table from :data:`forcedist.solvers.REGISTRY`, the CLI reference from the argparse
   parser's ``format_help``, the firmware footprint from ``results/firmware/footprint.md``
-  (written by ``make firmware-check``).
+  (written by ``make firmware-check``), and ``section results/FILE.md#HEADING``: one section of
+  a generated report, as the command wrote it.
 """
 
 from __future__ import annotations
@@ -28,7 +29,9 @@ RESULTS = ROOT / "results"
 RESULT_SUFFIXES = (".md", ".png")
 #: the CLI reference's line width, the same wherever the docs are built
 HELP_COLUMNS = "100"
-PLACEHOLDER = re.compile(r"<!-- generated: ([a-z-]+) -->")
+#: ``<!-- generated: NAME -->`` or ``<!-- generated: NAME ARGUMENT -->``
+PLACEHOLDER = re.compile(r"<!-- generated: ([a-z-]+)(?: (.+?))? -->")
+HEADING = re.compile(r"^(#+) (.*)$")
 
 
 def on_files(files: Files, config: MkDocsConfig) -> Files:
@@ -83,18 +86,45 @@ def firmware_footprint() -> str:
     return table.read_text(encoding="utf-8")
 
 
-GENERATORS: dict[str, Callable[[], str]] = {
+def report_section(where: str) -> str:
+    """The body of the section titled HEADING in ``results/FILE.md`` (``FILE.md#HEADING``), to
+    the next heading of its level or above; its figures' links made relative to the docs' top
+    folder, where the pages that include a section are."""
+    name, _, title = where.partition("#")
+    path = ROOT / name
+    if not path.resolve().is_relative_to(RESULTS) or not path.is_file():
+        raise ValueError(f"{where}: not a file under results/")
+    lines = path.read_text(encoding="utf-8").splitlines()
+    headings = {i: HEADING.match(line) for i, line in enumerate(lines)}
+    found = [(i, h) for i, h in headings.items() if h and h.group(2) == title]
+    if not found:
+        raise ValueError(f"{where}: no section titled {title!r}")
+    start, heading = found[0]
+    level = len(heading.group(1))
+    body = []
+    for line in lines[start + 1 :]:
+        heading = HEADING.match(line)
+        if heading and len(heading.group(1)) <= level:
+            break
+        body.append(line)
+    folder = path.parent.relative_to(ROOT).as_posix()
+    text = "\n".join(body).strip()
+    return re.sub(r"!\[([^\]]*)\]\(([^/:)]+)\)", rf"![\1]({folder}/\2)", text)
+
+
+GENERATORS: dict[str, Callable[..., str]] = {
     "solvers": solver_table,
     "cli": cli_reference,
     "firmware-footprint": firmware_footprint,
+    "section": report_section,
 }
 
 
 def on_page_markdown(markdown: str, page: Page, config: MkDocsConfig, files: Files) -> str:
     def fill(match: re.Match[str]) -> str:
-        name = match.group(1)
+        name, argument = match.group(1), match.group(2)
         if name not in GENERATORS:
             raise ValueError(f"{page.file.src_uri}: no generator named {name!r}")
-        return GENERATORS[name]()
+        return GENERATORS[name](argument) if argument else GENERATORS[name]()
 
     return PLACEHOLDER.sub(fill, markdown)
