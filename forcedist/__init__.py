@@ -1,39 +1,56 @@
 """forcedist: tendon force distribution for tendon-driven hands with nonlinear springs.
 
-The objects a user needs: :func:`get_model` (a :class:`HandModel`), :class:`Request`,
-:func:`make_solver` (a :class:`BoundSolver` whose ``run`` returns a :class:`Result` judged by
-:func:`judge`), and the formulations of chapter 7 in :mod:`forcedist.formulations` (the
-top-level folder ``formulations/``; ``forcedist/formulations`` links to it).
+The public names, each with an example in its docstring: a hand model (:func:`get_model`,
+:class:`HandModel`), a request (:class:`Request`), a solver (:func:`make_solver`, a
+:class:`BoundSolver`) and its :class:`Result` (:class:`Status`, :class:`Optimality`,
+:class:`Metrics`), batches (:func:`solve_batch`), the one judge (:func:`judge`), the C export
+(:func:`generate`) and the benchmark (:func:`load_config`, :func:`run_bench`). Everything else
+in the package is internal: its modules' ``__all__`` name what other modules of the package
+use, not a stable interface. The formulations of chapter 7 are :mod:`forcedist.formulations`
+(the top-level folder ``formulations/``).
+
+Example::
+
+    >>> import forcedist
+    >>> forcedist.judge.__module__
+    'forcedist.judging'
 """
 
 from __future__ import annotations
 
 import importlib
-import sys
-import types
 from typing import TYPE_CHECKING, Any
 
 from forcedist.version import __version__
 
 if TYPE_CHECKING:
-    from forcedist.judge import judge
+    from forcedist.batch import solve_batch
+    from forcedist.bench import load_config, run_bench
+    from forcedist.codegen import generate
+    from forcedist.judging import judge
     from forcedist.model import HandModel
     from forcedist.models import get_model
-    from forcedist.problem import Metrics, Request, Result, Status
+    from forcedist.problem import Metrics, Optimality, Request, Result, Status
     from forcedist.solve import BoundSolver, make_solver
 
 #: where each public name lives; imported on first use, so that ``import forcedist`` (and the
-#: start of the ``forcedist`` command, which installs its Ctrl-C handling first) is quick
+#: start of the ``forcedist`` command, which installs its Ctrl-C handling first) is quick. No
+#: public name is also a submodule's name, so importing a submodule never replaces one.
 _EXPORTS = {
-    "judge": "forcedist.judge",
+    "BoundSolver": "forcedist.solve",
     "HandModel": "forcedist.model",
-    "get_model": "forcedist.models",
     "Metrics": "forcedist.problem",
+    "Optimality": "forcedist.problem",
     "Request": "forcedist.problem",
     "Result": "forcedist.problem",
     "Status": "forcedist.problem",
-    "BoundSolver": "forcedist.solve",
+    "generate": "forcedist.codegen",
+    "get_model": "forcedist.models",
+    "judge": "forcedist.judging",
+    "load_config": "forcedist.bench",
     "make_solver": "forcedist.solve",
+    "run_bench": "forcedist.bench",
+    "solve_batch": "forcedist.batch",
 }
 
 
@@ -43,31 +60,24 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'forcedist' has no attribute {name!r}")
 
 
-class _Package(types.ModuleType):
-    """``forcedist.judge`` is the function, as ever, although a submodule of the same name is
-    imported lazily (the import system would set the attribute to the module)."""
-
-    @property
-    def judge(self) -> Any:
-        return importlib.import_module("forcedist.judge").judge
-
-    @judge.setter
-    def judge(self, value: Any) -> None:
-        pass
-
-
-sys.modules[__name__].__class__ = _Package
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})
 
 
 __all__ = [
     "BoundSolver",
     "HandModel",
     "Metrics",
+    "Optimality",
     "Request",
     "Result",
     "Status",
     "__version__",
+    "generate",
     "get_model",
     "judge",
+    "load_config",
     "make_solver",
+    "run_bench",
+    "solve_batch",
 ]

@@ -130,7 +130,17 @@ def solve_batch(
     options: dict[str, Any] | None = None,
 ) -> tuple[np.ndarray, list[Status]]:
     """Build ``solver_name`` for ``model`` and solve ``requests`` in one batch (see
-    :class:`BatchSolver`)."""
+    :class:`BatchSolver`).
+
+    Examples:
+        >>> import numpy as np
+        >>> from forcedist import Request
+        >>> request = Request(tau_des=[0.1, 0.3, 0.2, 0.1], K_des=np.diag([2.0, 3.0, 2.0, 1.0]))
+        >>> from forcedist import get_model, solve_batch
+        >>> forces, statuses = solve_batch("realtime", get_model("awiwi-index"), [request] * 3)
+        >>> forces.shape, [str(s) for s in statuses]
+        ((3, 8), ['solved', 'solved', 'solved'])
+    """
     return BatchSolver(solver_name, model, formulation, options).solve(requests)
 
 

@@ -88,7 +88,16 @@ def length_blocks(
 @dataclass(frozen=True, eq=False)
 class HandModel:
     """A tendon-driven finger. ``springs`` holds one law per tendon; ``q_nominal`` is the joint
-    position used when a request gives none."""
+    position used when a request gives none.
+
+    Examples:
+        >>> from forcedist import get_model
+        >>> model = get_model("awiwi-index")
+        >>> model.n, model.m, model.joints
+        (4, 8, ('abd', 'mcp', 'pip', 'dip'))
+        >>> float(model.f_min[0]), float(model.f_max[0])
+        (5.0, 120.0)
+    """
 
     name: str
     joints: tuple[str, ...]

@@ -14,7 +14,13 @@ from forcedist.validate import real_array
 
 class Status(StrEnum):
     """What a user can act on. Only ``solved`` claims that the forces meet the contract: the
-    judge's torque and bound checks pass (:data:`ACCEPT_TOL`) on the returned forces."""
+    judge's torque and bound checks pass (:data:`ACCEPT_TOL`) on the returned forces.
+
+    Examples:
+        >>> from forcedist import Status
+        >>> Status("solved") is Status.SOLVED, str(Status.INFEASIBLE_TORQUE)
+        (True, 'infeasible_torque')
+    """
 
     #: the solver converged and the judge confirms exact torque and forces in bounds
     SOLVED = "solved"
@@ -39,7 +45,13 @@ ACCEPT_TOL = 1.0e-6
 
 class Optimality(StrEnum):
     """What a result's optimality for its formulation is known to be (written by
-    :class:`forcedist.solve.BoundSolver`, never by the solver's own flag alone)."""
+    :class:`forcedist.solve.BoundSolver`, never by the solver's own flag alone).
+
+    Examples:
+        >>> from forcedist import Optimality
+        >>> [str(o) for o in Optimality]
+        ['certified', 'local', 'none']
+    """
 
     #: the global optimum, with a lower bound and a gap (``Result.lower_bound``, ``gap``)
     CERTIFIED = "certified"
@@ -53,7 +65,19 @@ class Optimality(StrEnum):
 @dataclass(frozen=True, eq=False)
 class Request:
     """Desired joint torque ``tau_des`` (n, Nm), desired joint stiffness ``K_des`` (n x n,
-    symmetric, Nm/rad) and joint position ``q`` (n, rad; None for the model's nominal one)."""
+    symmetric, Nm/rad) and joint position ``q`` (n, rad; None for the model's nominal one).
+
+    Examples:
+        >>> import numpy as np
+        >>> from forcedist import Request
+        >>> request = Request(tau_des=[0.1, 0.3, 0.2, 0.1], K_des=np.diag([2.0, 3.0, 2.0, 1.0]))
+        >>> request.validated(4).tau_des
+        array([0.1, 0.3, 0.2, 0.1])
+        >>> request.validated(3)
+        Traceback (most recent call last):
+        ...
+        forcedist.errors.FieldError: tau: must be a list of 3 numbers, got 4 entries
+    """
 
     tau_des: np.ndarray
     K_des: np.ndarray
@@ -74,7 +98,13 @@ class Request:
 
 @dataclass(frozen=True)
 class Metrics:
-    """Computed by :func:`forcedist.judge.judge` from the returned forces, for every solver."""
+    """Computed by :func:`forcedist.judge` from the returned forces, for every solver.
+
+    Examples:
+        >>> from forcedist import Metrics
+        >>> Metrics(0.0, 0.0, 7.4, 4.1, 0.8, 27.0).stiffness_error
+        7.4
+    """
 
     tau_error: float  #: max |P^T f - tau_des| (Nm)
     bound_violation: float  #: max(f_min - f, f - f_max, 0) (N)
@@ -91,7 +121,19 @@ class Metrics:
 @dataclass
 class Result:
     """What every solver returns. ``status`` and ``info`` are the solver's own word;
-    ``metrics`` is the judge's."""
+    ``metrics`` is the judge's.
+
+    Examples:
+        >>> import numpy as np
+        >>> from forcedist import Request
+        >>> request = Request(tau_des=[0.1, 0.3, 0.2, 0.1], K_des=np.diag([2.0, 3.0, 2.0, 1.0]))
+        >>> from forcedist import get_model, make_solver
+        >>> result = make_solver("realtime", get_model("awiwi-index")).run(request)
+        >>> str(result.status), str(result.optimality), result.f.shape
+        ('solved', 'local', (8,))
+        >>> result.metrics.tau_error < 1e-9, result.metrics.bound_violation
+        (True, 0.0)
+    """
 
     f: np.ndarray
     status: Status

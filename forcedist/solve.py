@@ -12,7 +12,7 @@ from forcedist.errors import FieldError, UsageError
 from forcedist.feasibility import TORQUE_TOL, closest_torque_forces
 from forcedist.formulations import get_formulation
 from forcedist.formulations.base import Formulation, StiffnessOptions
-from forcedist.judge import judge
+from forcedist.judging import judge
 from forcedist.model import HandModel
 from forcedist.options import split_options
 from forcedist.problem import ACCEPT_TOL, Optimality, Request, Result, Status
@@ -24,7 +24,19 @@ from forcedist.validate import MAGNITUDE_LIMIT
 
 class BoundSolver:
     """A solver built for one model, formulation and set of options. ``build_time_us`` is the
-    build cost, kept apart from the per-request ``solve_time_us``."""
+    build cost, kept apart from the per-request ``solve_time_us``.
+
+    Examples:
+        >>> import numpy as np
+        >>> from forcedist import Request
+        >>> request = Request(tau_des=[0.1, 0.3, 0.2, 0.1], K_des=np.diag([2.0, 3.0, 2.0, 1.0]))
+        >>> from forcedist import get_model, make_solver
+        >>> solver = make_solver("ipopt", get_model("awiwi-index"), formulation="7.6")
+        >>> str(solver.run(request).status)
+        'solved'
+        >>> str(solver.run(Request(tau_des=[1.0, 2.0], K_des=np.eye(2))).status)
+        'invalid_input'
+    """
 
     def __init__(
         self,
@@ -169,7 +181,18 @@ def make_solver(
 ) -> BoundSolver:
     """Build a solver by name for ``model`` and ``formulation``. ``options`` mixes the solver's
     options and the formulation's (norm, weight, gammas...); an unknown key is a
-    :class:`UsageError` naming it."""
+    :class:`UsageError` naming it.
+
+    Examples:
+        >>> import numpy as np
+        >>> from forcedist import Request
+        >>> request = Request(tau_des=[0.1, 0.3, 0.2, 0.1], K_des=np.diag([2.0, 3.0, 2.0, 1.0]))
+        >>> from forcedist import get_model, make_solver
+        >>> model = get_model("awiwi-index")
+        >>> solver = make_solver("realtime", model, options={"multistart": False})
+        >>> str(solver.run(request).status)
+        'solved'
+    """
     spec = get_solver(solver)
     form = get_formulation(formulation)
     if form.key not in spec.formulations:

@@ -28,7 +28,7 @@ LAYERS: list[set[str]] = [
         "validate",
         "interrupt",
     },
-    {"formulations", "feasibility", "judge", "sampling", "symbolic", "options", "jsonl"},
+    {"formulations", "feasibility", "judging", "sampling", "symbolic", "options", "jsonl"},
     {"spring_bounds"},
     {"exported", "qp"},
     {"codegen"},

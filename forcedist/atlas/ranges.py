@@ -369,7 +369,7 @@ def label_achievable(
     found on ``awiwi-index`` (IPOPT from one and twelve starts agreed on every request). An
     infeasible torque or an invalid request is labelled False."""
     from forcedist.batch import solve_batch
-    from forcedist.judge import judge
+    from forcedist.judging import judge
 
     F, _ = solve_batch(solver, model, requests, formulation="7.6")
     labels = []

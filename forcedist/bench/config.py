@@ -178,7 +178,14 @@ def _runs(data: dict[str, Any]) -> tuple[tuple[str, tuple[str, ...]], ...]:
 
 
 def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
-    """Read and check a benchmark configuration file."""
+    """Read and check a benchmark configuration file.
+
+    Examples:
+        >>> from forcedist import load_config
+        >>> config = load_config()  # the default, benchmarks/suites.toml
+        >>> config.recommend_suite, config.budget_us("1kHz")
+        ('random', 1000.0)
+    """
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())

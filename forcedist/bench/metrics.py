@@ -1,7 +1,7 @@
 """Per-row metrics and their aggregation, qpbenchmark style.
 
 A row is one request x solver x formulation. Its metrics come from the one judge
-(:func:`forcedist.judge.judge`, through :meth:`BoundSolver.run`), never from the solver:
+(:func:`forcedist.judge`, through :meth:`BoundSolver.run`), never from the solver:
 
 - ``success``: status solved, tau_error <= tau_tol (1e-6 Nm) and bound_violation <= bound_tol
   (1e-6 N). Success rates are taken over the requests whose torque is feasible; the infeasible

@@ -473,7 +473,20 @@ def run_bench(
     **options: Any,
 ) -> list[SuiteRun]:
     """Run ``suites`` on ``model`` into ``out/<suite>/``; record the recommendation (when the
-    recommendation suite ran) in ``out/recommendation.json``, one entry per model."""
+    recommendation suite ran) in ``out/recommendation.json``, one entry per model. ``options``
+    are :func:`run_suite`'s (``solvers``, ``formulations``, ``n``, ``seed``, ``fresh``, ...).
+
+    Examples:
+        >>> import tempfile
+        >>> from pathlib import Path
+        >>> from forcedist import get_model, load_config, run_bench
+        >>> with tempfile.TemporaryDirectory() as out:
+        ...     runs = run_bench(get_model("awiwi-index"), ["stress"], load_config(),
+        ...                      out=Path(out), command="example",
+        ...                      solvers=["torque-closed-form"], progress=False)
+        ...     sorted(p.name for p in runs[0].folder.glob("*.md"))
+        ['report.md']
+    """
     runs = [run_suite(s, model, cfg, out=out, command=command, **options) for s in suites]
     for run in runs:
         if run.suite == cfg.recommend_suite:

@@ -80,7 +80,16 @@ def generate(
     """Write the package of ``solver`` (``realtime`` or ``gradient``) for ``model`` into
     ``out``; ``options`` as for :func:`forcedist.solve.make_solver`. With ``footprint`` and
     ``arm-none-eabi-gcc`` on the PATH its README states the Cortex-M7 footprint
-    (:mod:`.firmware`)."""
+    (:mod:`.firmware`).
+
+    Examples:
+        >>> import tempfile
+        >>> from forcedist import generate, get_model
+        >>> with tempfile.TemporaryDirectory() as out:
+        ...     package = generate(get_model("awiwi-index"), "realtime", out, footprint=False)
+        ...     sorted(p.name for p in package.directory.glob("fd*.[ch]"))
+        ['fd.c', 'fd.h', 'fd_casadi.c', 'fd_casadi.h', 'fd_vectors.h']
+    """
     r = resolve_export(solver, options)
     return write(
         build_export(model, r.key, r.formulation_options, r.options, check_prefix(prefix)),

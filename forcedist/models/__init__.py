@@ -19,7 +19,15 @@ _cache: dict[str, HandModel] = {}
 
 
 def get_model(name_or_path: str | Path) -> HandModel:
-    """A built-in model by name, or a user model from a ``.toml`` file (cached per name)."""
+    """A built-in model by name, or a user model from a ``.toml`` file (cached per name).
+
+    Examples:
+        >>> from forcedist import get_model
+        >>> get_model("awiwi-thumb").joints
+        ('cmc_abd', 'cmc_flex', 'mcp', 'ip')
+        >>> get_model("examples/finger-3t/hand.toml").m
+        3
+    """
     key = str(name_or_path)
     if key not in _cache:
         if key in BUILTIN:

@@ -18,7 +18,7 @@ from forcedist.bench.metrics import (
     suboptimality,
 )
 from forcedist.bench.suites import Case
-from forcedist.judge import judge
+from forcedist.judging import judge
 from forcedist.problem import Request, Result, Status
 
 

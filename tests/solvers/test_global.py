@@ -12,7 +12,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from forcedist.bench.suites import max_torque_along
-from forcedist.judge import judge
+from forcedist.judging import judge
 from forcedist.models import get_model
 from forcedist.problem import Request, Status
 from forcedist.sampling import random_requests

@@ -18,7 +18,7 @@ from forcedist.errors import UsageError
 from forcedist.exported.driver import KEEP_ABS, KEEP_REL, ZERO_ABS
 from forcedist.exported.sx import kernel_basis
 from forcedist.feasibility import closest_torque_forces, midrange_forces
-from forcedist.judge import judge
+from forcedist.judging import judge
 from forcedist.models import get_model
 from forcedist.problem import Request, Status
 from forcedist.sampling import random_requests

@@ -14,7 +14,19 @@ def judge(
     model: HandModel, request: Request, f: np.ndarray, weight: np.ndarray | None = None
 ) -> Metrics:
     """Torque error, bound violation and stiffness errors of forces ``f`` for ``request``.
-    ``weight`` is the element-wise weight W of (7.6) used in ``objective`` (all ones if None)."""
+    ``weight`` is the element-wise weight W of (7.6) used in ``objective`` (all ones if None).
+
+    Examples:
+        >>> import numpy as np
+        >>> from forcedist import Request, get_model, judge
+        >>> model = get_model("awiwi-index")
+        >>> request = Request(tau_des=np.zeros(4), K_des=np.eye(4))
+        >>> metrics = judge(model, request, np.full(8, 20.0))  # equal forces: no torque
+        >>> metrics.tau_error < 1e-12, metrics.bound_violation
+        (True, 0.0)
+        >>> judge(model, request, np.full(8, 200.0)).bound_violation  # 80 N above f_max
+        80.0
+    """
     f = np.asarray(f, dtype=float)
     if f.shape != (model.m,) or not np.all(np.isfinite(f)):
         return _NAN_METRICS
