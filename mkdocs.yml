@@ -85,6 +85,7 @@ nav:
       - CLI: cli.md
       - Python API: api.md
   - Notebooks:
+      - About the notebooks: notebooks/index.md
       - Formulations: notebooks/01_formulations.ipynb
       - Solver comparison: notebooks/02_solver_comparison.ipynb
       - Your own hand: notebooks/03_your_own_hand.ipynb

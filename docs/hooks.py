@@ -28,7 +28,7 @@ RESULTS = ROOT / "results"
 #: what the site takes from results/: the reports and the figures they show
 RESULT_SUFFIXES = (".md", ".png")
 #: the CLI reference's line width, the same wherever the docs are built
-HELP_COLUMNS = "100"
+HELP_COLUMNS = "80"
 #: ``<!-- generated: NAME -->`` or ``<!-- generated: NAME ARGUMENT -->``
 PLACEHOLDER = re.compile(r"<!-- generated: ([a-z-]+)(?: (.+?))? -->")
 HEADING = re.compile(r"^(#+) (.*)$")
