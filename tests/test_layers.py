@@ -1,4 +1,4 @@
-"""No module imports from a layer above its own (the architecture README's Layout describes).
+"""No module imports from a layer above its own (the docs' "Conventions and layout" page describes).
 
 Every ``forcedist`` import in the package source (module level or inside a function) is read
 from the syntax tree and checked against the layer table below; a new top-level module or

@@ -70,8 +70,8 @@ are those of the loop.
 Guarantees: exact torque (to rounding) and hard bounds on every answer, in at most
 ``max_iter`` = ``options.max_iter`` + 2r ``start_iter`` iterations of fixed size in all (the
 bounded worst case). Not guaranteed: the global optimum. Each start ends at a stationary point
-(the answer is labelled ``local``); (7.6) can have several local minima (the multimodality of
-the README), and the structured starts find the global one on every request of the benchmark's
+(the answer is labelled ``local``); (7.6) can have several local minima (the docs' Multimodality
+page), and the structured starts find the global one on every request of the benchmark's
 suites measured against the certified references (``benchmarks/check_realtime.py``), which is a
 measurement, not a certificate (``global`` certifies). The max-norm (7.10) is not handled
 (``norm = "max"`` is refused). An infeasible torque returns the in-bounds forces minimising the
