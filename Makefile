@@ -47,9 +47,9 @@ docs: $(VENV)/.docs-installed
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
 
 # the built site in headless Chromium (Debian's /usr/bin/chromium: apt-get install chromium):
-# every page loads without a console error, images render, the search works
+# every page loads without a console error, images render, the search works; the hooks tests
 docs-check: docs
-	$(BIN)/python -m pytest -q tests/docs/test_site.py
+	$(BIN)/python -m pytest -q tests/docs
 
 # the generated C on a Cortex-M7: strict gcc/clang builds, the cross build, the test vectors on an
 # emulated board (QEMU), the README footprint (firmware/check.py); installs its tools (apt)

@@ -25,6 +25,8 @@ from mkdocs.structure.pages import Page
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "results"
+#: the footprint table, included in a page (not a page of its own)
+FIRMWARE = RESULTS / "firmware"
 #: what the site takes from results/: the reports and the figures they show
 RESULT_SUFFIXES = (".md", ".png")
 #: the CLI reference's line width, the same wherever the docs are built
@@ -36,7 +38,7 @@ HEADING = re.compile(r"^(#+) (.*)$")
 
 def on_files(files: Files, config: MkDocsConfig) -> Files:
     for path in sorted(RESULTS.rglob("*")):
-        if path.is_file() and path.suffix in RESULT_SUFFIXES:
+        if path.is_file() and path.suffix in RESULT_SUFFIXES and path.parent != FIRMWARE:
             uri = path.relative_to(ROOT).as_posix()
             files.append(File.generated(config, uri, abs_src_path=str(path)))
     return files
@@ -76,7 +78,7 @@ def cli_reference() -> str:
 
 
 def firmware_footprint() -> str:
-    table = RESULTS / "firmware" / "footprint.md"
+    table = FIRMWARE / "footprint.md"
     if not table.is_file():
         return (
             '!!! note "Not measured in this checkout"\n\n'
