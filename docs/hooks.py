@@ -4,6 +4,7 @@
   (the reports the project's commands wrote, rendered as they are, never copied by hand);
   the notebooks are ``docs/notebooks/``, links to ``notebooks/*.ipynb`` (mkdocs-jupyter renders
   them as committed);
+- the docstrings' Sphinx roles are shown as code (``:func:`make_solver``` as ``make_solver``);
 - ``<!-- generated: NAME -->`` in a page is replaced by the table or text ``NAME`` below: the
   solver table from :data:`forcedist.solvers.REGISTRY`, the CLI reference from the argparse
   parser's ``format_help``, the firmware footprint from ``results/firmware/footprint.md``
@@ -34,6 +35,9 @@ HELP_COLUMNS = "80"
 #: ``<!-- generated: NAME -->`` or ``<!-- generated: NAME ARGUMENT -->``
 PLACEHOLDER = re.compile(r"<!-- generated: ([a-z-]+)(?: (.+?))? -->")
 HEADING = re.compile(r"^(#+) (.*)$")
+#: a Sphinx role of the docstrings (``:func:`x```) as mkdocstrings renders it: the role's name
+#: before the code, and a ``~`` that shortens the path
+SPHINX_ROLE = re.compile(r":(?:func|class|mod|meth|attr|data|exc):<code>~?([^<]*)</code>")
 
 
 def on_files(files: Files, config: MkDocsConfig) -> Files:
@@ -130,3 +134,7 @@ def on_page_markdown(markdown: str, page: Page, config: MkDocsConfig, files: Fil
         return GENERATORS[name](argument) if argument else GENERATORS[name]()
 
     return PLACEHOLDER.sub(fill, markdown)
+
+
+def on_page_content(html: str, page: Page, config: MkDocsConfig, files: Files) -> str:
+    return SPHINX_ROLE.sub(r"<code>\1</code>", html)
