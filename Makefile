@@ -57,8 +57,9 @@ firmware-check: $(VENV)/.installed
 	firmware/toolchain.sh
 	$(BIN)/python firmware/check.py
 
-# constraints.txt anew from the current .venv (after an upgrade made on purpose)
-lock: $(VENV)/.installed
+# constraints.txt anew from the current .venv (after an upgrade made on purpose); with the docs
+# extra installed, so that its pins stay
+lock: $(VENV)/.docs-installed
 	{ grep '^#' constraints.txt; $(BIN)/pip freeze --exclude-editable; } > constraints.tmp
 	mv constraints.tmp constraints.txt
 
