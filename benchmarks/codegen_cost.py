@@ -20,6 +20,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from forcedist.codegen.build import make_command
 from forcedist.machine import cpu_name
 
 FORCEDIST = Path(sys.executable).with_name("forcedist")
@@ -49,7 +50,7 @@ def _timed(cmd: list[str], cwd: Path | None = None) -> dict[str, float]:
 def measure(model: str, repeats: int, work: Path) -> dict[str, object]:
     out = work / re.sub(r"[^A-Za-z0-9]+", "_", model)
     codegen = _timed([str(FORCEDIST), "codegen", "--model", model, "--out", str(out)])
-    build = _timed(["make", "-s", "timing"], cwd=out)
+    build = _timed(make_command("timing"), cwd=out)
     timing = subprocess.run(
         ["./timing", "test_vectors.txt", str(repeats)],
         cwd=out,

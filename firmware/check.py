@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 
 from forcedist.codegen import EXPORTS, generate
+from forcedist.codegen.build import make_command
 from forcedist.codegen.firmware import (
     CORTEX_M7,
     CROSS_CC,
@@ -128,8 +129,8 @@ def check_package(model_name: str, solver: str, root: Path, checks: Checks) -> N
             f", {warnings} warnings",
             output,
         )
-        run(["make", "-s", "clean"], pkg_dir)
-        done = run(["make", "-s", "run", f"CC={cc}"], pkg_dir)
+        run(make_command("clean"), pkg_dir)
+        done = run(make_command("run", f"CC={cc}"), pkg_dir)
         checks.record(
             f"{tag} host test vectors ({cc}, make run)",
             done.returncode == 0,

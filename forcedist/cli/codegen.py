@@ -7,7 +7,7 @@ import subprocess
 from pathlib import Path
 
 from forcedist.cli.common import add_model_argument, add_option_argument, parse_options
-from forcedist.codegen.build import compiler
+from forcedist.codegen.build import compiler, make_command
 from forcedist.codegen.package import generate, package_files
 from forcedist.errors import UsageError
 from forcedist.exported import EXPORTS
@@ -31,7 +31,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help=f"the solver to export: {', '.join(EXPORTS)} (default realtime)",
     )
     add_option_argument(p)
-    p.add_argument("--out", required=True, help="output folder (created; files overwritten)")
+    p.add_argument(
+        "--out",
+        required=True,
+        help="output folder: created, or empty, or an earlier package (its files replaced)",
+    )
     p.add_argument("--prefix", default="fd", help="C symbol and file prefix (default fd)")
     p.add_argument(
         "--check",
@@ -42,6 +46,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if not args.out:
+        raise UsageError("--out must name a folder (it is empty)")
     model = get_model(args.model)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -52,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     names = package_files(pkg.prefix)
     print(f"wrote {len(names)} files to {out}/: {', '.join(names)}")
     if args.check:
-        for cmd in (["make", "-s", f"CC={compiler()}"], ["make", "-s", "run"]):
+        for cmd in (make_command(f"CC={compiler()}"), make_command("run")):
             done = subprocess.run(cmd, cwd=out, capture_output=True, text=True)
             if done.returncode != 0:
                 raise UsageError(f"{' '.join(cmd)} in {out} failed:\n{done.stdout}{done.stderr}")

@@ -7,6 +7,12 @@ cached under ``$FORCEDIST_CACHE`` (default ``~/.cache/forcedist``) in
 ``--version``) and the flags, so a changed model, option, solver or compiler yields a new package
 and an unchanged one is compiled once (see :func:`compiled_package` for publication, clean-up
 and the check before loading).
+
+The SHA-256 recorded beside each library is a corruption check (a truncated or half-written
+file is rebuilt), not a security boundary: whoever can write the cache folder can write a
+library and its hash alike, and no place the user's own processes write is out of their reach.
+The cache is trusted as the user's own files are (the created folder is private, mode 0700);
+point ``$FORCEDIST_CACHE`` only at a folder no one else can write.
 """
 
 from __future__ import annotations
@@ -42,6 +48,12 @@ def compiler() -> str:
     if shutil.which(cc) is None:
         raise UsageError(f"no C compiler {cc!r} found: install gcc (or clang) or set CC")
     return cc
+
+
+def make_command(*args: str) -> list[str]:
+    """``make`` on the package's own ``Makefile``: never on a ``GNUmakefile`` or ``makefile``
+    beside it, which a plain ``make`` would prefer."""
+    return ["make", "-s", "-f", "Makefile", *args]
 
 
 def cache_root() -> Path:
@@ -98,7 +110,7 @@ def compiled_package(
     mismatch, e.g. a truncated file, is rebuilt)."""
     fns = build_export(model, key, fopts, options, prefix)
     root = cache_root()
-    root.mkdir(parents=True, exist_ok=True)
+    root.mkdir(mode=0o700, parents=True, exist_ok=True)
     _clean_stale(root)
     tmp = Path(tempfile.mkdtemp(prefix=f"gen-{os.getpid()}-", dir=root))
     try:
@@ -287,4 +299,5 @@ __all__ = [
     "compile_library",
     "compiled_package",
     "compiler",
+    "make_command",
 ]

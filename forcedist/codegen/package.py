@@ -1,10 +1,22 @@
 """Writing a self-contained C99 package: the CasADi-generated functions, the driver and header
 rendered from ``templates/`` (``string.Template.substitute``: a missing variable is an error),
-the example, the timing program, the builds, the test vectors and the README."""
+the example, the timing program, the builds, the test vectors, the README and the list of its
+files (:data:`FILE_LIST`).
+
+A package goes into a new or empty folder, or over an earlier package: a folder that holds
+anything else is refused (``make`` there would run a planted ``GNUmakefile``, link a planted
+object), the earlier package's build outputs are removed, and every file is written as a new
+file renamed over its name, so that a symbolic link there is replaced, never written through.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import os
 import re
+import secrets
+import stat
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from string import Template
@@ -13,7 +25,7 @@ import casadi as ca
 import numpy as np
 
 from forcedist.codegen import firmware
-from forcedist.errors import FieldError
+from forcedist.errors import FieldError, UsageError
 from forcedist.exported import EXPORTS, build_export, resolve_export
 from forcedist.exported.driver import KEEP_ABS, KEEP_REL, ZERO_ABS, Exported
 from forcedist.exported.request import INPUT_LIMIT
@@ -37,12 +49,37 @@ FILES = {
 }
 VECTORS = "test_vectors.txt"
 README = "README.md.tmpl"
+#: the package's list of its files; its first line names the prefix, so that a later package
+#: written into the same folder knows which files it may replace
+FILE_LIST = "forcedist-files.txt"
+#: what the package's Makefile builds ({prefix} substituted): removed when a package is written
+BUILT = (
+    "{prefix}.o",
+    "{prefix}_casadi.o",
+    "lib{prefix}.a",
+    "example",
+    "timing",
+    "timing_callgrind",
+    "timing_worst",
+    "{prefix}.m7.o",
+    "{prefix}_casadi.m7.o",
+)
+#: prefixes whose files would collide with the package's others (main.c, timing.c) or shadow a
+#: C99 standard header (``<math.h>`` finds ``math.h`` in the package folder when that folder is
+#: on the include path, as the CMakeLists.txt puts it)
+RESERVED_PREFIXES = frozenset((
+    "main", "timing", "assert", "complex", "ctype", "errno", "fenv", "float", "inttypes",
+    "iso646", "limits", "locale", "math", "setjmp", "signal", "stdarg", "stdbool", "stddef",
+    "stdint", "stdio", "stdlib", "string", "tgmath", "time", "wchar", "wctype",
+))  # fmt: skip
+#: how CasADi's generated C and header end: a file without it was cut short
+_CASADI_END = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
 
 
 def package_files(prefix: str) -> list[str]:
     """The names of every file a package with this prefix holds, sorted."""
     names = [n.format(prefix=prefix) for n in FILES.values()]
-    return sorted([*names, f"{prefix}_casadi.c", f"{prefix}_casadi.h", VECTORS])
+    return sorted([*names, f"{prefix}_casadi.c", f"{prefix}_casadi.h", VECTORS, FILE_LIST])
 
 
 @dataclass(frozen=True)
@@ -64,6 +101,10 @@ class Package:
 def check_prefix(prefix: str) -> str:
     if not re.fullmatch(r"[a-z][a-z0-9_]{0,30}", prefix):
         raise FieldError("prefix", "must be a lower-case C identifier (letters, digits, _)")
+    if prefix in RESERVED_PREFIXES:
+        raise FieldError(
+            "prefix", f"{prefix!r} is reserved (a file of the package or a C standard header)"
+        )
     return prefix
 
 
@@ -106,22 +147,101 @@ def write(
     model = fns.model
     variables = _variables(fns, key, prefix, model_arg)  # checked before anything is written
     out.mkdir(parents=True, exist_ok=True)
-    # no comments: an MX function's comments print its constants, a spring law's whole
-    # coefficient table once more (a third of the file for 8 table springs of 129 points)
-    cg = ca.CodeGenerator(f"{prefix}_casadi.c", {"with_header": True, "verbose": False})
-    for f in fns.functions():
-        cg.add(f)
-    cg.generate(f"{out}/")
-    casadi_c = out / f"{prefix}_casadi.c"
-    casadi_c.write_text(firmware.mark_parameters_used(casadi_c.read_text()))
+    for path in _stale(out, prefix):
+        path.unlink()
+    for name, text in _casadi_sources(fns, prefix).items():
+        _put(out / name, text)
     # the README last: its footprint is measured on the files written before it
     for template, name in sorted(FILES.items(), key=lambda item: item[0] == README):
         if template == README:
             variables["footprint"] = _footprint_section(out, prefix, footprint)
         text = Template((TEMPLATES / template).read_text()).substitute(variables)
-        (out / name.format(prefix=prefix)).write_text(text)
+        _put(out / name.format(prefix=prefix), text)
     write_vectors(out / VECTORS, fns, test_requests(model, vectors))
+    header = f"forcedist package, prefix {prefix}\n# written by forcedist {__version__}: "
+    _put(out / FILE_LIST, header + "its files\n" + "\n".join(package_files(prefix)) + "\n")
     return Package(out, prefix, model, key, fns)
+
+
+def _ours(prefix: str) -> set[str]:
+    """The names a package of this prefix writes or builds."""
+    return {*package_files(prefix), *(n.format(prefix=prefix) for n in BUILT)}
+
+
+def _stale(out: Path, prefix: str) -> list[Path]:
+    """What of the folder ``out`` a package of ``prefix`` removes before it is written: the
+    build outputs, and the files of the earlier package its :data:`FILE_LIST` names that this
+    one does not write. A :class:`UsageError` when ``out`` holds anything else (or an entry of
+    those names that is not a file or a symbolic link)."""
+    earlier = _listed_prefix(out / FILE_LIST)
+    ours = _ours(prefix) | (_ours(earlier) if earlier else set())
+    entries = list(os.scandir(out))
+    foreign = sorted(
+        e.name
+        for e in entries
+        if e.name not in ours or not (e.is_symlink() or e.is_file(follow_symlinks=False))
+    )
+    if foreign:
+        more = f" and {len(foreign) - 3} more" if len(foreign) > 3 else ""
+        raise UsageError(
+            f"{out} holds what is not a forcedist package's ({', '.join(map(repr, foreign[:3]))}"
+            f"{more}): write the package into a new or empty folder, or over an earlier package"
+        )
+    keep = set(package_files(prefix))
+    return [Path(e.path) for e in entries if e.name not in keep]
+
+
+def _listed_prefix(path: Path) -> str | None:
+    """The prefix the first line of a package's file list names; None when ``path`` is not a
+    regular file (never opened through a link, never waited on: a FIFO) or not such a list."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError:
+        return None
+    with os.fdopen(fd, "rb") as fh:
+        head = fh.read(100) if stat.S_ISREG(os.fstat(fd).st_mode) else b""
+    match = re.match(rb"forcedist package, prefix ([a-z][a-z0-9_]{0,30})\n", head)
+    return match.group(1).decode() if match else None
+
+
+def _put(path: Path, text: str) -> None:
+    """Write ``text`` as a new file renamed over ``path``: a symbolic link at ``path`` is
+    replaced, its target untouched. A write that fails (a full disk) is a :class:`UsageError`
+    and leaves ``path`` as it was."""
+    tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        with open(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except OSError as e:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise UsageError(f"cannot write {path}: {e.strerror or e}") from e
+
+
+def _casadi_sources(fns: Exported, prefix: str) -> dict[str, str]:
+    """CasADi's generated C (its parameters marked used, :func:`.firmware.mark_parameters_used`)
+    and header, by file name. CasADi writes them into a temporary folder of this process and
+    says nothing when a write fails, so a file cut short (a full disk, a file size limit) is
+    found by its end and is a :class:`UsageError`."""
+    # no comments: an MX function's comments print its constants, a spring law's whole
+    # coefficient table once more (a third of the file for 8 table springs of 129 points)
+    cg = ca.CodeGenerator(f"{prefix}_casadi.c", {"with_header": True, "verbose": False})
+    for f in fns.functions():
+        cg.add(f)
+    names = (f"{prefix}_casadi.c", f"{prefix}_casadi.h")
+    with tempfile.TemporaryDirectory(prefix="fd-casadi-") as tmp:
+        cg.generate(f"{tmp}/")
+        texts = {name: (Path(tmp) / name).read_text() for name in names}
+        for name, text in texts.items():
+            if not text.endswith(_CASADI_END):
+                raise UsageError(
+                    f"CasADi's {name} was cut short in {tmp}: is the disk full, or a file size "
+                    "limit (ulimit -f) set?"
+                )
+    texts[names[0]] = firmware.mark_parameters_used(texts[names[0]])
+    return texts
 
 
 def _footprint_section(out: Path, prefix: str, measure: bool) -> str:
@@ -231,12 +351,15 @@ def write_vectors(
         prev_row = np.zeros(model.m) if prev is None else prev
         row = [*req.tau_des, *K.ravel(order="F"), *q, float(prev is not None), *prev_row]
         lines.append(" ".join(f"{v:.17g}" for v in [*row, code, *f]))
-    path.write_text("\n".join(lines) + "\n")
+    _put(path, "\n".join(lines) + "\n")
 
 
 __all__ = [
+    "BUILT",
     "FILES",
+    "FILE_LIST",
     "README",
+    "RESERVED_PREFIXES",
     "TEMPLATES",
     "VECTORS",
     "Package",

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from forcedist.codegen.build import compiled_package, compiler
+from forcedist.codegen.build import compiled_package, compiler, make_command
 from forcedist.codegen.package import Package, write_vectors
 from forcedist.errors import UsageError
 from forcedist.exported import resolve_export
@@ -30,7 +30,7 @@ from forcedist.problem import Request
 
 def _make(pkg: Package, target: str) -> Path:
     run = subprocess.run(
-        ["make", "-s", target, f"CC={compiler()}"],
+        make_command(target, f"CC={compiler()}"),
         cwd=pkg.directory,
         capture_output=True,
         text=True,
