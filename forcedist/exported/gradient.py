@@ -28,7 +28,7 @@ import casadi as ca
 
 from forcedist.backend import CASADI
 from forcedist.exported.driver import Exported
-from forcedist.exported.interior_point import PRIMAL_TOL, RealtimeOptions
+from forcedist.exported.interior_point import PRIMAL_TOL, RealtimeOptions, check_iterations
 from forcedist.exported.request import RequestData
 from forcedist.exported.sx import clip, finite, function, in_box
 from forcedist.formulations.base import Formulation, StiffnessOptions, objective
@@ -38,7 +38,7 @@ from forcedist.model import HandModel
 @dataclass(frozen=True)
 class GradientOptions:
     variant: Literal["corrected", "errata", "printed"] = "corrected"
-    iterations: int = 1000  #: N of Algorithm 2
+    iterations: int = 1000  #: N of Algorithm 2 (at most MAX_ITERATIONS)
     step: float = 1.0e-3  #: s_0
     #: alpha_0: ``midrange`` (the torque-exact forces nearest mid-range) or ``zero`` (f = pinv
     #: tau, as printed); a warm start given to ``run`` replaces either
@@ -49,8 +49,7 @@ class GradientOptions:
     record: bool = False  #: keep C_best per iteration in info["history"]
 
     def __post_init__(self) -> None:
-        if self.iterations < 1:
-            raise ValueError("iterations must be >= 1")
+        check_iterations(self, "iterations")
         if not (self.step > 0 and self.gtol > 0 and self.growth >= 1):
             raise ValueError("step and gtol must be > 0, growth >= 1")
 

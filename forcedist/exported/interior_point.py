@@ -33,6 +33,23 @@ COLD_MARGIN, COLD_MU = 1.0, 3.0
 WARM_MARGIN, WARM_MU = 0.1, 1.0e-3
 #: the Armijo test is made on the full step; when it fails the step is cut to this fraction
 SHORT_STEP = 1.0 / 16
+#: the most iterations an option of an exported solver may ask for (``max_iter``,
+#: ``start_iter``, ``fallback_iter``, the gradient's ``iterations``): the C driver counts them
+#: in an ``int`` (the total over the 1 + 2r starts, checked against :data:`C_INT_MAX`, is then
+#: far below it for every hand of up to 256 tendons), and writing a package runs its test
+#: vectors to the cap in Python (about 0.1 ms an iteration each)
+MAX_ITERATIONS = 100_000
+#: the C driver's iteration counter is an ``int`` (32 bits on every target of the package)
+C_INT_MAX = 2**31 - 1
+
+
+def check_iterations(options: object, *names: str) -> None:
+    """A :class:`ValueError` naming the first of these iteration-count fields of ``options``
+    that is not from 1 to :data:`MAX_ITERATIONS`."""
+    for name in names:
+        value = getattr(options, name)
+        if not 1 <= value <= MAX_ITERATIONS:
+            raise ValueError(f"{name} must be from 1 to {MAX_ITERATIONS}, got {value}")
 
 
 #: ``local(y, g) -> (r_y, p, p_g)``: a model of the residual near the forces g, as an
@@ -61,8 +78,7 @@ class RealtimeOptions:
     fallback_iter: int = 30  #: iteration cap of the closest-torque fallback (.closest_torque)
 
     def __post_init__(self) -> None:
-        if self.max_iter < 1 or self.fallback_iter < 1 or self.start_iter < 1:
-            raise ValueError("max_iter, start_iter and fallback_iter must be >= 1")
+        check_iterations(self, "max_iter", "start_iter", "fallback_iter")
         if not (self.tol > 0 and self.tol_dual > 0):
             raise ValueError("tol and tol_dual must be > 0")
 
@@ -224,6 +240,8 @@ def residual_model(
 __all__ = [
     "COLD_MARGIN",
     "COLD_MU",
+    "C_INT_MAX",
+    "MAX_ITERATIONS",
     "PRIMAL_TOL",
     "SHORT_STEP",
     "STEP_TOL",
@@ -233,5 +251,6 @@ __all__ = [
     "BoxIP",
     "LocalResidual",
     "RealtimeOptions",
+    "check_iterations",
     "residual_model",
 ]

@@ -102,6 +102,7 @@ from forcedist.exported.driver import (
     stepper,
 )
 from forcedist.exported.interior_point import (
+    C_INT_MAX,
     PRIMAL_TOL,
     BoxIP,
     LocalResidual,
@@ -147,6 +148,11 @@ class RealtimeFunctions(Exported):
         self.join_size = r
         self.join_tol = JOIN_FRAC * float(np.min(model.f_max - model.f_min))
         self.max_iter = options.max_iter + (self.starts - 1) * options.start_iter
+        if self.max_iter > C_INT_MAX:
+            raise UsageError(
+                f"option 'start_iter': the total budget max_iter + {2 * r} start_iter = "
+                f"{self.max_iter} iterations exceeds the C driver's int ({C_INT_MAX})"
+            )
         rd = RequestData(model, prefix)
         self.iteration = METHODS[method](r, model.m, options)
         self.state_size, self.data_size = self.iteration.size, rd.size
