@@ -181,11 +181,15 @@ def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
     """Read and check a benchmark configuration file."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as e:
         raise UsageError(f"cannot read benchmark configuration {path}: {e.strerror}") from e
+    except UnicodeDecodeError as e:
+        raise UsageError(f"{path}: not UTF-8 text (byte {e.start}), as TOML must be") from e
     except tomllib.TOMLDecodeError as e:
         raise UsageError(f"{path}: invalid TOML: {e}") from e
+    if _get(data, "seed", int, "") < 0:
+        raise FieldError("seed", "must be >= 0 (a NumPy seed)", str(path))
     timing = _get(data, "timing", dict, "")
     success = _get(data, "success", dict, "")
     recommend = _get(data, "recommend", dict, "")

@@ -260,6 +260,8 @@ def _suite(
         if n < 1:
             raise UsageError("--n must be at least 1")
         params["n"] = n
+    if seed is not None and seed < 0:
+        raise UsageError("--seed must be >= 0 (a NumPy seed)")
     seed = cfg.seed if seed is None else seed
     return params, seed, make_suite(name, model, params, seed)
 

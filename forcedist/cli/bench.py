@@ -81,15 +81,24 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def _list(value: str | None) -> list[str] | None:
+def _list(value: str | None, flag: str) -> list[str] | None:
+    """The comma-separated names of a flag; None when it is not given, an error when it is
+    given and names none (``--suite ""`` is not the default)."""
     if value is None:
         return None
     items = [v.strip() for v in value.split(",") if v.strip()]
-    return items or None
+    if not items:
+        raise UsageError(f"{flag} names nothing: give comma-separated names or leave it out")
+    return items
 
 
 def run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
+    names, solvers, formulations = (
+        _list(args.suite, "--suite"),
+        _list(args.solvers, "--solvers"),
+        _list(args.formulations, "--formulations"),
+    )
     if args.scheduler and not args.make_reference:
         raise UsageError(
             "--scheduler ADDRESS goes with --make-reference (latency rows are measured here)"
@@ -101,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
     if args.model is None and args.suite is None:
         plan = [(model, list(suites)) for model, suites in cfg.default_runs]
     else:
-        suites = _list(args.suite) or list(cfg.default_runs[0][1])
+        suites = names or list(cfg.default_runs[0][1])
         plan = [(args.model or DEFAULT_MODEL, list(cfg.suites) if suites == ["all"] else suites)]
     for _, suites in plan:
         if args.recommend and cfg.recommend_suite not in suites:
@@ -136,8 +145,8 @@ def run(args: argparse.Namespace) -> int:
                 cfg,
                 out=Path(args.out),
                 command=command,
-                solvers=_list(args.solvers),
-                formulations=_list(args.formulations),
+                solvers=solvers,
+                formulations=formulations,
                 n=args.n,
                 seed=args.seed,
                 fresh=args.fresh and suite not in started,
