@@ -146,14 +146,15 @@ def test_links_in_the_folder_are_replaced_never_written_through(functions, tmp_p
 
 
 def _small_files():
-    resource.setrlimit(resource.RLIMIT_FSIZE, (100_000, 100_000))
+    resource.setrlimit(resource.RLIMIT_FSIZE, (2000, 2000))
 
 
 @pytest.mark.parametrize("command", ["codegen", "cache"])
 def test_casadi_output_cut_short_is_one_line(tmp_path, command):
     """CasADi writes its C file without reporting a failed write: a full disk (here a file size
-    limit, 100 kB of a 180 kB file) gave a truncated file and a traceback. Now one line, exit 2,
-    for codegen and for the compiled cache (whose created folder is private)."""
+    limit of 2 kB, before the file's first function) gave a truncated file and a "no CasADi
+    function definition found" traceback. Now one line, exit 2, for codegen and for the
+    compiled cache (whose created folder is private)."""
     env = {**os.environ, "FORCEDIST_CACHE": str(tmp_path / "cache")}
     if command == "codegen":
         done = codegen("--out", str(tmp_path / "pkg"), cwd=tmp_path, preexec_fn=_small_files)
@@ -171,10 +172,11 @@ def test_casadi_output_cut_short_is_one_line(tmp_path, command):
             preexec_fn=_small_files,
             env=env,
         )
-        assert stat.S_IMODE(os.stat(tmp_path / "cache" / "c").st_mode) == 0o700
     assert done.returncode == 2, done.stderr
     assert done.stderr.count("\n") == 1 and "fd_casadi.c was cut short" in done.stderr
     assert done.stdout == ""
+    if command == "cache":
+        assert stat.S_IMODE(os.stat(tmp_path / "cache" / "c").st_mode) == 0o700
 
 
 @pytest.mark.parametrize("prefix", ["main", "timing", "math"])
