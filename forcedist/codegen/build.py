@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from forcedist.codegen.firmware import STRICT_CFLAGS
-from forcedist.codegen.package import Package, package_files, write
+from forcedist.codegen.package import LIBRARY_HASH, Package, package_files, write
 from forcedist.errors import UsageError
 from forcedist.exported import build_export
 from forcedist.model import HandModel
@@ -62,8 +62,8 @@ def cache_root() -> Path:
 
 def compile_library(pkg: Package) -> Path:
     """Compile the package into ``lib<prefix>.so`` with the strict flags and record its
-    SHA-256 in :data:`MANIFEST`; a compiler message is a :class:`UsageError` carrying its
-    output."""
+    SHA-256 in :data:`~forcedist.codegen.package.LIBRARY_HASH`; a compiler message is a
+    :class:`UsageError` carrying its output."""
     cc, d, p = compiler(), pkg.directory, pkg.prefix
     steps = [
         [cc, *STRICT_CFLAGS, "-fPIC", "-c", f"{p}_casadi.c", "-o", f"{p}_casadi.pic.o"],
@@ -75,13 +75,12 @@ def compile_library(pkg: Package) -> Path:
         if run.returncode != 0:
             raise UsageError(f"compiling {d} failed: {' '.join(cmd)}\n{run.stderr.strip()}")
     lib = d / f"lib{p}.so"
-    (d / MANIFEST).write_text(_sha256(lib) + "\n")  # checked before every load
+    (d / LIBRARY_HASH).write_text(_sha256(lib) + "\n")  # checked before every load
     return lib
 
 
 #: a temporary build folder older than this (s) is a leftover of a killed process
 STALE_S = 3600.0
-MANIFEST = "library.sha256"
 
 
 @functools.cache
@@ -137,7 +136,7 @@ def _sha256(path: Path) -> str:
 
 def _verified(folder: Path, prefix: str) -> bool:
     """Whether ``folder`` holds a library whose hash matches its manifest."""
-    lib, manifest = folder / f"lib{prefix}.so", folder / MANIFEST
+    lib, manifest = folder / f"lib{prefix}.so", folder / LIBRARY_HASH
     try:
         return lib.is_file() and manifest.read_text().strip() == _sha256(lib)
     except OSError:

@@ -52,8 +52,15 @@ README = "README.md.tmpl"
 #: the package's list of its files; its first line names the prefix, so that a later package
 #: written into the same folder knows which files it may replace
 FILE_LIST = "forcedist-files.txt"
-#: what the package's Makefile builds ({prefix} substituted): removed when a package is written
+#: the SHA-256 of the library :func:`.build.compile_library` builds, beside it
+LIBRARY_HASH = "library.sha256"
+#: what the package's Makefile and :func:`.build.compile_library` build ({prefix}
+#: substituted): removed when a package is written over them
 BUILT = (
+    "{prefix}.pic.o",
+    "{prefix}_casadi.pic.o",
+    "lib{prefix}.so",
+    LIBRARY_HASH,
     "{prefix}.o",
     "{prefix}_casadi.o",
     "lib{prefix}.a",
@@ -358,6 +365,7 @@ __all__ = [
     "BUILT",
     "FILES",
     "FILE_LIST",
+    "LIBRARY_HASH",
     "README",
     "RESERVED_PREFIXES",
     "TEMPLATES",

@@ -113,7 +113,7 @@ def test_an_earlier_package_and_its_build_outputs_are_replaced(functions, tmp_pa
     write(functions, out)
     outside = tmp_path / "outside"
     outside.write_text("keep")
-    for built in ("fd.o", "libfd.a", "example"):
+    for built in ("fd.o", "libfd.a", "example", "libfd.so", "library.sha256"):
         (out / built).write_text("stale")
     (out / "timing").symlink_to(outside)
     write(functions, out, prefix="ab")
