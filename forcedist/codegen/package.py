@@ -126,9 +126,9 @@ def generate(
     footprint: bool = True,
 ) -> Package:
     """Write the package of ``solver`` (``realtime`` or ``gradient``) for ``model`` into
-    ``out``; ``options`` as for :func:`forcedist.solve.make_solver`. With ``footprint`` and
-    ``arm-none-eabi-gcc`` on the PATH its README states the Cortex-M7 footprint
-    (:mod:`.firmware`)."""
+    ``out`` (new, empty or an earlier package's: see the module docstring); ``options`` as for
+    :func:`forcedist.solve.make_solver`. With ``footprint`` and ``arm-none-eabi-gcc`` on the
+    PATH its README states the Cortex-M7 footprint (:mod:`.firmware`)."""
     r = resolve_export(solver, options)
     return write(
         build_export(model, r.key, r.formulation_options, r.options, check_prefix(prefix)),
@@ -179,14 +179,16 @@ def _stale(out: Path, prefix: str) -> list[Path]:
     """What of the folder ``out`` a package of ``prefix`` removes before it is written: the
     build outputs, and the files of the earlier package its :data:`FILE_LIST` names that this
     one does not write. A :class:`UsageError` when ``out`` holds anything else (or an entry of
-    those names that is not a file or a symbolic link)."""
+    those names that is not a file or a symbolic link). A temporary file of :func:`_put` that a
+    killed writer left is removed too."""
     earlier = _listed_prefix(out / FILE_LIST)
     ours = _ours(prefix) | (_ours(earlier) if earlier else set())
     entries = list(os.scandir(out))
     foreign = sorted(
         e.name
         for e in entries
-        if e.name not in ours or not (e.is_symlink() or e.is_file(follow_symlinks=False))
+        if _TEMPORARY.sub(r"\1", e.name) not in ours
+        or not (e.is_symlink() or e.is_file(follow_symlinks=False))
     )
     if foreign:
         more = f" and {len(foreign) - 3} more" if len(foreign) > 3 else ""
@@ -209,6 +211,10 @@ def _listed_prefix(path: Path) -> str | None:
         head = fh.read(100) if stat.S_ISREG(os.fstat(fd).st_mode) else b""
     match = re.match(rb"forcedist package, prefix ([a-z][a-z0-9_]{0,30})\n", head)
     return match.group(1).decode() if match else None
+
+
+#: the temporary name :func:`_put` writes ``NAME`` under
+_TEMPORARY = re.compile(r"^\.(.+)\.[0-9a-f]{8}\.tmp$")
 
 
 def _put(path: Path, text: str) -> None:

@@ -116,6 +116,7 @@ def test_an_earlier_package_and_its_build_outputs_are_replaced(functions, tmp_pa
     for built in ("fd.o", "libfd.a", "example", "libfd.so", "library.sha256"):
         (out / built).write_text("stale")
     (out / "timing").symlink_to(outside)
+    (out / ".fd_casadi.c.0123abcd.tmp").write_text("a killed writer's")
     write(functions, out, prefix="ab")
     assert sorted(os.listdir(out)) == package.package_files("ab")
     assert (out / LIST).read_text().startswith("forcedist package, prefix ab\n")
