@@ -7,6 +7,12 @@ cached under ``$FORCEDIST_CACHE`` (default ``~/.cache/forcedist``) in
 ``--version``) and the flags, so a changed model, option, solver or compiler yields a new package
 and an unchanged one is compiled once (see :func:`compiled_package` for publication, clean-up
 and the check before loading).
+
+The SHA-256 recorded beside each library is a corruption check (a truncated or half-written
+file is rebuilt), not a security boundary: whoever can write the cache folder can write a
+library and its hash alike, and no place the user's own processes write is out of their reach.
+The cache is trusted as the user's own files are (the created folder is private, mode 0700);
+point ``$FORCEDIST_CACHE`` only at a folder no one else can write.
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from forcedist.codegen.firmware import STRICT_CFLAGS
-from forcedist.codegen.package import Package, package_files, write
+from forcedist.codegen.package import LIBRARY_HASH, Package, package_files, write
 from forcedist.errors import UsageError
 from forcedist.exported import build_export
 from forcedist.model import HandModel
@@ -44,14 +50,20 @@ def compiler() -> str:
     return cc
 
 
+def make_command(*args: str) -> list[str]:
+    """``make`` on the package's own ``Makefile``: never on a ``GNUmakefile`` or ``makefile``
+    beside it, which a plain ``make`` would prefer."""
+    return ["make", "-s", "-f", "Makefile", *args]
+
+
 def cache_root() -> Path:
     return Path(os.environ.get("FORCEDIST_CACHE", Path.home() / ".cache" / "forcedist")) / "c"
 
 
 def compile_library(pkg: Package) -> Path:
     """Compile the package into ``lib<prefix>.so`` with the strict flags and record its
-    SHA-256 in :data:`MANIFEST`; a compiler message is a :class:`UsageError` carrying its
-    output."""
+    SHA-256 in :data:`~forcedist.codegen.package.LIBRARY_HASH`; a compiler message is a
+    :class:`UsageError` carrying its output."""
     cc, d, p = compiler(), pkg.directory, pkg.prefix
     steps = [
         [cc, *STRICT_CFLAGS, "-fPIC", "-c", f"{p}_casadi.c", "-o", f"{p}_casadi.pic.o"],
@@ -63,13 +75,12 @@ def compile_library(pkg: Package) -> Path:
         if run.returncode != 0:
             raise UsageError(f"compiling {d} failed: {' '.join(cmd)}\n{run.stderr.strip()}")
     lib = d / f"lib{p}.so"
-    (d / MANIFEST).write_text(_sha256(lib) + "\n")  # checked before every load
+    (d / LIBRARY_HASH).write_text(_sha256(lib) + "\n")  # checked before every load
     return lib
 
 
 #: a temporary build folder older than this (s) is a leftover of a killed process
 STALE_S = 3600.0
-MANIFEST = "library.sha256"
 
 
 @functools.cache
@@ -98,7 +109,7 @@ def compiled_package(
     mismatch, e.g. a truncated file, is rebuilt)."""
     fns = build_export(model, key, fopts, options, prefix)
     root = cache_root()
-    root.mkdir(parents=True, exist_ok=True)
+    root.mkdir(mode=0o700, parents=True, exist_ok=True)
     _clean_stale(root)
     tmp = Path(tempfile.mkdtemp(prefix=f"gen-{os.getpid()}-", dir=root))
     try:
@@ -125,7 +136,7 @@ def _sha256(path: Path) -> str:
 
 def _verified(folder: Path, prefix: str) -> bool:
     """Whether ``folder`` holds a library whose hash matches its manifest."""
-    lib, manifest = folder / f"lib{prefix}.so", folder / MANIFEST
+    lib, manifest = folder / f"lib{prefix}.so", folder / LIBRARY_HASH
     try:
         return lib.is_file() and manifest.read_text().strip() == _sha256(lib)
     except OSError:
@@ -287,4 +298,5 @@ __all__ = [
     "compile_library",
     "compiled_package",
     "compiler",
+    "make_command",
 ]
