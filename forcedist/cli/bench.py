@@ -139,8 +139,8 @@ def run(args: argparse.Namespace) -> int:
                 models[name],
                 suite,
                 cfg,
-                solvers=_list(args.solvers),
-                formulations=_list(args.formulations),
+                solvers=solvers,
+                formulations=formulations,
                 n=args.n,
                 quick=args.quick,
             )
