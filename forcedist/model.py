@@ -20,7 +20,11 @@ import numpy as np
 import scipy.linalg
 
 from forcedist.backend import CASADI, Expr, Ops
+from forcedist.errors import UsageError
 from forcedist.springs import Jet, SpringLaw
+
+#: why a hand with m = rank P cannot work (``models --check`` and the kernel solvers say it)
+NO_INTERNAL_FORCES = "no internal forces (m = rank P): the stiffness cannot be set"
 
 
 @dataclass(frozen=True, eq=False)
@@ -195,12 +199,22 @@ class HandModel:
     def kernel_dim(self) -> int:
         return self.torque_basis()[1].shape[1]
 
+    def require_internal_forces(self) -> None:
+        """A :class:`UsageError` for a hand without internal forces (kernel dimension 0 at
+        q_nominal), raised where a solver in the kernel coordinates alpha of (7.7) is built
+        (``realtime``, ``active-set``, their generated C, ``global``): they have no alpha."""
+        if self.kernel_dim == 0:
+            raise UsageError(
+                f"{self.name} cannot work with a solver in the kernel of P^T: {NO_INTERNAL_FORCES}"
+            )
+
 
 def _basis(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.linalg.pinv(P.T), scipy.linalg.null_space(P.T)
 
 
 __all__ = [
+    "NO_INTERNAL_FORCES",
     "ConstantCoupling",
     "Coupling",
     "HandModel",

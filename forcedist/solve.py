@@ -102,15 +102,17 @@ class BoundSolver:
     STATIONARITY_TOL = 1e-5
 
     def _label(self, req: Request, result: Result) -> None:
-        """The optimality label: "certified" only with the solver's certificate (and its lower
-        bound and gap), "local" only for a judged-successful answer whose stationarity is
-        checked here ((7.6), Frobenius norm) or by the solver's own KKT test (other
-        formulations), else "none"."""
+        """The optimality label: "certified" only with the solver's certificate, "local" only
+        for a judged-successful answer whose stationarity is checked here ((7.6), Frobenius
+        norm) or by the solver's own KKT test (other formulations), else "none". A solver's
+        lower bound and gap are reported when solved and at its node or time limit (the bound
+        it reached)."""
         claim, info = self.spec.optimality, result.info
+        reached = result.status in (Status.SOLVED, Status.ITERATION_LIMIT)
+        if reached and info.get("lower_bound") is not None:
+            result.lower_bound, result.gap = float(info["lower_bound"]), float(info["gap"])
         if claim == "none" or not result.success:
             return
-        if info.get("lower_bound") is not None:
-            result.lower_bound, result.gap = float(info["lower_bound"]), float(info["gap"])
         if claim == "certified" and info.get("certified"):
             result.optimality = Optimality.CERTIFIED
         elif self._stationary(req, result.f):

@@ -34,7 +34,7 @@ from scipy.optimize import linprog
 from forcedist.atlas.ranges import stiffness_ranges, torque_extent
 from forcedist.backend import CASADI
 from forcedist.errors import FieldError
-from forcedist.model import HandModel
+from forcedist.model import NO_INTERNAL_FORCES, HandModel
 from forcedist.springs import PiecewiseSpring
 
 #: a condition number of P above this is "nearly rank-deficient"
@@ -176,7 +176,7 @@ def check_model(model: HandModel, png: Path | None = None) -> CheckReport:
         )
     kernel = m - ranks[0]
     if kernel == 0:
-        fatal.append("no internal forces (m = rank P): the stiffness cannot be set")
+        fatal.append(NO_INTERNAL_FORCES)
     f_pre, margin = pretension(model, model.q_nominal)
     if f_pre is None:
         fatal.append(

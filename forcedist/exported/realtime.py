@@ -140,6 +140,7 @@ class RealtimeFunctions(Exported):
     ) -> None:
         if fopts.norm != "fro":
             raise UsageError("solver 'realtime' solves (7.6) with norm=fro only, not (7.10)")
+        model.require_internal_forces()
         r = model.kernel_dim
         self.model, self.options = model, options
         self.starts = 1 + 2 * r if options.multistart else 1

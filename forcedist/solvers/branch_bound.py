@@ -43,7 +43,7 @@ import ctypes
 import heapq
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import casadi as ca
@@ -56,8 +56,9 @@ from scipy.optimize import linprog, nnls
 
 from forcedist.backend import CASADI
 from forcedist.errors import UsageError
-from forcedist.feasibility import closest_torque_forces, midrange_forces
+from forcedist.feasibility import TORQUE_TOL, closest_torque_forces, midrange_forces
 from forcedist.formulations.base import Formulation, StiffnessOptions
+from forcedist.judge import judge
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
@@ -81,6 +82,10 @@ class GlobalOptions:
             raise ValueError("rel_gap must be >= 0 and abs_gap > 0")
         if self.max_nodes < 1 or not self.time_limit > 0:
             raise ValueError("max_nodes must be >= 1 and time_limit > 0")
+
+    def gap_tolerance(self, upper: float) -> float:
+        """The largest gap certified at the objective ``upper``."""
+        return max(self.rel_gap * abs(upper), self.abs_gap)
 
 
 # -- the per-request problem ------------------------------------------------------------------
@@ -461,12 +466,19 @@ def root_box(prob: Problem) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]] |
     return lo, hi, points
 
 
-def _local_searches(prob: Problem, lo, hi, extremes, starts, tol: float) -> _Incumbent:
+def _local_searches(
+    prob: Problem, lo, hi, extremes, starts, tol: float, deadline: float = math.inf
+) -> _Incumbent:
     """Local SQP from the given starts, the centre of the extreme points, the extreme points
-    and the same pulled 10 % to the centre."""
+    and the same pulled 10 % to the centre; after the first, none starts past ``deadline``
+    (a ``time.perf_counter`` value)."""
     centre = np.mean(extremes, axis=0)
     inc = _Incumbent()
-    for a0 in [*starts, centre, *extremes, *(0.9 * p + 0.1 * centre for p in extremes)]:
+    for k, a0 in enumerate(
+        [*starts, centre, *extremes, *(0.9 * p + 0.1 * centre for p in extremes)]
+    ):
+        if k and time.perf_counter() > deadline:
+            break
         out = _sqp(prob, a0, lo, hi)
         if out is not None:
             inc.offer(prob, out[0], out[1], tol)
@@ -490,11 +502,11 @@ def search(prob: Problem, opts: GlobalOptions, starts: list[np.ndarray]) -> tupl
     if root is None:
         return _Incumbent(), {"infeasible": True}
     lo, hi, extremes = root
-    inc = _local_searches(prob, lo, hi, extremes, starts, opts.minimum_tol)
+    inc = _local_searches(prob, lo, hi, extremes, starts, opts.minimum_tol, t_end)
     width = np.maximum(hi - lo, 1e-12)
 
     def tol() -> float:
-        return max(opts.rel_gap * abs(inc.value), opts.abs_gap)
+        return opts.gap_tolerance(inc.value)
 
     heap: list[tuple[float, int, np.ndarray, np.ndarray]] = [(-math.inf, 0, lo, hi)]
     closed_min, nodes, counter, tiny = math.inf, 0, 1, 0
@@ -638,8 +650,10 @@ class BranchAndBound:
     ) -> None:
         if fopts.norm != "fro":
             raise UsageError("solver 'global' solves (7.6) with norm=fro only, not (7.10)")
+        model.require_internal_forces()
         self.model, self.options = model, options
         self.form = KernelForm(model, fopts)
+        self.weight = fopts.weight_matrix(model.n)
         for tendon, law in zip(model.tendons, self.form.laws, strict=True):
             if not law.bounded:
                 raise UsageError(
@@ -652,19 +666,42 @@ class BranchAndBound:
         return self.form.problem(request)
 
     def solve(self, request: Request, warm_start: np.ndarray | None) -> Output:
+        """The torque's feasibility is decided as the front decides it (the closest-torque LP,
+        ``TORQUE_TOL``). A feasible torque whose polytope is numerically empty (at a vertex of
+        the reachable set, or up to ``TORQUE_TOL`` outside it) is searched at the closest
+        reachable torque instead; where that polytope is empty too, the closest-torque forces
+        are its only point. The certificate is for the forces returned (clipped to the
+        bounds): its lower bound is at most their objective."""
         model = self.model
-        prob = self.problem(request)
-        f_mid = midrange_forces(model, request.tau_des, request.q)
-        starts = [prob.W.T @ (f_mid - prob.f0)]
-        if warm_start is not None:
-            starts.insert(0, prob.W.T @ (warm_start - prob.f0))
-        inc, info = search(prob, self.options, starts)
-        if info.get("infeasible") or inc.alpha is None:
-            f, _ = closest_torque_forces(model, model.P(request.q), request.tau_des)
-            return Output(f=f, status=Status.INFEASIBLE_TORQUE, info={"certified": False})
+        P = model.P(request.q)
+        f_close, err = closest_torque_forces(model, P, request.tau_des)
+        if err > TORQUE_TOL:
+            return Output(f=f_close, status=Status.INFEASIBLE_TORQUE, info={"certified": False})
+        for tau in (request.tau_des, P.T @ f_close):
+            prob = self.problem(replace(request, tau_des=tau))
+            f_mid = midrange_forces(model, tau, request.q)
+            starts = [prob.W.T @ (f_mid - prob.f0)]
+            if warm_start is not None:
+                starts.insert(0, prob.W.T @ (warm_start - prob.f0))
+            inc, info = search(prob, self.options, starts)
+            if inc.alpha is not None:
+                break
+        else:
+            stopped = info.get("stopped", False)
+            status = Status.ITERATION_LIMIT if stopped else Status.SOLVED
+            return Output(f=f_close, status=status, info={"certified": False})
         f = np.clip(prob.forces(inc.alpha), model.f_min, model.f_max)
-        info["objective"] = inc.value
-        info["minima"] = sorted(v for v, _ in inc.minima)
+        objective = judge(model, request, f, self.weight).objective
+        lower = min(info["lower_bound"], objective)
+        gap = objective - lower
+        info.update(
+            objective=objective,
+            lower_bound=lower,
+            gap=gap,
+            rel_gap=gap / objective if objective else (0.0 if gap == 0 else math.inf),
+            minima=sorted(v for v, _ in inc.minima),
+            certified=not info["stopped"] and gap <= self.options.gap_tolerance(objective),
+        )
         status = Status.ITERATION_LIMIT if info["stopped"] else Status.SOLVED
         return Output(f=f, status=status, iterations=info["nodes"], info=info)
 
