@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+import urllib.parse
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +35,34 @@ from forcedist.validate import slug
 
 #: at most this many missing entries are computed in this process (no cluster started)
 LOCAL_LIMIT = 8
+#: seconds to reach a scheduler, and to wait for its first worker
+CONNECT_TIMEOUT_S, WORKER_WAIT_S = 10, 60
+
+
+def check_scheduler(address: str) -> str:
+    """``address`` if it is a scheduler address forcedist can use, ``tcp://HOST:PORT``; else a
+    :class:`UsageError` that never repeats it (it can hold a user and password). tls:// needs
+    certificates, which forcedist does not pass."""
+    refused = UsageError(
+        "--scheduler: expected tcp://HOST:PORT (a dask.distributed scheduler; no user, "
+        "password, path or other protocol)"
+    )
+    try:
+        parts = urllib.parse.urlsplit(address)
+        port = parts.port
+    except ValueError:
+        raise refused from None
+    if (
+        parts.scheme != "tcp"
+        or "@" in parts.netloc
+        or not parts.hostname
+        or not port
+        or parts.path
+        or parts.query
+        or parts.fragment
+    ):
+        raise refused
+    return address
 
 
 @dataclass(frozen=True)
@@ -111,12 +140,20 @@ def compute_optima(
     if scheduler is None:
         cluster = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0")
         scheduler = cluster.scheduler_address
+    else:
+        check_scheduler(scheduler)
     try:
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
         except (OSError, TimeoutError) as e:
             raise UsageError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from e
         with client:
+            try:
+                client.wait_for_workers(1, timeout=WORKER_WAIT_S)
+            except TimeoutError:
+                raise UsageError(
+                    f"the Dask scheduler at {scheduler} has no worker after {WORKER_WAIT_S} s"
+                ) from None
             futures = client.map(global_optimum, [key] * len(requests), requests, pure=False)
             index = {f.key: i for i, f in enumerate(futures)}
             out: list[Optimum] = [_FAILED] * len(requests)

@@ -19,7 +19,7 @@ from forcedist.batch import throughput
 from forcedist.bench import environment, harness, plots, report
 from forcedist.bench.config import REFERENCE_DIR, BenchConfig, Profile
 from forcedist.bench.metrics import aggregate, make_row, max_step, multimodality, recommend
-from forcedist.bench.reference import best_known, cache_path
+from forcedist.bench.reference import best_known, cache_path, check_scheduler
 from forcedist.bench.store import Store
 from forcedist.bench.suites import Case, Suite, make_suite
 from forcedist.codegen import c_timing
@@ -315,6 +315,8 @@ def make_reference(
 ) -> list[Path]:
     """Recompute the certified (7.6) optima of ``suites`` (on Dask: ``scheduler``, or a local
     cluster) and store them in ``directory``."""
+    if scheduler is not None:
+        check_scheduler(scheduler)
     paths = []
     for name in suites:
         _, _, suite = _suite(name, model, cfg, n, seed)
