@@ -31,7 +31,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import linprog
 
-from forcedist.atlas.ranges import stiffness_ranges, torque_extent
+from forcedist.atlas.ranges import stiffness_ranges, too_many_vertices, torque_extent
 from forcedist.backend import CASADI
 from forcedist.errors import FieldError
 from forcedist.model import NO_INTERNAL_FORCES, HandModel
@@ -196,7 +196,10 @@ def check_model(model: HandModel, png: Path | None = None) -> CheckReport:
             box.append((np.nan, np.nan))
             fatal.append(f"joint {model.joints[j]} cannot carry torque alone")
     ranges = None
-    if not fatal:
+    too_many = too_many_vertices(m, n)
+    if too_many is not None:
+        warnings.append(f"no stiffness ranges at zero torque: {too_many}")
+    elif not fatal:
         ranges = [(r.low, r.high) for r in stiffness_ranges(model, np.zeros(n))]
         for j, (lo, hi) in enumerate(ranges):
             if hi - lo <= 1e-6 * max(abs(hi), 1e-12):

@@ -5,6 +5,7 @@ and the achievability labels."""
 from __future__ import annotations
 
 import itertools
+import math
 import weakref
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -14,7 +15,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 from forcedist.backend import CASADI
-from forcedist.errors import FieldError
+from forcedist.errors import FieldError, UsageError
 from forcedist.feasibility import TORQUE_TOL, closest_torque_forces, midrange_forces
 from forcedist.model import HandModel
 from forcedist.problem import Request
@@ -22,6 +23,9 @@ from forcedist.springs import PiecewiseSpring
 
 Method = Literal["vertices", "convex", "local"]
 Entry = tuple[int, int]
+
+#: vertex enumeration visits at most this many bound patterns per torque (about 3 s)
+VERTEX_PATTERN_LIMIT = 10**6
 
 #: IPOPT settings for the atlas problems; bounds honoured exactly as in forcedist.solvers.ipopt
 _IPOPT = {
@@ -134,14 +138,31 @@ def _spring_curvature(model: HandModel, samples: int = 257) -> np.ndarray:
     return out
 
 
+def too_many_vertices(m: int, n: int) -> str | None:
+    """Why vertex enumeration for m tendons and n joints (C(m, r) 2^r bound patterns, r = m - n)
+    is refused, or None when it is within :data:`VERTEX_PATTERN_LIMIT`."""
+    r = m - n
+    patterns = math.comb(m, r) * 2**r
+    if patterns <= VERTEX_PATTERN_LIMIT:
+        return None
+    return (
+        f"vertex enumeration would visit C({m}, {r}) 2^{r} = {float(patterns):.3g} bound "
+        f"patterns ({m} tendons, {n} joints), above the limit {VERTEX_PATTERN_LIMIT:.0e}"
+    )
+
+
 def feasible_vertices(model: HandModel, tau: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
     """All vertices of F(tau) (V x m; empty when the torque is infeasible). A vertex has r = m - n
-    tendons at a bound whose removal leaves a nonsingular n x n system for the others."""
+    tendons at a bound whose removal leaves a nonsingular n x n system for the others. A
+    :class:`UsageError` when there are too many patterns (:func:`too_many_vertices`)."""
     q = model.q_nominal if q is None else np.asarray(q, float)
     P = model.P(q)
     m, n = P.shape
     if np.linalg.matrix_rank(P) < n:
         raise FieldError("q", f"P(q) has rank below {n}: the atlas needs full column rank")
+    refused = too_many_vertices(m, n)
+    if refused is not None:
+        raise UsageError(f"{model.name}: {refused}")
     lo, hi = model.f_min, model.f_max
     tol = 1e-9 * float(np.max(hi - lo))
     patterns = np.array(list(itertools.product((False, True), repeat=m - n)), dtype=bool)
@@ -409,6 +430,7 @@ def diagonal_in_range(model: HandModel, requests: list[Request], tol: float = 1e
 
 
 __all__ = [
+    "VERTEX_PATTERN_LIMIT",
     "Entry",
     "EntryRange",
     "Method",
@@ -420,6 +442,7 @@ __all__ = [
     "feasible_vertices",
     "label_achievable",
     "stiffness_ranges",
+    "too_many_vertices",
     "torque_extent",
     "torque_grid",
     "uniform_stiffness",
