@@ -17,6 +17,7 @@ from forcedist.atlas.ranges import (
 )
 from forcedist.model import HandModel
 from forcedist.serialize import to_json
+from forcedist.validate import real_array
 
 
 def default_torque(model: HandModel, q: np.ndarray | None = None) -> np.ndarray:
@@ -40,7 +41,7 @@ def write_atlas(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    q = model.q_nominal if q is None else np.asarray(q, float)
+    q = model.q_nominal if q is None else real_array(q, (model.n,), "q")
     tau = default_torque(model, q) if tau is None else np.asarray(tau, float)
     t = checked_torque(model, tau, q)
     ranges = [t.entry_range((j, j)) for j in range(model.n)]

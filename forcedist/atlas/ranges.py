@@ -20,6 +20,7 @@ from forcedist.feasibility import TORQUE_TOL, closest_torque_forces, midrange_fo
 from forcedist.model import HandModel
 from forcedist.problem import Request
 from forcedist.springs import PiecewiseSpring
+from forcedist.validate import real_array
 
 Method = Literal["vertices", "convex", "local"]
 Entry = tuple[int, int]
@@ -271,11 +272,10 @@ class _Torque:
 
 
 def checked_torque(model: HandModel, tau: Any, q: Any) -> _Torque:
-    tau = np.asarray(tau, float)
-    if tau.shape != (model.n,) or not np.all(np.isfinite(tau)):
-        raise FieldError("tau", f"must be {model.n} finite numbers")
-    if q is not None and np.shape(q) != (model.n,):
-        raise FieldError("q", f"must be {model.n} numbers")
+    """The atlas problems at (tau, q): each a request's field (real numbers within
+    ``MAGNITUDE_LIMIT``, q first), tau within the force limits."""
+    q = None if q is None else real_array(q, (model.n,), "q")
+    tau = real_array(tau, (model.n,), "tau")
     t = _Torque(model, tau, q)
     if not t.feasible:
         raise FieldError("tau", f"{tau.tolist()} is outside what the force limits allow")

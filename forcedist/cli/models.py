@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from forcedist.errors import FieldError
 from forcedist.models import BUILTIN, get_model
 
 
@@ -17,16 +18,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="List the built-in models, or describe one model file. With --check FILE: "
         "rank and conditioning of P(q) over sampled joint positions, kernel dimension, the "
         "torque-free pretension inside the force limits, the torque box per joint, the range "
-        "of each diagonal stiffness at zero torque, the spring laws' k_t(f) curves (a PNG) and "
-        "warnings. Exit status 0 when the model can work (warnings or not), 2 when it cannot "
-        "(the reason is printed) or on a usage error.",
+        "of each diagonal stiffness at zero torque and warnings; with --out, the spring laws' "
+        "k_t(f) curves in a PNG. Exit status 0 when the model can work (warnings or not), 2 "
+        "when it cannot (the reason is printed) or on a usage error.",
     )
     p.add_argument("--model", "-m", default=None, help="describe this model name or TOML file")
     p.add_argument("--check", default=None, metavar="FILE", help="check this model or TOML file")
     p.add_argument(
         "--out",
         default=None,
-        help="with --check: the k_t(f) plot (default results/check/<model>/k_t.png)",
+        help="with --check: draw the k_t(f) curves into this PNG file (none without it)",
     )
     p.set_defaults(run=run)
 
@@ -50,11 +51,14 @@ def run(args: argparse.Namespace) -> int:
 def _check(name: str, out: str | None) -> int:
     from forcedist.atlas.check import check_model
 
+    png = None if out is None else Path(out)
+    if png is not None and png.suffix.lower() != ".png":
+        raise FieldError("--out", "must name a .png file (the k_t(f) curves)")
     model = get_model(name)
-    png = Path(out) if out else Path("results") / "check" / model.name / "k_t.png"
     report = check_model(model, png)
     print("\n".join(report.lines(model.joints)))
-    print(f"  k_t(f) curves: {png}")
+    if png is not None:
+        print(f"  k_t(f) curves: {png}")
     if report.fatal:
         print(f"forcedist models: {model.name} cannot work: {report.fatal[0]}", file=sys.stderr)
         return 2
