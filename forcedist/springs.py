@@ -117,7 +117,9 @@ class PiecewiseSpring:
         poly = np.polynomial.Polynomial(np.asarray(coefficients, float))
         h = np.linspace(0.0, h_max, knots)
         k = poly.deriv(1)(h)
-        if np.any(k <= 0):
+        # f' is smallest at an end or where f'' = 0: checked there, not only at the knots
+        turns = np.clip(poly.deriv(2).roots().real, 0.0, h_max)
+        if np.any(k <= 0) or np.any(poly.deriv(1)(turns) <= 0):
             raise ValueError("the polynomial f(h) must be strictly increasing on [0, h_max]")
         spline = CubicHermiteSpline(poly(h), k, poly.deriv(2)(h) / k)
         return cls.from_ppoly(spline, f"polynomial {list(coefficients)} on [0, {h_max}] m")

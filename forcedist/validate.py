@@ -149,7 +149,8 @@ def real_array(
     if isinstance(value, np.ndarray):
         if value.dtype.kind not in "iuf":
             raise FieldError(field, f"must be {describe}", source)
-        arr = value.astype(float)
+        # every entry is checked, a masked array's hidden ones too
+        arr = np.array(np.ma.getdata(value), dtype=float)
     else:
         arr = np.asarray(_flatten(value, shape, field, source, describe), float)
     if arr.shape != shape:

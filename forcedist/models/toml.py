@@ -109,6 +109,8 @@ def model_from_dict(data: dict[str, Any], src: str = "<dict>", base: Path = Path
     n, m = len(joints), len(tendons)
     f_min = _per_tendon(_require(data, "f_min", src), m, "f_min", src)
     f_max = _per_tendon(_require(data, "f_max", src), m, "f_max", src)
+    if np.any(f_min < 0):
+        raise FieldError("f_min", "must be >= 0 for every tendon (a tendon only pulls)", src)
     if np.any(f_min >= f_max):
         raise FieldError("f_max", "must be greater than f_min for every tendon", src)
     if "q_nominal" in data:
@@ -294,6 +296,8 @@ def _law(spec: Any, field: str, src: str, base: Path) -> SpringLaw:
 
 
 def _table_points(spec: dict[str, Any], field: str, src: str, base: Path) -> np.ndarray:
+    if "points" in spec and "file" in spec:
+        raise FieldError(field, "give either 'points' or 'file', not both", src)
     if "points" in spec:
         pts = _numbers(spec["points"], f"{field}.points", src)
     elif "file" in spec:
@@ -303,7 +307,9 @@ def _table_points(spec: dict[str, Any], field: str, src: str, base: Path) -> np.
         if rows and not _is_number(rows[0][0]):
             rows = rows[1:]  # header line
         if not rows or not all(len(r) == 2 and all(map(_is_number, r)) for r in rows):
-            raise FieldError(f"{field}.file", "every row must be two numbers h,f", src)
+            raise FieldError(
+                f"{field}.file", "every row must be two decimal numbers h,f (as 0.001,2.5e1)", src
+            )
         pts = _numbers([[float(c) for c in r] for r in rows], f"{field}.file", src)
     else:
         raise FieldError(field, "a table law needs 'points' or 'file'", src)
@@ -312,12 +318,17 @@ def _table_points(spec: dict[str, Any], field: str, src: str, base: Path) -> np.
     return pts
 
 
+#: a CSV cell: a plain decimal number (no Python syntax such as 1_0), or a non-finite word
+#: (refused later as not finite)
+_CELL = re.compile(
+    r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"  # [0-9]: \d takes any script's digits
+    r"|[+-]?(?:nan|inf|infinity)",
+    re.IGNORECASE,
+)
+
+
 def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
+    return _CELL.fullmatch(text) is not None
 
 
 __all__ = [
