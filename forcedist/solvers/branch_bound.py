@@ -33,8 +33,10 @@ best first, bisecting the widest side (relative to the root). Per box:
 
 Certificate: UB - LB <= max(rel_gap |UB|, abs_gap) with LB the smallest bound of any box not
 explored further; the bounds are exact computations without directed rounding (ranges widened
-by 1e-12 relative). Stopping at ``max_nodes`` or ``time_limit`` returns the incumbent with
-status ``iteration_limit`` and the bound and gap reached. The max-norm (7.10) is not handled.
+by 1e-12 relative), and it is stated for the forces returned (clipped to the bounds).
+Stopping at ``max_nodes`` or ``time_limit`` (checked before each local search too) returns the
+incumbent with status ``iteration_limit`` and the bound and gap reached. The max-norm (7.10) is
+not handled.
 """
 
 from __future__ import annotations
