@@ -497,9 +497,12 @@ def local_minima(prob: Problem, tol: float = GlobalOptions.minimum_tol) -> list[
     return sorted(v for v, _ in _local_searches(prob, *root, [], tol).minima)
 
 
-def search(prob: Problem, opts: GlobalOptions, starts: list[np.ndarray]) -> tuple[_Incumbent, dict]:
-    """Branch and bound (module docstring): the incumbent and the certificate."""
-    t_end = time.perf_counter() + opts.time_limit
+def search(
+    prob: Problem, opts: GlobalOptions, starts: list[np.ndarray], deadline: float | None = None
+) -> tuple[_Incumbent, dict]:
+    """Branch and bound (module docstring): the incumbent and the certificate. It stops at
+    ``deadline`` (a ``time.perf_counter`` value; default: ``time_limit`` from now)."""
+    t_end = time.perf_counter() + opts.time_limit if deadline is None else deadline
     root = root_box(prob)
     if root is None:
         return _Incumbent(), {"infeasible": True}
@@ -675,6 +678,7 @@ class BranchAndBound:
         are its only point. The certificate is for the forces returned (clipped to the
         bounds): its lower bound is at most their objective."""
         model = self.model
+        deadline = time.perf_counter() + self.options.time_limit
         P = model.P(request.q)
         f_close, err = closest_torque_forces(model, P, request.tau_des)
         if err > TORQUE_TOL:
@@ -685,12 +689,11 @@ class BranchAndBound:
             starts = [prob.W.T @ (f_mid - prob.f0)]
             if warm_start is not None:
                 starts.insert(0, prob.W.T @ (warm_start - prob.f0))
-            inc, info = search(prob, self.options, starts)
-            if inc.alpha is not None:
+            inc, info = search(prob, self.options, starts, deadline)
+            if inc.alpha is not None or info.get("stopped"):
                 break
-        else:
-            stopped = info.get("stopped", False)
-            status = Status.ITERATION_LIMIT if stopped else Status.SOLVED
+        if inc.alpha is None:
+            status = Status.ITERATION_LIMIT if info.get("stopped") else Status.SOLVED
             return Output(f=f_close, status=status, info={"certified": False})
         f = np.clip(prob.forces(inc.alpha), model.f_min, model.f_max)
         objective = judge(model, request, f, self.weight).objective
