@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import forcedist.solvers.branch_bound as branch_bound
+from forcedist.feasibility import TORQUE_TOL, closest_torque_forces
 from forcedist.jsonl import result_record
 from forcedist.models import get_model
 from forcedist.problem import Request, Status
@@ -56,11 +57,14 @@ def corner_requests(model, offsets):
 
 def test_torques_at_a_vertex_or_just_outside_are_answered(hand):
     """At a corner, and 1e-9 Nm off it either way: `solved` (forces within the contract) or
-    `infeasible_torque`, never a numerical failure."""
+    `infeasible_torque`, never a numerical failure; infeasible exactly when the closest-torque
+    LP's error exceeds TORQUE_TOL (one tolerance)."""
     solver = make_solver("global", hand)
     for req in corner_requests(hand, (0.0, 1e-9, -1e-9)):
         result = solver.run(req)
         assert result.status in (Status.SOLVED, Status.INFEASIBLE_TORQUE), (req.id, result.error)
+        _, err = closest_torque_forces(hand, hand.P(), req.tau_des)
+        assert (result.status == Status.INFEASIBLE_TORQUE) == (err > TORQUE_TOL), req.id
         if result.status == Status.SOLVED:
             assert result.success, req.id
 
