@@ -39,6 +39,7 @@ opens no file it names); P at ``q_nominal`` is finite (no tendon segment of zero
 
 from __future__ import annotations
 
+import re
 import tomllib
 from pathlib import Path
 from typing import Any
