@@ -3,10 +3,13 @@
 Both files, the driver and the CasADi-generated one, are compiled with ``cc -std=c99 -O2 -Wall
 -Wextra -Werror -pedantic`` (:data:`forcedist.codegen.firmware.STRICT_CFLAGS`). Packages are
 cached under ``$FORCEDIST_CACHE`` (default ``~/.cache/forcedist``) in
-``c/<model>-<solver>-<hash>``, the hash of the generated sources, the compiler (path and
-``--version``) and the flags, so a changed model, option, solver or compiler yields a new package
-and an unchanged one is compiled once (see :func:`compiled_package` for publication, clean-up
-and the check before loading).
+``c/<model>-<solver>-<hash>``, the hash of what the package's manifest records
+(:func:`.manifest.describe`: the model's definition, the solver, every option, the prefix, the
+versions of forcedist, its source and CasADi, the flags) and of the compiler (path and
+``--version``), so a changed model, option, solver or compiler yields a new package and an
+unchanged one is generated and compiled once: a cached package is reloaded without running
+CasADi's code generation (see :func:`compiled_package` for publication, clean-up and the check
+before loading).
 
 The SHA-256 recorded beside each library is a corruption check (a truncated or half-written
 file is rebuilt), not a security boundary: whoever can write the cache folder can write a
@@ -19,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import dataclasses
 import errno
 import functools
 import hashlib
@@ -34,8 +38,9 @@ from typing import Any
 
 import numpy as np
 
+from forcedist.codegen import manifest
 from forcedist.codegen.firmware import STRICT_CFLAGS
-from forcedist.codegen.package import LIBRARY_HASH, Package, package_files, write
+from forcedist.codegen.package import LIBRARY_HASH, Package, write
 from forcedist.errors import UsageError
 from forcedist.exported import build_export
 from forcedist.model import HandModel
@@ -100,34 +105,33 @@ def compiled_package(
     model: HandModel, key: str, fopts: Any, options: Any, prefix: str = "fd"
 ) -> Package:
     """The generated and compiled package of export ``key`` for ``model`` with these option
-    dataclasses, from the cache when its sources, the compiler and the flags are unchanged.
+    dataclasses, from the cache when what its manifest records and the compiler are unchanged:
+    then nothing is generated, and the Python side (:attr:`.Package.functions`) is built only
+    when asked for.
 
     The cache is safe under concurrency and kills: a package is built in a temporary folder
     ``gen-<pid>-*`` and published by one ``rename`` (a process that loses the race uses the
     winner's package); temporary folders of dead processes, or older than :data:`STALE_S`, are
     removed; the library's SHA-256 is recorded next to it and checked before every load (a
     mismatch, e.g. a truncated file, is rebuilt)."""
-    fns = build_export(model, key, fopts, options, prefix)
+    description = manifest.describe(model, key, fopts, options, prefix)
+    digest = manifest.cache_key(description, compiler_identity(compiler()))
     root = cache_root()
+    final = root / f"{slug(model.name)}-{key}-{digest[:16]}"
+    build = functools.partial(build_export, model, key, fopts, options, prefix)
+    if _verified(final, prefix):
+        return Package(final, prefix, model, key, build)
     root.mkdir(mode=0o700, parents=True, exist_ok=True)
     _clean_stale(root)
     tmp = Path(tempfile.mkdtemp(prefix=f"gen-{os.getpid()}-", dir=root))
     try:
-        write(fns, key, tmp, prefix, model.name)
-        cc = compiler()
-        digest = hashlib.sha256()
-        digest.update(compiler_identity(cc).encode() + b"\0")
-        digest.update(" ".join(STRICT_CFLAGS).encode() + b"\0")
-        for name in package_files(prefix):
-            digest.update(name.encode() + b"\0" + (tmp / name).read_bytes())
-        final = root / f"{slug(model.name)}-{key}-{digest.hexdigest()[:16]}"
-        if not _verified(final, prefix):
-            compile_library(Package(tmp, prefix, model, key, fns))
-            _publish(tmp, final, prefix)
+        pkg = write(build(), key, tmp, prefix, model.name)
+        compile_library(pkg)
+        _publish(tmp, final, prefix)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
-    return Package(final, prefix, model, key, fns)
+    return dataclasses.replace(pkg, directory=final)
 
 
 def _sha256(path: Path) -> str:

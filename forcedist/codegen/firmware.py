@@ -23,8 +23,10 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
+#: the warnings, errors, that every build of a package turns on (the CMake build's options)
+WARNINGS = ("-Wall", "-Wextra", "-Werror", "-pedantic")
 #: the strict flags every file of a package compiles with, on every compiler
-STRICT_CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
+STRICT_CFLAGS = ("-std=c99", "-O2", *WARNINGS)
 #: Cortex-M7, double-precision FPU, hard-float calling convention
 CORTEX_M7 = ("-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-mthumb")
 CROSS_CC = "arm-none-eabi-gcc"

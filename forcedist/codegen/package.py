@@ -1,7 +1,9 @@
 """Writing a self-contained C99 package: the CasADi-generated functions, the driver and header
 rendered from ``templates/`` (``string.Template.substitute``: a missing variable is an error),
-the example, the timing program, the builds, the test vectors, the README and the list of its
-files (:data:`FILE_LIST`).
+the example, the timing program, the builds, the test vectors, the README, the list of its
+files (:data:`FILE_LIST`) and, written last, its manifest (:mod:`.manifest`: what it was
+generated from and by, its build flags, and the SHA-256 of every other file, the list's
+included).
 
 A package goes into a new or empty folder, or over an earlier package: a folder that holds
 anything else is refused (``make`` there would run a planted ``GNUmakefile``, link a planted
@@ -12,19 +14,22 @@ file renamed over its name, so that a symbolic link there is replaced, never wri
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import re
 import secrets
 import stat
 import tempfile
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from string import Template
 
 import casadi as ca
 import numpy as np
 
-from forcedist.codegen import firmware
+from forcedist.codegen import firmware, manifest
+from forcedist.codegen.manifest import BUILD_FLAGS, MANIFEST
 from forcedist.errors import FieldError, UsageError
 from forcedist.exported import EXPORTS, build_export, resolve_export
 from forcedist.exported.driver import KEEP_ABS, KEEP_REL, ZERO_ABS, Exported
@@ -86,19 +91,27 @@ _CASADI_END = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
 def package_files(prefix: str) -> list[str]:
     """The names of every file a package with this prefix holds, sorted."""
     names = [n.format(prefix=prefix) for n in FILES.values()]
-    return sorted([*names, f"{prefix}_casadi.c", f"{prefix}_casadi.h", VECTORS, FILE_LIST])
+    return sorted(
+        [*names, f"{prefix}_casadi.c", f"{prefix}_casadi.h", VECTORS, FILE_LIST, MANIFEST]
+    )
 
 
 @dataclass(frozen=True)
 class Package:
-    """A generated package: its folder, symbol prefix, the model, the export and the Python
-    side of the same functions (``functions.run`` is what the C driver does)."""
+    """A generated package: its folder, symbol prefix, the model, the export and what builds
+    the Python side of the same functions (:attr:`functions`)."""
 
     directory: Path
     prefix: str
     model: HandModel
     solver: str
-    functions: Exported
+    build: Callable[[], Exported] = field(repr=False, compare=False)
+
+    @functools.cached_property
+    def functions(self) -> Exported:
+        """The Python side (``functions.run`` is what the C driver does), built on first use: a
+        package reloaded from the compiled cache needs none to be called."""
+        return self.build()
 
     @property
     def header(self) -> Path:
@@ -162,6 +175,7 @@ def write(
     """Write the package of already built functions (see :func:`generate`)."""
     model = fns.model
     variables = _variables(fns, key, prefix, model_arg)  # checked before anything is written
+    description = manifest.describe(model, key, fns.formulation_options, fns.options, prefix)
     out.mkdir(parents=True, exist_ok=True)
     for path in _stale(out, prefix):
         path.unlink()
@@ -176,7 +190,9 @@ def write(
     write_vectors(out / VECTORS, fns, test_requests(model, vectors))
     header = f"forcedist package, prefix {prefix}\n# written by forcedist {__version__}: "
     _put(out / FILE_LIST, header + "its files\n" + "\n".join(package_files(prefix)) + "\n")
-    return Package(out, prefix, model, key, fns)
+    files = manifest.file_hashes(out, [n for n in package_files(prefix) if n != MANIFEST])
+    _put(out / MANIFEST, manifest.render(description, variables["model_arg"], files))
+    return Package(out, prefix, model, key, lambda: fns)
 
 
 def _ours(prefix: str) -> set[str]:
@@ -303,6 +319,9 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         "model_arg": echo_arg(model_arg),
         "solver": key,
         "version": __version__,
+        "cflags": " ".join(BUILD_FLAGS["CFLAGS"]),
+        "m7_flags": " ".join(BUILD_FLAGS["M7_FLAGS"]),
+        "warnings": " ".join(BUILD_FLAGS["target_compile_options"]),
         "n": model.n,
         "n_sq": model.n * model.n,
         "m": model.m,

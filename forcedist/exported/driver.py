@@ -5,12 +5,14 @@ function (:func:`stepper`, for fixed-count folds), and the batch inputs (:func:`
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from forcedist.exported.closest_torque import ClosestTorque
 from forcedist.exported.sx import function
+from forcedist.formulations.base import StiffnessOptions
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 
@@ -87,7 +89,8 @@ def stepper(
 
 class Exported:
     """The protocol of an exportable solver, and its driver :meth:`run` (the exported C driver
-    is the same loop). Subclasses set ``model``, ``max_iter`` (the total iteration budget over
+    is the same loop). Subclasses set ``model``, ``options`` and ``formulation_options`` (the
+    option dataclasses they were built with), ``max_iter`` (the total iteration budget over
     all starts: the bounded worst case), ``starts`` and ``start_iter`` (the budget each start
     after the first adds, see :meth:`cap`), ``state_size``, ``data_size`` and the functions
     ``setup``, ``start(data, f_prev, have_prev, index) -> state``,
@@ -110,6 +113,8 @@ class Exported:
     answer (:data:`JOIN_FRAC`: it is heading there)."""
 
     model: HandModel
+    options: Any  #: the solver's options dataclass
+    formulation_options: StiffnessOptions
     max_iter: int
     starts: int = 1
     start_iter: int = 0

@@ -98,6 +98,7 @@ class GradientFunctions(Exported):
         fallback: RealtimeOptions | None = None,
     ) -> None:
         self.model, self.options, self.max_iter = model, options, options.iterations
+        self.formulation_options = fopts
         rd = RequestData(model, prefix)
         r = model.kernel_dim
         self.state_size, self.data_size = 2 * r + 2, rd.size

@@ -143,7 +143,7 @@ class RealtimeFunctions(Exported):
         if fopts.norm != "fro":
             raise UsageError("solver 'realtime' solves (7.6) with norm=fro only, not (7.10)")
         r = model.kernel_dim
-        self.model, self.options = model, options
+        self.model, self.options, self.formulation_options = model, options, fopts
         self.starts = 1 + 2 * r if options.multistart else 1
         self.start_iter = options.start_iter
         self.join_size = r
