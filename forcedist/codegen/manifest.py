@@ -15,11 +15,11 @@ import functools
 import hashlib
 import json
 import platform
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
 import casadi as ca
-import numpy as np
 
 from forcedist.backend import CASADI
 from forcedist.codegen.firmware import CORTEX_M7, SECTIONS, STRICT_CFLAGS, WARNINGS
@@ -94,8 +94,8 @@ def describe(
         "versions": {
             "forcedist": __version__,
             "forcedist_source_sha256": source_hash(),
-            "casadi": ca.__version__,
-            "numpy": np.__version__,
+            "casadi": version("casadi"),
+            "numpy": version("numpy"),
             "python": platform.python_version(),
         },
         "flags": to_json(BUILD_FLAGS),

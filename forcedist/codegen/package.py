@@ -191,7 +191,7 @@ def write(
     header = f"forcedist package, prefix {prefix}\n# written by forcedist {__version__}: "
     _put(out / FILE_LIST, header + "its files\n" + "\n".join(package_files(prefix)) + "\n")
     files = manifest.file_hashes(out, [n for n in package_files(prefix) if n != MANIFEST])
-    _put(out / MANIFEST, manifest.render(description, variables["model_arg"], files))
+    _put(out / MANIFEST, manifest.render(description, echo_arg(model_arg), files))
     return Package(out, prefix, model, key, lambda: fns)
 
 
