@@ -3,8 +3,9 @@
 The exported solvers (:mod:`forcedist.exported`, the layer below this one) are CasADi SX/MX
 functions, the same ones the Python solvers evaluate; :mod:`.package` writes them with CasADi's
 code generator next to a small C driver rendered from ``templates/`` (input check, iteration
-loop with the fixed cap, fallback, safe output), :mod:`.build` compiles and caches the package
-and loads it with ctypes (the registered ``c:<name>`` solvers), :mod:`.timing` runs the C
+loop with the fixed cap, fallback, safe output) and its manifest (:mod:`.manifest`, what it
+was made from), :mod:`.build` compiles and caches the package (keyed on the manifest) and loads
+it with ctypes (the registered ``c:<name>`` solvers), :mod:`.timing` runs the C
 timing program (:func:`c_timing`)."""
 
 from forcedist.codegen.build import CompiledLibrary, compiled_package
