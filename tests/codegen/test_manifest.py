@@ -80,7 +80,7 @@ def test_the_manifest_records_what_the_package_was_made_from(tmp_path, index):
     assert got["solver"]["options"] == expected
     assert got["formulation"] == {"name": "7.6", "options": {"norm": "fro", "weight": WEIGHT}}
     assert got["versions"]["forcedist"] == __version__
-    assert got["versions"]["casadi"] == casadi.__version__
+    assert got["versions"]["casadi"] == casadi.CasadiMeta.version()
     assert got["versions"]["numpy"] == np.__version__
     assert got["versions"]["python"] == platform.python_version()
 
