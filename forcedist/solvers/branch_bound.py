@@ -60,7 +60,7 @@ from forcedist.backend import CASADI
 from forcedist.errors import UsageError
 from forcedist.feasibility import TORQUE_TOL, closest_torque_forces, midrange_forces
 from forcedist.formulations.base import Formulation, StiffnessOptions
-from forcedist.judge import judge
+from forcedist.judging import judge
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
