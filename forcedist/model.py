@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -102,6 +103,9 @@ class HandModel:
     source: str = field(default="built-in")
     #: n x 2 joint ranges (rad; NaN where unlimited) when the model file gives them
     q_range: np.ndarray | None = None
+    #: the MJCF file the geometry came from (checked when the model was loaded): the closed
+    #: loop's MuJoCo plant is this file
+    mjcf: Path | None = None
 
     @property
     def n(self) -> int:

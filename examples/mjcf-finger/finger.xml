@@ -3,6 +3,9 @@
      Representative numbers, not measured data. -->
 <mujoco model="mjcf-finger">
   <compiler angle="radian"/>
+  <!-- the dynamics of the closed loop's MuJoCo plant (forcedist simulate --model): each joint
+       carries the reflected inertia of its drive train and a viscous friction -->
+  <default><joint armature="5e-4" damping="0.05"/></default>
   <worldbody>
     <body name="proximal" pos="0 0 0">
       <joint name="mcp" type="hinge" axis="0 1 0" range="-0.3 1.5"/>

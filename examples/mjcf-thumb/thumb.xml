@@ -6,6 +6,9 @@
      Representative numbers, not DLR data. -->
 <mujoco model="mjcf-thumb">
   <compiler angle="radian"/>
+  <!-- the dynamics of the closed loop's MuJoCo plant (forcedist simulate --model): each joint
+       carries the reflected inertia of its drive train and a viscous friction -->
+  <default><joint armature="5e-4" damping="0.05"/></default>
   <worldbody>
     <site name="b1" pos="0.005656854249492381 0.0056568542494923801 -0.03"/>
     <site name="b2" pos="-0.0056568542494923801 0.005656854249492381 -0.03"/>

@@ -9,6 +9,7 @@ from forcedist.errors import UsageError
 
 NAMES = ("stiffness", "observer", "tendon", "cascade", "closed-loop")
 DEFAULT_ROOT = Path("results") / "simulations"
+DEFAULT_MODEL = "awiwi-index"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -26,6 +27,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("name", choices=NAMES, help="which simulation")
     p.add_argument(
+        "--model",
+        "-m",
+        default=None,
+        metavar="M",
+        help=f"cascade and closed-loop only: built-in model name or path to a TOML model file "
+        f"(default: {DEFAULT_MODEL}); a model with an MJCF file runs on that file as the MuJoCo "
+        f"plant. The report of another model goes to {DEFAULT_ROOT}/NAME/<model name>/",
+    )
+    p.add_argument(
         "--out",
         type=Path,
         default=None,
@@ -40,13 +50,25 @@ def run(args: argparse.Namespace) -> int:
 
     matplotlib.use("Agg")  # files only; never open a window
     # matplotlib and the solvers load only here
-    from forcedist.control.simulations import SIMULATIONS
+    from forcedist.control.simulations import ON_A_MODEL, SIMULATIONS
+    from forcedist.models import get_model
 
-    out = args.out if args.out is not None else DEFAULT_ROOT / args.name
+    model = None
+    if args.model is not None:
+        if args.name not in ON_A_MODEL:
+            raise UsageError(f"--model: applies to {' and '.join(ON_A_MODEL)} only")
+        model = get_model(args.model)  # a bad file or name: one line, before any run
+    folder = DEFAULT_ROOT / args.name
+    if model is not None and args.model != DEFAULT_MODEL:
+        folder = folder / model.name  # a checked name: letters, digits, _ . -
+    out = args.out if args.out is not None else folder
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out}: exists and is not a folder")
     try:
-        written = SIMULATIONS[args.name](out)
+        if model is None:
+            written = SIMULATIONS[args.name](out)
+        else:
+            written = ON_A_MODEL[args.name](out, args.model)
     except PermissionError as e:
         raise UsageError(f"--out {out}: cannot write there ({e.strerror})") from e
     for path in written:
@@ -55,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 __all__ = [
+    "DEFAULT_MODEL",
     "DEFAULT_ROOT",
     "NAMES",
     "add_parser",

@@ -64,6 +64,57 @@ class CascadeParams:
         )
     )
 
+    @classmethod
+    def for_model(cls, name: str) -> CascadeParams:
+        """The runs on the model ``name``: the built-in index finger's parameters as they are;
+        for another model, targets and disturbance scaled to it (:func:`scaled_targets`) and
+        the MuJoCo plant of its own MJCF file when it has one."""
+        params = cls(model=name)
+        model = get_model(name)
+        if name == cls.model:
+            return params
+        soft = scaled_targets(model, params.force_margin)
+        n = model.n
+        return replace(
+            params,
+            targets={"soft": _floats(soft), "stiff": _floats(STIFF_OVER_SOFT * soft)},
+            link_inertia=per_joint(params.link_inertia, n),
+            link_damping=per_joint(params.link_damping, n),
+            disturbance=Disturbance(
+                amplitude=_floats(DEFLECTION * soft),
+                frequency=_floats(0.7 + 0.3 * np.arange(n)),
+                phase=_floats(0.5 * np.pi * np.arange(n)),
+                start=params.disturbance.start,
+            ),
+            loop=replace(params.loop, plant="mujoco" if model.mjcf else params.loop.plant),
+        )
+
+
+#: on a model other than the built-in index finger: the soft target is this share of the joint
+#: stiffness (diagonal) that every tendon at its lowest planned force gives through (8.2), so
+#: that the tendons carry it in series; the stiff one is STIFF_OVER_SOFT times it, and the
+#: disturbance deflects each joint by about DEFLECTION rad against the soft target (the
+#: built-in finger's ratios: 0.1-0.35, 1.5-1.7 and 0.2 rad)
+SOFT_SHARE, STIFF_OVER_SOFT, DEFLECTION = 0.25, 1.6, 0.2
+
+
+def scaled_targets(model: HandModel, margin: float) -> FloatArray:
+    """The soft diagonal target (N m/rad) of a model: SOFT_SHARE of diag(K_q(f_min + margin))
+    at the model's posture, divided by the eps of (8.2)."""
+    planning = planning_model(model, margin)
+    K_q = planning.evaluate(planning.f_min)[2]
+    return SOFT_SHARE * np.diag(K_q) / LoopSettings.eps
+
+
+def _floats(values: FloatArray) -> tuple[float, ...]:
+    return tuple(map(float, values))
+
+
+def per_joint(values: tuple[float, ...], n: int) -> tuple[float, ...]:
+    """The built-in finger's per-joint ``values`` for a model of ``n`` joints: the first n, the
+    last one repeated where the model has more joints."""
+    return tuple(values[:n]) + (values[-1],) * max(0, n - len(values))
+
 
 class SolverDistribution:
     """The library's solver as the loop's distribution; it keeps each request's outcome.
@@ -95,13 +146,24 @@ class SolverDistribution:
         return result.f
 
 
-def planning_model(name: str, margin: float) -> HandModel:
-    """The model ``name`` with its force limits moved inwards by ``margin`` (N): what the
-    distribution plans with."""
-    model = get_model(name)
+def posture(model: HandModel) -> FloatArray:
+    """The joint position the loops hold (their q = 0): the middle of each joint's range where
+    the model file limits it (away from the limits the plant enforces), else ``q_nominal``."""
+    if model.q_range is None:
+        return np.asarray(model.q_nominal, dtype=float)
+    middle = np.mean(model.q_range, axis=1)
+    return np.where(np.isfinite(middle), middle, model.q_nominal)
+
+
+def planning_model(name: str | HandModel, margin: float) -> HandModel:
+    """The model ``name`` with its force limits moved inwards by ``margin`` (N), at its
+    :func:`posture`: what the distribution plans with."""
+    model = get_model(name) if isinstance(name, str) else name
     if not 0.0 <= 2 * margin < float(np.min(model.f_max - model.f_min)):
         raise UsageError(f"force_margin = {margin} N leaves no force range on {model.name}")
-    return replace(model, f_min=model.f_min + margin, f_max=model.f_max - margin)
+    return replace(
+        model, f_min=model.f_min + margin, f_max=model.f_max - margin, q_nominal=posture(model)
+    )
 
 
 def choose_solver(params: CascadeParams) -> BoundSolver:
@@ -119,20 +181,32 @@ def choose_solver(params: CascadeParams) -> BoundSolver:
 
 
 def finger_of(params: CascadeParams) -> Finger:
-    """The plant of ``params.model``: its coupling and spring, the chapter 10 tendon drives."""
+    """The plant of ``params.model``: its coupling at its :func:`posture`, its spring, the
+    chapter 10 tendon drives, and its MJCF file when it has one."""
     model = get_model(params.model)
     spring = model.springs[0]
     if any(s != spring for s in model.springs) or not isinstance(spring, QuadraticSpring):
         raise UsageError(
             f"the cascade plant needs one quadratic spring for every tendon of {model.name}"
         )
+    q = posture(model)
+    for what, values in (
+        ("link_inertia", params.link_inertia),
+        ("link_damping", params.link_damping),
+    ):
+        if len(values) != model.n:
+            raise UsageError(
+                f"{what}: {len(values)} values for the {model.n} joints of {model.name}"
+            )
     return Finger(
-        coupling=tuple(map(tuple, model.P())),
+        coupling=tuple(map(tuple, model.P(q))),
         link_inertia=params.link_inertia,
         link_damping=params.link_damping,
         tendon=TendonPlant(spring=TendonSpring(spring.k0, spring.c)),
         joints=model.joints,
         tendons=model.tendons,
+        mjcf=model.mjcf,
+        posture=_floats(q),
     )
 
 
@@ -147,7 +221,6 @@ class CascadeStudy:
 def _metrics(
     name: str,
     run: LoopRun,
-    finger: Finger,
     params: CascadeParams,
     target: FloatArray,
     dist: SolverDistribution,
@@ -158,7 +231,6 @@ def _metrics(
     k_imp_eigs = np.linalg.eigvalsh(run.K_imp)
     delivered = loop_metrics(
         run,
-        finger,
         target,
         float(model.f_min.min()),
         float(model.f_max.max()),
@@ -193,7 +265,7 @@ def cascade_study(params: CascadeParams | None = None) -> CascadeStudy:
         runs[name] = simulate_loop(
             finger, params.loop, dist, target, params.disturbance, correction
         )
-        rows.append(_metrics(name, runs[name], finger, params, target, dist, correction))
+        rows.append(_metrics(name, runs[name], params, target, dist, correction))
     return CascadeStudy(params, solver_name, runs, rows)
 
 
@@ -203,7 +275,6 @@ def cascade_figures(study: CascadeStudy) -> dict[str, Figure]:
     main = study.runs["soft, correction on"]
     model = get_model(params.model)
     target = np.diag(params.targets["soft"])
-    finger = finger_of(params)
     fig, axes = plt.subplots(4, 1, figsize=(10, 12), sharex=True)
     err = main.tau_des - main.tau
     for j in range(err.shape[1]):
@@ -222,9 +293,7 @@ def cascade_figures(study: CascadeStudy) -> dict[str, Figure]:
         title="True tendon forces (solid) and the distribution's output (dotted)",
     )
     legend_outside(axes[1], "tendon")
-    K_fit = measured_stiffness(
-        main, finger.link_inertia, finger.link_damping, params.disturbance.start
-    )
+    K_fit = measured_stiffness(main, params.disturbance.start)
     for j in range(target.shape[0]):
         ref = target[j, j]
         (line,) = axes[2].plot(
@@ -268,6 +337,9 @@ def run_cascade_simulation(out_dir: Path, params: CascadeParams | None = None) -
 
 
 __all__ = [
+    "DEFLECTION",
+    "SOFT_SHARE",
+    "STIFF_OVER_SOFT",
     "CascadeParams",
     "CascadeStudy",
     "SolverDistribution",
@@ -275,6 +347,9 @@ __all__ = [
     "cascade_study",
     "choose_solver",
     "finger_of",
+    "per_joint",
     "planning_model",
+    "posture",
     "run_cascade_simulation",
+    "scaled_targets",
 ]

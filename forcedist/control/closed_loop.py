@@ -38,9 +38,12 @@ from forcedist.control.loop_metrics import loop_metrics
 from forcedist.control.plant import FloatArray
 from forcedist.control.report import Row, joint_label, legend_outside, plt, write_report
 from forcedist.control.stiffness import ImpedanceGuard
+from forcedist.errors import UsageError
 from forcedist.machine import cpu_name
+from forcedist.problem import Request
 from forcedist.sampling import closure
 from forcedist.solve import BoundSolver, make_solver
+from forcedist.solvers import get_solver
 
 #: the profile of ``suites.trajectory`` in benchmarks/suites.toml: (time s, closure 0..1)
 GRASP_PROFILE = ((0.0, 0.0), (0.1, 0.0), (0.5, 1.0), (1.3, 1.0), (1.7, 0.0), (2.0, 0.0))
@@ -110,9 +113,14 @@ class ClosedLoopParams:
     plant: str = "mujoco"
     cross_check_plant: str | None = "in-house"  # None: no cross-check
     distributions: tuple[Distribution, ...] = field(default_factory=default_distributions)
-    #: K_eff,des = K_q(f_s, ..., f_s) / eps: by (8.2) the distribution is asked for the joint
-    #: stiffness of every tendon at f_s, which it can give exactly at zero torque, so the
-    #: distributions differ by how they trade stiffness for the grasp torque
+    #: "reachable": K_eff,des = K_q(f_s, ..., f_s) / eps: by (8.2) the distribution is asked
+    #: for the joint stiffness of every tendon at f_s, which it can give exactly at zero
+    #: torque, so the distributions differ by how they trade stiffness for the grasp torque.
+    #: "unreachable": K_eff,des = UNREACHABLE_FACTOR P^T diag(k_t(f_max)) P / eps, stiffer than
+    #: any forces within the limits give (with a constant P, K_q(f) <= K_q(f_max) in the
+    #: Loewner order since every k_t grows with f), so the distributions differ by how they
+    #: approximate it
+    stiffness: str = "reachable"
     stiffness_force: float = 20.0  # f_s, N
     load: GraspLoad = field(default_factory=lambda: GraspLoad(grasp=(0.02, 0.25, 0.12, 0.04)))
     force_margin: float = _Cascade.force_margin
@@ -138,10 +146,49 @@ class ClosedLoopParams:
     )
 
     def target(self) -> FloatArray:
-        """K_eff,des (n x n, N m/rad)."""
+        """K_eff,des (n x n, N m/rad) of :attr:`stiffness`."""
         model = planning_model(self.model, 0.0)
-        K_q = model.evaluate(np.full(model.m, self.stiffness_force))[2]
+        if self.stiffness == "reachable":
+            K_q = model.evaluate(np.full(model.m, self.stiffness_force))[2]
+        elif self.stiffness == "unreachable":
+            finger = finger_of(_Cascade.for_model(self.model))
+            K_q = UNREACHABLE_FACTOR * finger.joint_stiffness(model.f_max)
+        else:
+            raise UsageError(f"stiffness {self.stiffness!r}: expected reachable or unreachable")
         return K_q / self.loop.eps
+
+    @classmethod
+    def for_model(cls, name: str) -> ClosedLoopParams:
+        """The benchmark on the model ``name``: the built-in index finger's parameters as they
+        are; for another model, a grasp of GRASP_SHARE of the torque each joint's tendons can
+        give at the posture, probes deflecting each joint by about PROBE_DEFLECTION rad, and no
+        cross-check where the plant is the model's own MJCF (the in-house plant has neither
+        its inertia nor its geometry)."""
+        params = cls(model=name)
+        if name == cls.model:
+            return params
+        model = planning_model(name, params.force_margin)
+        P = model.P()
+        tau_max = np.maximum(P * model.f_max[:, None], P * model.f_min[:, None]).sum(axis=0)
+        n = model.n
+        probe = Disturbance(
+            amplitude=tuple(map(float, PROBE_DEFLECTION * np.diag(params.target()))),
+            frequency=tuple(map(float, 0.7 + 0.3 * np.arange(n))),
+            start=params.load.probe.start,
+        )
+        return replace(
+            params,
+            load=replace(params.load, grasp=tuple(map(float, GRASP_SHARE * tau_max)), probe=probe),
+            cross_check_plant=None if model.mjcf else params.cross_check_plant,
+        )
+
+
+#: the unreachable target is this many times the stiffness of every tendon at f_max
+UNREACHABLE_FACTOR = 2.0
+#: on a model other than the built-in finger: the grasp is this share of the largest torque
+#: each joint's tendons give within the limits, and the probe deflects each joint by about
+#: this many rad against the reachable target (the built-in finger's: 0.015-0.075, 0.005-0.013)
+GRASP_SHARE, PROBE_DEFLECTION = 0.06, 0.01
 
 
 @dataclass
@@ -152,6 +199,7 @@ class ClosedLoopStudy:
     rows: list[Row]
     cross_check: list[Row]
     environment: dict[str, str]
+    not_installed: list[str]  # distributions whose solver needs a package not installed here
 
 
 def _solver(params: ClosedLoopParams, dist: Distribution) -> BoundSolver:
@@ -190,7 +238,6 @@ def _run(
 
 def _row(
     params: ClosedLoopParams,
-    finger: Finger,
     dist: Distribution,
     run: LoopRun,
     distribute: SolverDistribution,
@@ -199,7 +246,6 @@ def _row(
     model = planning_model(params.model, 0.0)
     metrics = loop_metrics(
         run,
-        finger,
         params.target(),
         float(model.f_min.min()),
         float(model.f_max.max()),
@@ -237,17 +283,18 @@ def closed_loop_study(
     ``params.cross_check_plant``. ``time_c=False`` reports Python call times only (no C build:
     the fast tests)."""
     params = params or ClosedLoopParams()
-    finger = finger_of(_Cascade(model=params.model))
+    finger = finger_of(_Cascade.for_model(params.model))
     runs, rows = {}, []
-    for dist in params.distributions:
+    ready = [d for d in params.distributions if get_solver(d.solver).installed]
+    for dist in ready:
         run, distribute = _run(params, finger, dist, params.plant)
         runs[dist.label] = run
-        rows.append(_row(params, finger, dist, run, distribute, time_c))
+        rows.append(_row(params, dist, run, distribute, time_c))
     cross: list[Row] = []
     if params.cross_check_plant is not None:
-        first = params.distributions[0]
+        first = ready[0]
         other, distribute = _run(params, finger, first, params.cross_check_plant)
-        other_row = _row(params, finger, first, other, distribute, time_c=False)
+        other_row = _row(params, first, other, distribute, time_c=False)
         for key, tol in params.tolerances.items():
             a, b = float(rows[0][key]), float(other_row[key])
             cross.append(
@@ -282,7 +329,8 @@ def closed_loop_study(
         "mujoco": version("mujoco"),
         "casadi": version("casadi"),
     }
-    return ClosedLoopStudy(params, finger, runs, rows, cross, env)
+    skipped = [d.label for d in params.distributions if d not in ready]
+    return ClosedLoopStudy(params, finger, runs, rows, cross, env, skipped)
 
 
 def closed_loop_figures(study: ClosedLoopStudy) -> dict[str, Figure]:
@@ -327,13 +375,13 @@ def closed_loop_figures(study: ClosedLoopStudy) -> dict[str, Figure]:
         bbox_to_anchor=(1.01, 1),
     )
     axes[0].invert_yaxis()
+    model = planning_model(study.params.model, 0.0)
     fig.suptitle(
-        f"Closed loop on {study.params.model}, plant: {study.params.plant}, "
-        f"{study.params.loop.duration:g} s grasp and release"
+        f"Closed loop on {model.name}, plant: {study.params.plant}, "
+        f"{study.params.loop.duration:g} s grasp and release, {study.params.stiffness} K_eff,des"
     )
     fig.tight_layout()
 
-    model = planning_model(study.params.model, 0.0)
     fig2, axes2 = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
     first = next(iter(study.runs.values()))
     axes2[0].plot(first.t, first.tau_ext, lw=1)
@@ -373,6 +421,8 @@ def _summary(study: ClosedLoopStudy) -> dict[str, Any]:
         f"{p.c_timing_every}th request of the run, cold-started, {p.c_timing_repeats} repeats; "
         "Python call: the solver's call time in the loop, warm-started",
     }
+    if study.not_installed:
+        summary["not run (solver not installed)"] = ", ".join(study.not_installed)
     if study.cross_check:
         ok = all(r["within"] is True for r in study.cross_check if r["within"] != "reported")
         summary[f"cross-check {p.plant} vs {p.cross_check_plant}"] = (
@@ -381,30 +431,64 @@ def _summary(study: ClosedLoopStudy) -> dict[str, Any]:
     return summary
 
 
+def best_stiffness_error(params: ClosedLoopParams) -> float:
+    """||K_q(f*) - K_mech,des||_F / ||K_mech,des||_F (%) of IPOPT's forces f* at zero torque
+    for the target of ``params``: how far the tendons' best stiffness is from the (8.2) target
+    (zero where it is reachable)."""
+    model = planning_model(params.model, params.force_margin)
+    K_mech_des = params.target() * params.loop.eps
+    result = make_solver("ipopt", model, formulation="7.6").run(
+        Request(tau_des=np.zeros(model.n), K_des=K_mech_des)
+    )
+    K_q = model.evaluate(result.f)[2]
+    return 100 * float(np.linalg.norm(K_q - K_mech_des) / np.linalg.norm(K_mech_des))
+
+
 def run_closed_loop_simulation(out_dir: Path, params: ClosedLoopParams | None = None) -> list[Path]:
-    """Run the closed-loop benchmark and write its report and figures to ``out_dir``."""
+    """Run the closed-loop benchmark, on the reachable target of ``params`` and on the
+    unreachable one, and write its report and figures to ``out_dir``."""
+    params = params or ClosedLoopParams()
     study = closed_loop_study(params)
+    unreachable = closed_loop_study(
+        replace(params, stiffness="unreachable", cross_check_plant=None)
+    )
     tables = {"Distributions in the closed loop": study.rows}
     if study.cross_check:
         tables[f"Cross-check: {study.rows[0]['distribution']} on both plants"] = study.cross_check
+    tables["Distributions in the closed loop, unreachable K_eff,des"] = unreachable.rows
+    summary = _summary(study)
+    for scenario in (study, unreachable):
+        p = scenario.params
+        summary[f"K_eff,des {p.stiffness} (diagonal, N m/rad)"] = [
+            float(v) for v in np.diag(p.target())
+        ]
+        summary[f"best K_q error at zero torque, {p.stiffness} target (IPOPT, %)"] = (
+            best_stiffness_error(p)
+        )
+    figures = closed_loop_figures(study)
+    figures |= {f"{k}_unreachable": v for k, v in closed_loop_figures(unreachable).items()}
     return write_report(
         out_dir,
         "closed-loop",
         "Closed loop: the distributions compared inside the cascade",
         study.params,
         tables,
-        _summary(study),
-        closed_loop_figures(study),
+        summary,
+        figures,
     )
 
 
 __all__ = [
     "ALGORITHM2_ITERATIONS",
     "GRASP_PROFILE",
+    "GRASP_SHARE",
+    "PROBE_DEFLECTION",
+    "UNREACHABLE_FACTOR",
     "ClosedLoopParams",
     "ClosedLoopStudy",
     "Distribution",
     "GraspLoad",
+    "best_stiffness_error",
     "closed_loop_figures",
     "closed_loop_study",
     "default_distributions",

@@ -8,14 +8,21 @@ integrates the links and computes the tendon path h(q):
 
 - ``in-house`` (:class:`InHouseFinger`): semi-implicit Euler in NumPy, h = P q. Fast; the tests
   use it.
-- ``mujoco`` (:class:`~forcedist.control.mujoco_finger.MujocoFinger`): the finger as an MJCF
-  model with hinge joints and MuJoCo tendons; the spring force is applied as the tendon force at
-  every MuJoCo step. The default of the committed closed-loop report.
+- ``mujoco`` (:class:`~forcedist.control.mujoco_finger.MujocoFinger`): MuJoCo integrates the
+  links and computes the tendon path: of the model's own MJCF file when it has one (its
+  inertias, damping, armature, joint ranges and tendon geometry), else of an MJCF generated from
+  the coupling; the spring force is applied through MuJoCo's tendon Jacobian at every MuJoCo
+  step. The default of the committed closed-loop report.
+
+Every plant reports the joint-space mass matrix and the links' own velocity torques, so that
+the stiffness measured from a run (:func:`~forcedist.control.loop_metrics.measured_stiffness`)
+removes the full inertia, not only its diagonal.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Protocol
 
 import numpy as np
@@ -34,6 +41,10 @@ class Finger:
     tendon: TendonPlant = field(default_factory=TendonPlant)
     joints: tuple[str, ...] = ()  # names (MJCF); j1..jn when empty
     tendons: tuple[str, ...] = ()  # names (MJCF); t1..tm when empty
+    #: the model's own MJCF file: the MuJoCo plant is this file (``link_inertia`` and
+    #: ``link_damping`` then serve the in-house plant only), at joint positions posture + q
+    mjcf: Path | None = None
+    posture: tuple[float, ...] = ()  # rad per joint, the loop's q = 0; zeros when empty
 
     @property
     def P(self) -> FloatArray:
@@ -69,6 +80,15 @@ class FingerPlant(Protocol):
         """Tendon path h(q) taken up by the joints (m); the elongation is r theta - h."""
         ...
 
+    def mass_matrix(self) -> FloatArray:
+        """The joint-space inertia M(q) (n x n, kg m^2)."""
+        ...
+
+    def bias_torque(self) -> FloatArray:
+        """The links' own velocity torques (N m): Coriolis and centrifugal plus viscous joint
+        damping, so that M qdd + bias = tau_ext + tendon, spring and limit torques."""
+        ...
+
     def path_rate(self) -> FloatArray:
         """dh/dt = P(q) qd (m/s)."""
         ...
@@ -92,6 +112,12 @@ class InHouseFinger:
 
     def path_rate(self) -> FloatArray:
         return self.finger.P @ self.qd
+
+    def mass_matrix(self) -> FloatArray:
+        return np.diag(self.finger.link_inertia)
+
+    def bias_torque(self) -> FloatArray:
+        return np.asarray(self.finger.link_damping) * self.qd
 
     def advance(self, tau_m: FloatArray, tau_ext: FloatArray, duration: float) -> None:
         P, drive, dt = self.finger.P, self.finger.tendon, self.step

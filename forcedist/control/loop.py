@@ -97,6 +97,8 @@ class LoopRun:
     K_eff_est: FloatArray  # (8.1) with K_mech_est
     K_eff: FloatArray  # (8.1) with K_mech
     projected: FloatArray  # 1 where the guard acted
+    M: FloatArray  # the plant's joint-space inertia M(q), for the stiffness fit
+    tau_bias: FloatArray  # the plant's Coriolis and viscous damping torques, for the fit
 
     def stiffness_deviation(self, K_eff_des: FloatArray) -> FloatArray:
         """||K_eff(t) - K_eff,des||_F / ||K_eff,des||_F at every sample (true forces)."""
@@ -166,6 +168,8 @@ def simulate_loop(
             ("K_eff_est", gain.K_eff),
             ("projected", float(gain.projected)),
             ("K_eff", serial_interconnection(K_imp=gain.K_imp, K_mech=K_mech)),
+            ("M", plant.mass_matrix()),
+            ("tau_bias", plant.bias_torque()),
         ):
             rec[key].append(value)
         plant.advance(tau_m, tau_ext, T)

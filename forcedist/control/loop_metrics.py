@@ -8,12 +8,17 @@ and the closed-loop benchmark.
   f_max), the number of excursions below f_min and of slack events (a true force reaching zero),
   counted per tendon at their onsets, and the peak force rate |df/dt| between samples;
 - effective stiffness *measured* from the simulated deflection: a least-squares fit of the
-  external torque, less the links' own inertial and damping torques M q_ddot + D q_dot, against
-  the joint deflection x = q - q_des (q_des = 0): tau_ext - M q_ddot - D q_dot = K x + b, every
-  row of K full; next to the mean of the value from (8.1) over the same samples. M and D are
-  the finger's (known) link inertia and damping: fitted alongside K they are not separable from
-  it under a sinusoidal disturbance (q_ddot = -omega^2 q), and left out they bias K by omega^2 M
-  (23 % on the distal joint at 1.7 Hz).
+  external torque, less the links' own inertial and velocity torques, against the joint
+  deflection x = q - q_des (q_des = 0): tau_ext - M(q) q_ddot - c(q, q_dot) = K x + b, every row
+  of K full; next to the mean of the value from (8.1) over the same samples. M(q) is the
+  plant's full joint-space inertia at every sample (MuJoCo's ``mj_fullM`` on the user's file,
+  whose links couple the joints: off-diagonal entries of M are not assumed away) and c its
+  Coriolis and viscous damping torques (MuJoCo's ``qfrc_bias - qfrc_damper``; D q_dot on the
+  in-house plant), both recorded by the plant (:class:`~forcedist.control.loop.LoopRun`). They
+  are known, not fitted: alongside K they are not separable from it under a sinusoidal
+  disturbance (q_ddot = -omega^2 q), and left out they bias K by omega^2 M (23 % on the distal
+  joint at 1.7 Hz). The file's own joint springs and limits stay in K: they are part of the
+  stiffness the finger shows.
 """
 
 from __future__ import annotations
@@ -21,9 +26,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
-from forcedist.control.finger import Finger
 from forcedist.control.loop import LoopRun
 from forcedist.control.plant import FloatArray
 
@@ -34,18 +37,16 @@ def _onsets(flags: np.ndarray) -> int:
     return int(np.sum(padded[1:] & ~padded[:-1]))
 
 
-def measured_stiffness(
-    run: LoopRun, inertia: ArrayLike, damping: ArrayLike, start: float
-) -> FloatArray:
-    """K_eff (n x n, N m/rad) fitted to the samples at t >= ``start`` (see the module doc);
-    ``inertia`` and ``damping`` are the links' diagonal M and D.
+def measured_stiffness(run: LoopRun, start: float) -> FloatArray:
+    """K_eff (n x n, N m/rad) fitted to the samples at t >= ``start`` (see the module doc),
+    with the inertial torque M(q) q_ddot of the full mass matrix the plant recorded.
 
     The accelerations are central differences of the sampled joint velocities.
     """
     T = float(run.t[1] - run.t[0])
     keep = run.t >= start
     qdd = np.gradient(run.qd, T, axis=0)
-    y = run.tau_ext - np.asarray(inertia) * qdd - np.asarray(damping) * run.qd
+    y = run.tau_ext - np.einsum("kij,kj->ki", run.M, qdd) - run.tau_bias
     x = run.q[keep]
     A = np.hstack([x, np.ones((len(x), 1))])
     coef, *_ = np.linalg.lstsq(A, y[keep], rcond=None)
@@ -58,14 +59,12 @@ def _relative(K: FloatArray, K_ref: FloatArray) -> float:
 
 def loop_metrics(
     run: LoopRun,
-    finger: Finger,
     K_eff_des: FloatArray,
     f_min: float,
     f_max: float,
     start: float,
 ) -> dict[str, Any]:
-    """The delivered-torque, tendon-force and stiffness figures of ``run`` on ``finger`` (keys
-    with units).
+    """The delivered-torque, tendon-force and stiffness figures of ``run`` (keys with units).
 
     ``start`` is when the disturbance starts: the stiffness fit and the mean of (8.1) use the
     samples from then on; every other figure uses the whole run.
@@ -75,7 +74,7 @@ def loop_metrics(
     commanded = run.tau_des.max(axis=0) - run.tau_des.min(axis=0)
     share = np.abs(err).max(axis=0) / np.where(commanded > 0, commanded, np.nan)
     below, above = run.f < f_min, run.f > f_max
-    K_fit = measured_stiffness(run, finger.link_inertia, finger.link_damping, start)
+    K_fit = measured_stiffness(run, start)
     K_81 = run.K_eff[run.t >= start].mean(axis=0)
     return {
         "torque_error_rms_mNm": 1e3 * float(np.sqrt(np.mean(err**2))),

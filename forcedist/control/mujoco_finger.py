@@ -1,17 +1,27 @@
 """The finger as a MuJoCo model: the plant of the closed-loop report.
 
-The MJCF is a chain of bodies with one hinge joint each, and one MuJoCo tendon per tendon of the
-model. With a constant coupling the tendons are *fixed* tendons whose coefficients are the rows
-of P, so MuJoCo's tendon length is h = P q and its moment arm dh/dq = P (errata 1: P = dh/dq).
-Each tendon carries a ``motor`` actuator (gear 1): at every MuJoCo step the spring force of
-chapters 8-10, f = f_t(r theta - h) with h read from MuJoCo after its position stage, is written
-to the actuator (MJCF's own tendon springs are linear), MuJoCo applies tau = P^T f with the
-external torque and integrates the links, and the motors (10.1) advance with the same step.
+The plant is the model's own MJCF file when it has one (:attr:`Finger.mjcf`), compiled by the
+model loader (:func:`~forcedist.models.mjcf.compile_mjcf`): its bodies' inertias, its joints'
+damping, armature and ranges, its tendon geometry (fixed, spatial over sites and whatever else
+MuJoCo routes). The tendon force of each of the model's tendons is applied through MuJoCo's own
+tendon Jacobian, qfrc_applied = tau_ext + ten_J(q)^T f, so the plant's geometry is MuJoCo's
+and not forcedist's h(q). What the hand controller has no model of is switched off: gravity
+(no gravity compensation), contacts and the file's own actuators (the tendon drives act in
+their place). The MuJoCo timestep is the loop's plant step; the integrator is the file's.
 
-The links' inertia is the joint armature and their viscous friction the joint damping: the
-finger's links are decoupled, as in the in-house plant, so the cross-check compares integrators
-and not two different mechanisms. The bodies carry the phalanx geometry (capsules, for viewing)
-with a negligible mass (1 mg); there is no gravity and no contact.
+Without a file the MJCF is generated from the constant coupling (:func:`finger_mjcf`): a
+chain of bodies with one hinge joint each, and one *fixed* tendon per tendon of the model whose
+coefficients are the rows of P, so MuJoCo's tendon length is h = P q and its moment arm
+dh/dq = P (errata 1: P = dh/dq). The links' inertia is the joint armature and their viscous
+friction the joint damping: the links are decoupled, as in the in-house plant, so the
+cross-check compares integrators and not two different mechanisms. The bodies carry the phalanx
+geometry (capsules, for viewing) with a negligible mass (1 mg); there is no gravity and no
+contact.
+
+At every MuJoCo step the spring force of chapters 8-10, f = f_t(r theta - h) with h read from
+MuJoCo after its position stage, is applied; MuJoCo integrates the links, and the motors
+(10.1) advance with the same step. The path h is MuJoCo's ``ten_length`` less its value at the
+start (the loop starts at rest at q = 0, the model's posture).
 """
 
 from __future__ import annotations
@@ -24,6 +34,7 @@ import numpy as np
 
 from forcedist.control.finger import Finger
 from forcedist.control.plant import FloatArray
+from forcedist.errors import UsageError
 
 #: MuJoCo's compiled bindings, which pyright cannot see into (their names come from a star
 #: import of extension modules): typed as what they are, a module
@@ -80,50 +91,98 @@ def finger_mjcf(finger: Finger, timestep: float, name: str = "finger") -> str:
             if P[i, j] != 0.0
         ]
         lines.append("    </fixed>")
-    lines += ["  </tendon>", "  <actuator>"]
-    lines += [
-        f'    <motor name={quoteattr(f"pull_{t}")} tendon={quoteattr(t)} gear="1"/>'
-        for t in tendons
-    ]
-    lines += ["  </actuator>", "</mujoco>", ""]
+    lines += ["  </tendon>", "</mujoco>", ""]
     return "\n".join(lines)
 
 
 class MujocoFinger:
-    """MuJoCo integrates the links (Euler, joint damping implicit, as MuJoCo does) and computes
-    the tendon path; the tendon drives (10.1) advance in step with it."""
+    """MuJoCo integrates the links (the file's integrator; Euler, joint damping implicit, for the
+    generated finger) and computes the tendon path; the tendon drives (10.1) advance in step
+    with it. ``q`` and ``qd`` are the model's joints, in the model's order, relative to
+    :attr:`Finger.posture`."""
 
     def __init__(self, finger: Finger, q0: FloatArray, theta0: FloatArray, step: float) -> None:
         self.finger, self.step = finger, step
-        self.xml = finger_mjcf(finger, step)
-        self.model = mujoco.MjModel.from_xml_string(self.xml)
-        self.data = mujoco.MjData(self.model)
-        self.data.qpos[:] = q0
-        mujoco.mj_forward(self.model, self.data)
+        if finger.mjcf is None:
+            self.model = mujoco.MjModel.from_xml_string(finger_mjcf(finger, step))
+        else:
+            from forcedist.models.mjcf import compile_mjcf
+
+            self.model = compile_mjcf(finger.mjcf)
+        model = self.model
+        off = mujoco.mjtDisableBit
+        model.opt.timestep = step
+        model.opt.disableflags |= int(
+            off.mjDSBL_GRAVITY | off.mjDSBL_CONTACT | off.mjDSBL_ACTUATION
+        )
+        joints = [self._id(mujoco.mjtObj.mjOBJ_JOINT, j, "joint") for j in finger.joint_names]
+        free = sorted(set(range(model.njnt)) - set(joints))
+        if free:
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, free[0])
+            raise UsageError(
+                f"joint {name!r} of the MJCF is not one of the model's joints: the plant would "
+                "leave it free (list every joint of the file in the model)"
+            )
+        self.qpos = np.array([model.jnt_qposadr[j] for j in joints])
+        self.dof = np.array([model.jnt_dofadr[j] for j in joints])
+        self.tendon_ids = np.array(
+            [self._id(mujoco.mjtObj.mjOBJ_TENDON, t, "tendon") for t in finger.tendon_names]
+        )
+        self.posture = np.asarray(finger.posture or np.zeros(len(joints)), dtype=float)
+        self.data = mujoco.MjData(model)
+        self.data.qpos[self.qpos] = self.posture + q0
+        mujoco.mj_forward(model, self.data)
+        self.length0 = self.data.ten_length[self.tendon_ids].copy()
+        self._J = np.zeros((model.ntendon, model.nv))
         self.theta, self.theta_dot = np.array(theta0, dtype=float), np.zeros(len(theta0))
+
+    def _id(self, kind: Any, name: str, what: str) -> int:
+        i = mujoco.mj_name2id(self.model, kind, name)
+        if i < 0:
+            raise UsageError(f"{what} {name!r} of the model is not in its MJCF file")
+        return int(i)
 
     @property
     def q(self) -> FloatArray:
-        return self.data.qpos.copy()
+        return self.data.qpos[self.qpos] - self.posture
 
     @property
     def qd(self) -> FloatArray:
-        return self.data.qvel.copy()
+        return self.data.qvel[self.dof]
 
     def path(self) -> FloatArray:
-        return self.data.ten_length.copy()
+        return self.data.ten_length[self.tendon_ids] - self.length0
 
     def path_rate(self) -> FloatArray:
-        return self.data.ten_velocity.copy()
+        return self.data.ten_velocity[self.tendon_ids]
+
+    def tendon_jacobian(self) -> FloatArray:
+        """MuJoCo's tendon Jacobian d ten_length / dq of the model's tendons and joints (m x n),
+        at the present position stage."""
+        m = self.model
+        mujoco.mju_sparse2dense(
+            self._J, self.data.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind
+        )
+        return self._J[np.ix_(self.tendon_ids, self.dof)]
+
+    def mass_matrix(self) -> FloatArray:
+        M = np.zeros((self.model.nv, self.model.nv))
+        mujoco.mj_fullM(self.model, self.data, M)
+        return M[np.ix_(self.dof, self.dof)]
+
+    def bias_torque(self) -> FloatArray:
+        return (self.data.qfrc_bias - self.data.qfrc_damper)[self.dof]
 
     def advance(self, tau_m: FloatArray, tau_ext: FloatArray, duration: float) -> None:
         drive, model, data = self.finger.tendon, self.model, self.data
-        data.qfrc_applied[:] = tau_ext
         for _ in range(round(duration / self.step)):
-            mujoco.mj_step1(model, data)  # positions and velocities: the tendon lengths
-            path = data.ten_length.copy()
-            data.ctrl[:] = drive.force(self.theta, path)
-            mujoco.mj_step2(model, data)  # actuation, accelerations, integration
+            mujoco.mj_step1(model, data)  # positions and velocities: tendon lengths, ten_J
+            path = self.path()
+            data.qfrc_applied[:] = 0.0
+            data.qfrc_applied[self.dof] = tau_ext + self.tendon_jacobian().T @ drive.force(
+                self.theta, path
+            )
+            mujoco.mj_step2(model, data)  # accelerations, integration
             self.theta, self.theta_dot = drive.step(
                 self.theta, self.theta_dot, tau_m, self.step, path
             )

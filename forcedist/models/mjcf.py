@@ -29,6 +29,7 @@ import itertools
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -57,6 +58,18 @@ class MjcfHand:
     q_range: np.ndarray  # n x 2
 
 
+def compile_mjcf(path: Path, src: str = "<mjcf>", field: str = "mjcf") -> Any:
+    """MuJoCo's compiled ``MjModel`` of ``path``: the one compilation of a model's file, for its
+    geometry here and for the closed loop's plant. A compiler error is a :class:`FieldError`
+    on ``field``."""
+    import mujoco
+
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))  # pyright: ignore[reportAttributeAccessIssue]  (compiled bindings)
+    except (ValueError, OSError) as e:  # MuJoCo's compiler errors name file, line and element
+        raise FieldError(field, f"MuJoCo cannot compile {path.name}: {e}", src) from e
+
+
 def load_mjcf(
     path: Path,
     joints: tuple[str, ...] | None = None,
@@ -69,11 +82,7 @@ def load_mjcf(
     order). Every problem is a :class:`FieldError` on ``field``."""
     import mujoco
 
-    try:
-        mj = mujoco.MjModel.from_xml_path(str(path))  # pyright: ignore[reportAttributeAccessIssue]  (compiled bindings)
-    except (ValueError, OSError) as e:  # MuJoCo's compiler errors name file, line and element
-        raise FieldError(field, f"MuJoCo cannot compile {path.name}: {e}", src) from e
-    geometry = _Geometry(mj, mujoco, src, field)
+    geometry = _Geometry(compile_mjcf(path, src, field), mujoco, src, field)
     all_joints = geometry.joint_names
     all_tendons = geometry.tendon_names
     joints = all_joints if joints is None else joints
@@ -310,5 +319,6 @@ __all__ = [
     "MjcfHand",
     "Scalar",
     "Vec",
+    "compile_mjcf",
     "load_mjcf",
 ]

@@ -88,11 +88,11 @@ def model_from_dict(data: dict[str, Any], src: str = "<dict>", base: Path = Path
     unknown = sorted(set(data) - _TOP_LEVEL)
     if unknown:
         raise FieldError(unknown[0], f"unknown field (known: {', '.join(sorted(_TOP_LEVEL))})", src)
-    q_range = None
+    q_range, mjcf = None, None
     if "mjcf" in data:
         hand = _mjcf(data, src, base)
         joints, tendons, coupling, q_nominal = hand.joints, hand.tendons, hand.coupling, hand.q_ref
-        q_range, rank_field = hand.q_range, "mjcf"
+        q_range, mjcf, rank_field = hand.q_range, hand.path, "mjcf"
     else:
         joints = _names(data, "joints", src)
         tendons = _names(data, "tendons", src)
@@ -127,6 +127,7 @@ def model_from_dict(data: dict[str, Any], src: str = "<dict>", base: Path = Path
         description=f"user model from {src}",
         source=src,
         q_range=q_range,
+        mjcf=mjcf,
     )
     rank = np.linalg.matrix_rank(model.P(q_nominal))
     if rank < n:
