@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from forcedist.control.finger import Finger
 from forcedist.control.loop import LoopRun
 from forcedist.control.loop_metrics import loop_metrics, measured_stiffness
 
-M, D = np.array([5e-4, 3e-4]), np.array([0.05, 0.02])
+# the links couple the joints: a full inertia, as a chain of massive bodies has
+M = np.array([[5e-4, 2.5e-4], [2.5e-4, 3e-4]])
+D = np.array([0.05, 0.02])
 K_TRUE = np.array([[0.6, 0.1], [0.1, 0.3]])
 
 
@@ -28,7 +31,7 @@ def _run(n: int = 3000, T: float = 1e-3) -> LoopRun:
         Q.append(q.copy())
         QD.append(qd.copy())
         for _ in range(sub):
-            qd = qd + (T / sub) * (tau_ext[k] - D * qd - K_TRUE @ q) / M
+            qd = qd + (T / sub) * np.linalg.solve(M, tau_ext[k] - D * qd - K_TRUE @ q)
             q = q + (T / sub) * qd
     f = np.full((n, 2), 10.0)
     f[100:110, 0] = 4.0
@@ -53,6 +56,8 @@ def _run(n: int = 3000, T: float = 1e-3) -> LoopRun:
         K_eff_est=eye,
         K_eff=np.broadcast_to(K_TRUE, (n, 2, 2)),
         projected=np.zeros(n),
+        M=np.broadcast_to(M, (n, 2, 2)),
+        tau_bias=D * np.array(QD),
     )
 
 
@@ -63,17 +68,17 @@ def run() -> LoopRun:
 
 def test_the_fit_finds_the_stiffness_of_the_simulated_deflection(run) -> None:
     # 1 ms central differences of the sampled velocity: within 0.002 N m/rad
-    np.testing.assert_allclose(measured_stiffness(run, M, D, start=0.0), K_TRUE, atol=2e-3)
+    np.testing.assert_allclose(measured_stiffness(run, start=0.0), K_TRUE, atol=2e-3)
     # without removing the links' inertia and damping the fit is biased (what it guards against)
-    biased = measured_stiffness(run, 0 * M, 0 * D, start=0.0)
+    biased = measured_stiffness(replace(run, M=0 * run.M, tau_bias=0 * run.tau_bias), start=0.0)
     assert np.abs(biased - K_TRUE).max() > 0.01
+    # and so it is with the diagonal of the inertia only
+    diagonal = replace(run, M=np.broadcast_to(np.diag(np.diag(M)), run.M.shape))
+    assert np.abs(measured_stiffness(diagonal, start=0.0) - K_TRUE).max() > 0.01
 
 
 def test_metrics_of_a_known_run(run) -> None:
-    finger = Finger(
-        coupling=((0.01, 0.0), (0.0, 0.01)), link_inertia=tuple(M), link_damping=tuple(D)
-    )
-    m = loop_metrics(run, finger, K_TRUE, f_min=5.0, f_max=120.0, start=0.0)
+    m = loop_metrics(run, K_TRUE, f_min=5.0, f_max=120.0, start=0.0)
     assert m["torque_error_max_mNm"] == pytest.approx(4.0)
     assert m["torque_error_max_share_pct"] == pytest.approx(2.0, rel=1e-3)
     assert m["f_true_min_N"] == 0.0 and m["f_true_max_N"] == 10.0
