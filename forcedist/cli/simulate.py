@@ -22,7 +22,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
             "fixed vs scheduled tendon force control), cascade (the whole chain on the finger "
             "at 1 kHz), closed-loop (the distributions compared inside the cascade on a grasp "
             "and release, MuJoCo plant, cross-checked against the in-house plant; builds the "
-            "C solvers to time them). Writes metrics.json, metrics.md and PNG figures."
+            "C solvers to time them). With --model, cascade and closed-loop run on that model, "
+            "on its own MJCF file as the MuJoCo plant where it has one. Writes metrics.json, "
+            "metrics.md and PNG figures."
         ),
     )
     p.add_argument("name", choices=NAMES, help="which simulation")
@@ -53,22 +55,19 @@ def run(args: argparse.Namespace) -> int:
     from forcedist.control.simulations import ON_A_MODEL, SIMULATIONS
     from forcedist.models import get_model
 
-    model = None
-    if args.model is not None:
+    name: str | None = args.model
+    folder = DEFAULT_ROOT / args.name
+    if name is not None:
         if args.name not in ON_A_MODEL:
             raise UsageError(f"--model: applies to {' and '.join(ON_A_MODEL)} only")
-        model = get_model(args.model)  # a bad file or name: one line, before any run
-    folder = DEFAULT_ROOT / args.name
-    if model is not None and args.model != DEFAULT_MODEL:
-        folder = folder / model.name  # a checked name: letters, digits, _ . -
+        model = get_model(name)  # a bad file or name: one line, before any run
+        if name != DEFAULT_MODEL:
+            folder = folder / model.name  # a checked name: letters, digits, _ . -
     out = args.out if args.out is not None else folder
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out}: exists and is not a folder")
     try:
-        if model is None:
-            written = SIMULATIONS[args.name](out)
-        else:
-            written = ON_A_MODEL[args.name](out, args.model)
+        written = SIMULATIONS[args.name](out) if name is None else ON_A_MODEL[args.name](out, name)
     except PermissionError as e:
         raise UsageError(f"--out {out}: cannot write there ({e.strerror})") from e
     for path in written:
