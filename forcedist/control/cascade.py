@@ -1,6 +1,10 @@
-"""The whole chain on the 4-joint finger at 1 kHz: user K_eff,des -> (8.2) K_mech,des -> force
-distribution (a registered solver of the library) -> eight tendon force controllers (10.2) ->
-tendons and links under an external torque, with the K_imp correction of (8.1)."""
+"""The whole chain on the finger at 1 kHz: user K_eff,des -> (8.2) K_mech,des -> force
+distribution (a registered solver of the library) -> one tendon force controller (10.2) per
+tendon -> tendons and links under an external torque, with the K_imp correction of (8.1).
+
+The built-in 4-joint index finger by default; any model with :meth:`CascadeParams.for_model`
+(``forcedist simulate cascade --model M``): targets and disturbance scaled to it, the loops
+holding it at its :func:`posture`, and as the plant its own MJCF file where it has one."""
 
 from __future__ import annotations
 
@@ -198,15 +202,27 @@ def finger_of(params: CascadeParams) -> Finger:
             raise UsageError(
                 f"{what}: {len(values)} values for the {model.n} joints of {model.name}"
             )
+    P, spring_law = model.P(q), TendonSpring(spring.k0, spring.c)
+    geometric = ()
+    if not model.constant_coupling:
+        # K_q(e_i) less its elastic part: the derivative term of a unit force on tendon i
+        unit = np.eye(model.m)
+        geometric = tuple(
+            tuple(
+                map(_floats, model.evaluate(e, q)[2] - P.T @ (spring_law.stiffness(e)[:, None] * P))
+            )
+            for e in unit
+        )
     return Finger(
-        coupling=tuple(map(tuple, model.P(q))),
+        coupling=tuple(map(tuple, P)),
         link_inertia=params.link_inertia,
         link_damping=params.link_damping,
-        tendon=TendonPlant(spring=TendonSpring(spring.k0, spring.c)),
+        tendon=TendonPlant(spring=spring_law),
         joints=model.joints,
         tendons=model.tendons,
         mjcf=model.mjcf,
         posture=_floats(q),
+        geometric=geometric,
     )
 
 

@@ -14,7 +14,13 @@ distribution, on the same load and the same plant (MuJoCo by default):
   timing program where the solver has a C export (on requests of the run, cold-started), and
   the Python call time otherwise (labelled so);
 - the cross-check: the first distribution's run on both plants, with the differences of the
-  metrics against stated tolerances.
+  metrics against stated tolerances;
+- the same runs on an unreachable K_eff,des (:attr:`ClosedLoopParams.stiffness`), stiffer than
+  any forces within the limits give, so the distributions differ by how they approximate it.
+
+On a model other than the built-in index finger (:meth:`ClosedLoopParams.for_model`, ``forcedist
+simulate closed-loop --model M``) the load is scaled to the model and the plant is the model's
+own MJCF file where it has one (:mod:`forcedist.control.mujoco_finger`).
 """
 
 from __future__ import annotations
@@ -152,7 +158,7 @@ class ClosedLoopParams:
             K_q = model.evaluate(np.full(model.m, self.stiffness_force))[2]
         elif self.stiffness == "unreachable":
             finger = finger_of(_Cascade.for_model(self.model))
-            K_q = UNREACHABLE_FACTOR * finger.joint_stiffness(model.f_max)
+            K_q = UNREACHABLE_FACTOR * finger.elastic_stiffness(model.f_max)
         else:
             raise UsageError(f"stiffness {self.stiffness!r}: expected reachable or unreachable")
         return K_q / self.loop.eps

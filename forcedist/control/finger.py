@@ -45,6 +45,9 @@ class Finger:
     #: ``link_damping`` then serve the in-house plant only), at joint positions posture + q
     mjcf: Path | None = None
     posture: tuple[float, ...] = ()  # rad per joint, the loop's q = 0; zeros when empty
+    #: the derivative term of (7.1) per unit force of each tendon at the posture (m x n x n,
+    #: N m/rad per N); empty for a constant coupling, where it is zero
+    geometric: tuple[tuple[tuple[float, ...], ...], ...] = ()
 
     @property
     def P(self) -> FloatArray:
@@ -58,9 +61,18 @@ class Finger:
     def tendon_names(self) -> tuple[str, ...]:
         return self.tendons or tuple(f"t{i + 1}" for i in range(self.P.shape[0]))
 
-    def joint_stiffness(self, f: FloatArray) -> FloatArray:
-        """K_mech = P^T diag(k_t(f)) P of the tendon forces ``f`` (joint stiffness, N m/rad)."""
+    def elastic_stiffness(self, f: FloatArray) -> FloatArray:
+        """P^T diag(k_t(f)) P: the tendons' springs seen at the joints (N m/rad)."""
         return self.P.T @ (self.tendon.spring.stiffness(f)[:, None] * self.P)
+
+    def joint_stiffness(self, f: FloatArray) -> FloatArray:
+        """K_mech of the tendon forces ``f`` (joint stiffness, N m/rad): K_q of (7.1) at the
+        posture, the elastic part and, for a q-dependent coupling, the derivative term, which is
+        linear in f (:attr:`geometric`)."""
+        K = self.elastic_stiffness(f)
+        if self.geometric:
+            K = K + np.einsum("i,ijk->jk", np.asarray(f, dtype=float), np.asarray(self.geometric))
+        return K
 
 
 class FingerPlant(Protocol):

@@ -107,6 +107,17 @@ def test_the_plant_is_the_users_file(chain) -> None:
     np.testing.assert_allclose(posture(model), [0.0, 0.0, 0.5, 0.6])
 
 
+def test_the_loops_stiffness_is_the_models_at_the_posture() -> None:
+    """K_mech of the loop (the K_imp correction, the (8.1) figures) is K_q of (7.1) with the
+    derivative term of the thumb's spatial tendons, which its plant has too."""
+    finger = finger_of(CascadeParams.for_model(THUMB))
+    model = get_model(THUMB)
+    f = np.random.default_rng(1).uniform(5.0, 120.0, model.m)
+    K_q = model.evaluate(f, posture(model))[2]
+    assert np.abs(K_q - finger.elastic_stiffness(f)).max() > 0.1  # the derivative term
+    np.testing.assert_allclose(finger.joint_stiffness(f), K_q, atol=1e-12)
+
+
 def test_tendon_forces_act_through_mujocos_tendon_jacobian() -> None:
     """The generalized force on the plant is ten_J^T f with ten_J MuJoCo's (here by finite
     differences of its tendon lengths), whatever coupling forcedist's finger carries."""
