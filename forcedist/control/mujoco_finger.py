@@ -134,6 +134,8 @@ class MujocoFinger:
         mujoco.mj_forward(model, self.data)
         self.length0 = self.data.ten_length[self.tendon_ids].copy()
         self._J = np.zeros((model.ntendon, model.nv))
+        self._tendon_block = np.ix_(self.tendon_ids, self.dof)
+        self._joint_block = np.ix_(self.dof, self.dof)
         self.theta, self.theta_dot = np.array(theta0, dtype=float), np.zeros(len(theta0))
 
     def _id(self, kind: Any, name: str, what: str) -> int:
@@ -163,12 +165,12 @@ class MujocoFinger:
         mujoco.mju_sparse2dense(
             self._J, self.data.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind
         )
-        return self._J[np.ix_(self.tendon_ids, self.dof)]
+        return self._J[self._tendon_block]
 
     def mass_matrix(self) -> FloatArray:
         M = np.zeros((self.model.nv, self.model.nv))
         mujoco.mj_fullM(self.model, self.data, M)
-        return M[np.ix_(self.dof, self.dof)]
+        return M[self._joint_block]
 
     def bias_torque(self) -> FloatArray:
         return (self.data.qfrc_bias - self.data.qfrc_damper)[self.dof]
