@@ -121,7 +121,9 @@ class ClosedLoopParams:
     distributions: tuple[Distribution, ...] = field(default_factory=default_distributions)
     #: "reachable": K_eff,des = K_q(f_s, ..., f_s) / eps: by (8.2) the distribution is asked
     #: for the joint stiffness of every tendon at f_s, which it can give exactly at zero
-    #: torque, so the distributions differ by how they trade stiffness for the grasp torque.
+    #: torque where P^T 1 = 0 (the built-in finger; near it elsewhere: the report states the
+    #: best error at zero torque), so the distributions differ by how they trade stiffness for
+    #: the grasp torque.
     #: "unreachable": K_eff,des = UNREACHABLE_FACTOR P^T diag(k_t(f_max)) P / eps, stiffer than
     #: any forces within the limits give (with a constant P, K_q(f) <= K_q(f_max) in the
     #: Loewner order since every k_t grows with f), so the distributions differ by how they
