@@ -4,8 +4,21 @@ The plant is the model's own MJCF file when it has one (:attr:`Finger.mjcf`), co
 model loader (:func:`~forcedist.models.mjcf.compile_mjcf`): its bodies' inertias, its joints'
 damping, armature and ranges, its tendon geometry (fixed, spatial over sites and whatever else
 MuJoCo routes). The tendon force of each of the model's tendons is applied through MuJoCo's own
-tendon Jacobian, qfrc_applied = tau_ext + ten_J(q)^T f, so the plant's geometry is MuJoCo's
-and not forcedist's h(q). What the hand controller has no model of is switched off: gravity
+tendon Jacobian as MuJoCo applies a pulling tendon, qfrc = -ten_J(q)^T f (a positive MuJoCo
+tendon force lengthens the tendon; a tension shortens it), and the tendon stretches as its
+MuJoCo length grows, so the plant's geometry is MuJoCo's and not forcedist's h(q).
+
+The sign: forcedist's model of the file has h = ten_length, tau = P^T f and the stiffness (7.1)
+K_q = P^T K_t P + sum_i f_i d2h_i/dq2, whose derivative term is the geometric stiffness of
+*pulling* tendons in the file's joint coordinates (for tendons anchored below a joint and
+pulling its link down, negative: it buckles). Pulling tendons give tau = -P^T f there, so
+forcedist's joint torque and angle run opposite to the file's: the plant's ``q``, ``qd``,
+torques and ``path`` are the loop's, q = posture - qpos and path = ten_length(start) -
+ten_length, for which the loop's tau = P^T f, elongation = r theta - path (chapter 10) and
+(7.1) hold together (tests/control/test_user_plant.py checks the geometric stiffness). With a
+constant coupling the two senses are mirror images and the runs the same.
+
+What the hand controller has no model of is switched off: gravity
 (no gravity compensation), contacts and the file's own actuators (the tendon drives act in
 their place). The MuJoCo timestep is the loop's plant step; the integrator is the file's.
 
@@ -20,8 +33,8 @@ contact.
 
 At every MuJoCo step the spring force of chapters 8-10, f = f_t(r theta - h) with h read from
 MuJoCo after its position stage, is applied; MuJoCo integrates the links, and the motors
-(10.1) advance with the same step. The path h is MuJoCo's ``ten_length`` less its value at the
-start (the loop starts at rest at q = 0, the model's posture).
+(10.1) advance with the same step. The path is MuJoCo's ``ten_length`` at the start less its
+present value (the loop starts at rest at q = 0, the model's posture).
 """
 
 from __future__ import annotations
@@ -98,8 +111,8 @@ def finger_mjcf(finger: Finger, timestep: float, name: str = "finger") -> str:
 class MujocoFinger:
     """MuJoCo integrates the links (the file's integrator; Euler, joint damping implicit, for the
     generated finger) and computes the tendon path; the tendon drives (10.1) advance in step
-    with it. ``q`` and ``qd`` are the model's joints, in the model's order, relative to
-    :attr:`Finger.posture`."""
+    with it. ``q`` and ``qd`` are the model's joints, in the model's order, from
+    :attr:`Finger.posture`, in the loop's sense (the module doc: opposite to the file's)."""
 
     def __init__(self, finger: Finger, q0: FloatArray, theta0: FloatArray, step: float) -> None:
         self.finger, self.step = finger, step
@@ -130,7 +143,7 @@ class MujocoFinger:
         )
         self.posture = np.asarray(finger.posture or np.zeros(len(joints)), dtype=float)
         self.data = mujoco.MjData(model)
-        self.data.qpos[self.qpos] = self.posture + q0
+        self.data.qpos[self.qpos] = self.posture - q0
         mujoco.mj_forward(model, self.data)
         self.length0 = self.data.ten_length[self.tendon_ids].copy()
         self._J = np.zeros((model.ntendon, model.nv))
@@ -146,17 +159,17 @@ class MujocoFinger:
 
     @property
     def q(self) -> FloatArray:
-        return self.data.qpos[self.qpos] - self.posture
+        return self.posture - self.data.qpos[self.qpos]
 
     @property
     def qd(self) -> FloatArray:
-        return self.data.qvel[self.dof]
+        return -self.data.qvel[self.dof]
 
     def path(self) -> FloatArray:
-        return self.data.ten_length[self.tendon_ids] - self.length0
+        return self.length0 - self.data.ten_length[self.tendon_ids]
 
     def path_rate(self) -> FloatArray:
-        return self.data.ten_velocity[self.tendon_ids]
+        return -self.data.ten_velocity[self.tendon_ids]
 
     def tendon_jacobian(self) -> FloatArray:
         """MuJoCo's tendon Jacobian d ten_length / dq of the model's tendons and joints (m x n),
@@ -173,7 +186,7 @@ class MujocoFinger:
         return M[self._joint_block]
 
     def bias_torque(self) -> FloatArray:
-        return (self.data.qfrc_bias - self.data.qfrc_damper)[self.dof]
+        return (self.data.qfrc_damper - self.data.qfrc_bias)[self.dof]
 
     def advance(self, tau_m: FloatArray, tau_ext: FloatArray, duration: float) -> None:
         drive, model, data = self.finger.tendon, self.model, self.data
@@ -181,9 +194,8 @@ class MujocoFinger:
             mujoco.mj_step1(model, data)  # positions and velocities: tendon lengths, ten_J
             path = self.path()
             data.qfrc_applied[:] = 0.0
-            data.qfrc_applied[self.dof] = tau_ext + self.tendon_jacobian().T @ drive.force(
-                self.theta, path
-            )
+            pull = drive.force(self.theta, path)  # N, a tendon's tension shortens it
+            data.qfrc_applied[self.dof] = -tau_ext - self.tendon_jacobian().T @ pull
             mujoco.mj_step2(model, data)  # accelerations, integration
             self.theta, self.theta_dot = drive.step(
                 self.theta, self.theta_dot, tau_m, self.step, path

@@ -99,6 +99,7 @@ def test_the_plant_is_the_users_file(chain) -> None:
     np.testing.assert_allclose(plant.model.dof_damping, [0.02, 0.01])
     np.testing.assert_allclose(plant.model.jnt_range, ref.jnt_range)
     np.testing.assert_allclose(plant.q, [0.1, -0.2], atol=1e-15)
+    np.testing.assert_allclose(plant.data.qpos, [-0.1, 0.2], atol=1e-15)  # the file's sense
     thumb = _plant(THUMB)
     np.testing.assert_allclose(thumb.model.dof_armature, 5e-4)  # the example's own default
     # the joints are held mid-range: the model's order, the file's ranges
@@ -118,9 +119,34 @@ def test_the_loops_stiffness_is_the_models_at_the_posture() -> None:
     np.testing.assert_allclose(finger.joint_stiffness(f), K_q, atol=1e-12)
 
 
+def test_the_plants_geometric_stiffness_is_the_derivative_term_of_7_1() -> None:
+    """Tendons pulling with constant forces on the thumb's base: the joint stiffness the plant's
+    geometry gives, -d(tau)/dq in the loop's coordinates, is the derivative term of (7.1) that
+    the distribution plans with (negative here: pulled down from below, the base buckles)."""
+    finger = finger_of(CascadeParams.for_model(THUMB))
+    plant = _plant(THUMB, finger=finger)
+    f = np.array([30.0, 25.0, 35.0, 20.0, 30.0, 30.0, 30.0, 30.0])
+
+    def state(step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The plant's q and the tendon torque P(q)^T f (the loop's tau) at qpos + step."""
+        plant.data.qpos[plant.qpos] = np.asarray(finger.posture) + step
+        mujoco.mj_fwdPosition(plant.model, plant.data)
+        return plant.q, plant.tendon_jacobian().T @ f
+
+    eps = 1e-6
+    K = np.zeros((4, 4))
+    for j, e in enumerate(np.eye(4)):
+        (q_a, tau_a), (q_b, tau_b) = state(eps * e), state(-eps * e)
+        K[:, j] = -(tau_a - tau_b) / (q_a[j] - q_b[j])  # -d tau / dq in the plant's own q
+    G = np.einsum("i,ijk->jk", f, np.asarray(finger.geometric))
+    assert G[0, 0] < -1.0
+    np.testing.assert_allclose(K, G, atol=1e-6)
+
+
 def test_tendon_forces_act_through_mujocos_tendon_jacobian() -> None:
-    """The generalized force on the plant is ten_J^T f with ten_J MuJoCo's (here by finite
-    differences of its tendon lengths), whatever coupling forcedist's finger carries."""
+    """The generalized force on the plant is MuJoCo's of pulling tendons, -ten_J^T f, with
+    ten_J MuJoCo's (here by finite differences of its tendon lengths), whatever coupling
+    forcedist's finger carries."""
     finger = finger_of(CascadeParams.for_model(THUMB))
     wrong = replace(finger, coupling=tuple((0.0,) * 4 for _ in range(8)))
     plant = _plant(THUMB, q0=np.array([0.2, -0.3, 0.1, 0.0]), finger=wrong)
@@ -137,9 +163,10 @@ def test_tendon_forces_act_through_mujocos_tendon_jacobian() -> None:
             data.qpos[plant.dof[j]] += sign * eps
             mujoco.mj_fwdPosition(ref, data)
             J[:, j] += sign * data.ten_length[plant.tendon_ids] / (2 * eps)
-    applied = plant.data.qfrc_applied[plant.dof] - tau_ext
+    # in the file's coordinates, which run opposite to the loop's: a pulling tendon shortens
+    applied = plant.data.qfrc_applied[plant.dof] + tau_ext
     assert np.abs(applied).max() > 0.05  # the tendons pull
-    np.testing.assert_allclose(applied, J.T @ f, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(applied, -J.T @ f, rtol=1e-6, atol=1e-9)
 
 
 def test_the_stiffness_fit_removes_the_full_inertia(chain) -> None:
