@@ -9,6 +9,7 @@ from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
 from forcedist.control.plant import FloatArray, TendonSpring
+from forcedist.errors import UsageError
 
 
 def _matrix(K: ArrayLike) -> FloatArray:
@@ -94,8 +95,18 @@ def impedance_gain(K_eff_des: ArrayLike, K_mech: ArrayLike, guard: ImpedanceGuar
     K_mech is softer than K_eff,des (S has a non-positive eigenvalue) the projection makes the
     controller as stiff as allowed, so K_eff comes as close to K_eff,des as the tendons permit;
     the remaining error is reported, not hidden.
+
+    K_mech must be positive definite: where the derivative term of (7.1) of a q-dependent
+    coupling outweighs the tendons' springs (tendons that buckle the joint they pull), (8.1)
+    has no series compliance to correct, and the error says so.
     """
     K_eff_des, K_mech = _matrix(K_eff_des), _matrix(K_mech)
+    lowest = float(np.linalg.eigvalsh(K_mech)[0])
+    if lowest <= 0.0:
+        raise UsageError(
+            f"K_mech has the eigenvalue {lowest:.3g} N m/rad <= 0 (the derivative term of (7.1) "
+            "outweighs the tendon springs at these forces): the (8.1) correction is undefined"
+        )
     S = _matrix(np.linalg.inv(K_eff_des) - np.linalg.inv(K_mech))
     projected = False
     if guard.loop_gain_max is not None:

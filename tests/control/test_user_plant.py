@@ -19,6 +19,8 @@ from forcedist.control.finger import make_plant
 from forcedist.control.loop import LoopRun
 from forcedist.control.loop_metrics import measured_stiffness
 from forcedist.control.mujoco_finger import MujocoFinger
+from forcedist.control.stiffness import ImpedanceGuard, impedance_gain
+from forcedist.errors import UsageError
 from forcedist.models import get_model
 
 THUMB = "examples/mjcf-thumb/thumb.toml"
@@ -264,3 +266,14 @@ def test_a_bad_model_is_one_line_exit_2(args, message, tmp_path, capsys) -> None
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err, err
     assert not (tmp_path / "out").exists()
+
+
+def test_tendons_that_buckle_the_joint_are_a_clear_error() -> None:
+    """At f_max the thumb's base tendons' derivative term outweighs their springs: K_mech is
+    indefinite and (8.1) has nothing to correct; one line says so, not a LinAlgError."""
+    finger = finger_of(CascadeParams.for_model(THUMB))
+    K_mech = finger.joint_stiffness(np.full(8, 120.0))
+    assert np.linalg.eigvalsh(K_mech)[0] < 0.0
+    with pytest.raises(UsageError, match=r"derivative term of \(7.1\)") as error:
+        impedance_gain(np.eye(4), K_mech, ImpedanceGuard(loop_gain_max=3.0))
+    assert "\n" not in str(error.value)
