@@ -9,6 +9,7 @@ from forcedist.errors import UsageError
 
 NAMES = ("stiffness", "observer", "tendon", "cascade", "closed-loop")
 DEFAULT_ROOT = Path("results") / "simulations"
+DEFAULT_MODEL = "awiwi-index"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -21,10 +22,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
             "fixed vs scheduled tendon force control), cascade (the whole chain on the finger "
             "at 1 kHz), closed-loop (the distributions compared inside the cascade on a grasp "
             "and release, MuJoCo plant, cross-checked against the in-house plant; builds the "
-            "C solvers to time them). Writes metrics.json, metrics.md and PNG figures."
+            "C solvers to time them). With --model, cascade and closed-loop run on that model, "
+            "on its own MJCF file as the MuJoCo plant where it has one. Writes metrics.json, "
+            "metrics.md and PNG figures."
         ),
     )
     p.add_argument("name", choices=NAMES, help="which simulation")
+    p.add_argument(
+        "--model",
+        "-m",
+        default=None,
+        metavar="M",
+        help=f"cascade and closed-loop only: built-in model name or path to a TOML model file "
+        f"(default: {DEFAULT_MODEL}); a model with an MJCF file runs on that file as the MuJoCo "
+        f"plant. The report of another model goes to {DEFAULT_ROOT}/NAME/<model name>/",
+    )
     p.add_argument(
         "--out",
         type=Path,
@@ -40,13 +52,22 @@ def run(args: argparse.Namespace) -> int:
 
     matplotlib.use("Agg")  # files only; never open a window
     # matplotlib and the solvers load only here
-    from forcedist.control.simulations import SIMULATIONS
+    from forcedist.control.simulations import ON_A_MODEL, SIMULATIONS
+    from forcedist.models import get_model
 
-    out = args.out if args.out is not None else DEFAULT_ROOT / args.name
+    name: str | None = args.model
+    folder = DEFAULT_ROOT / args.name
+    if name is not None:
+        if args.name not in ON_A_MODEL:
+            raise UsageError(f"--model: applies to {' and '.join(ON_A_MODEL)} only")
+        model = get_model(name)  # a bad file or name: one line, before any run
+        if name != DEFAULT_MODEL:
+            folder = folder / model.name  # a checked name: letters, digits, _ . -
+    out = args.out if args.out is not None else folder
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out}: exists and is not a folder")
     try:
-        written = SIMULATIONS[args.name](out)
+        written = SIMULATIONS[args.name](out) if name is None else ON_A_MODEL[args.name](out, name)
     except PermissionError as e:
         raise UsageError(f"--out {out}: cannot write there ({e.strerror})") from e
     for path in written:
@@ -55,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 __all__ = [
+    "DEFAULT_MODEL",
     "DEFAULT_ROOT",
     "NAMES",
     "add_parser",

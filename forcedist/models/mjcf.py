@@ -30,13 +30,14 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from forcedist.backend import Expr, Ops
 from forcedist.errors import FieldError
 from forcedist.model import ConstantCoupling, Coupling, LengthCoupling, length_blocks
-from forcedist.models.mjcf_source import check_compiled, clean_mjcf, compile_mjcf
+from forcedist.models.mjcf_source import MjcfSource, check_compiled, clean_mjcf, compile_mjcf
 from forcedist.validate import is_name
 
 Scalar = float | Expr
@@ -59,6 +60,21 @@ class MjcfHand:
     ignored: tuple[str, ...] = ()
 
 
+def compiled(
+    path: Path, src: str = "<mjcf>", field: str = "mjcf", folder: Path | None = None
+) -> tuple[Any, MjcfSource]:
+    """MuJoCo's ``MjModel`` of ``path``, cleaned, bounded and checked (:mod:`.mjcf_source`: MuJoCo
+    opens no file), and the cleaned source (what was ignored): the one compilation of a
+    model's file, for its geometry here and for the closed loop's plant. Every problem is a
+    :class:`FieldError` on ``field``."""
+    import mujoco
+
+    source = clean_mjcf(path, field, src, folder)
+    mj = compile_mjcf(source, mujoco, path.name, field, src)
+    check_compiled(mj, mujoco, field, src)
+    return mj, source
+
+
 def load_mjcf(
     path: Path,
     joints: tuple[str, ...] | None = None,
@@ -73,9 +89,7 @@ def load_mjcf(
     Every problem is a :class:`FieldError` on ``field``."""
     import mujoco
 
-    source = clean_mjcf(path, field, src, folder)
-    mj = compile_mjcf(source, mujoco, path.name, field, src)
-    check_compiled(mj, mujoco, field, src)
+    mj, source = compiled(path, src, field, folder)
     geometry = _Geometry(mj, mujoco, src, field)
     all_joints = geometry.joint_names
     all_tendons = geometry.tendon_names
@@ -318,5 +332,6 @@ __all__ = [
     "MjcfHand",
     "Scalar",
     "Vec",
+    "compiled",
     "load_mjcf",
 ]

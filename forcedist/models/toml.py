@@ -98,11 +98,11 @@ def model_from_dict(data: dict[str, Any], src: str = "<dict>", base: Path = Path
     unknown = sorted(set(data) - _TOP_LEVEL)
     if unknown:
         raise FieldError(unknown[0], f"unknown field (known: {', '.join(sorted(_TOP_LEVEL))})", src)
-    q_range, description = None, f"user model from {src}"
+    q_range, mjcf, description = None, None, f"user model from {src}"
     if "mjcf" in data:
         hand = _mjcf(data, src, base)
         joints, tendons, coupling, q_nominal = hand.joints, hand.tendons, hand.coupling, hand.q_ref
-        q_range, rank_field = hand.q_range, "mjcf"
+        q_range, mjcf, rank_field = hand.q_range, hand.path, "mjcf"
         if hand.ignored:
             description += f" (MJCF, ignored: {', '.join(hand.ignored)})"
     else:
@@ -141,6 +141,7 @@ def model_from_dict(data: dict[str, Any], src: str = "<dict>", base: Path = Path
         description=description,
         source=src,
         q_range=q_range,
+        mjcf=mjcf,
     )
     P = model.P(q_nominal)
     broken = np.flatnonzero(~np.isfinite(P).all(axis=1))
