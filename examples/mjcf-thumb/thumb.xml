@@ -6,7 +6,7 @@
      Representative numbers, not DLR data. -->
 <mujoco model="mjcf-thumb">
   <compiler angle="radian"/>
-  <!-- the dynamics of the closed loop's MuJoCo plant (forcedist simulate --model): each joint
+  <!-- the dynamics of the closed loop's MuJoCo plant (forcedist simulate with this model): each joint
        carries the reflected inertia of its drive train and a viscous friction -->
   <default><joint armature="5e-4" damping="0.05"/></default>
   <worldbody>
