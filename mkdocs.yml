@@ -79,6 +79,9 @@ nav:
       - "Metrics: tendon force control": results/simulations/tendon/metrics.md
       - "Metrics: the cascade": results/simulations/cascade/metrics.md
       - "Metrics: closed loop": results/simulations/closed-loop/metrics.md
+      - "Metrics: the cascade, mjcf-finger": results/simulations/cascade/mjcf-finger/metrics.md
+      - "Metrics: the cascade, mjcf-thumb": results/simulations/cascade/mjcf-thumb/metrics.md
+      - "Metrics: closed loop, mjcf-finger": results/simulations/closed-loop/mjcf-finger/metrics.md
   - Errata of the source: errata.md
   - Conventions and layout: conventions.md
   - Reference:
