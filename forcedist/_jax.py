@@ -63,6 +63,7 @@ def _ops() -> Ops:
         log=jnp.log,
         sin=jnp.sin,
         cos=jnp.cos,
+        atan2=jnp.arctan2,
         abs=jnp.abs,
         maximum=jnp.maximum,
         minimum=jnp.minimum,

@@ -31,6 +31,7 @@ class Ops:
     log: Callable[[Expr], Expr]
     sin: Callable[[Expr], Expr]
     cos: Callable[[Expr], Expr]
+    atan2: Callable[[Expr, Expr], Expr]
     abs: Callable[[Expr], Expr]
     maximum: Callable[[Expr, Expr], Expr]
     minimum: Callable[[Expr, Expr], Expr]
@@ -130,6 +131,7 @@ CASADI = Ops(
     log=ca.log,
     sin=ca.sin,
     cos=ca.cos,
+    atan2=ca.atan2,
     abs=ca.fabs,
     maximum=ca.fmax,
     minimum=ca.fmin,

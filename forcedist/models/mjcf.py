@@ -25,16 +25,17 @@ Joints that the model does not list are held at their reference position.
 
 from __future__ import annotations
 
-import itertools
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
-from forcedist.backend import Expr, Ops
+from forcedist.backend import CASADI, Expr, Ops
 from forcedist.errors import FieldError
 from forcedist.model import ConstantCoupling, Coupling, LengthCoupling, length_blocks
+from forcedist.models.wrapping import wrapped_length
 
 #: names that may reach reports, file names and generated sources
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-]{0,63}")
@@ -129,29 +130,54 @@ class _Geometry:
             raise FieldError(field, "the MJCF file has no tendons", src)
         wrap = mujoco.mjtWrap
         self.SITE, self.JOINT = int(wrap.mjWRAP_SITE), int(wrap.mjWRAP_JOINT)
-        refused = {
-            int(wrap.mjWRAP_PULLEY): "a pulley",
-            int(wrap.mjWRAP_SPHERE): "a wrapping geom",
-            int(wrap.mjWRAP_CYLINDER): "a wrapping geom",
-        }
-        for t, tname in enumerate(self.tendon_names):
-            for w in self._wraps(t):
-                kind = int(mj.wrap_type[w])
-                if kind in refused:
-                    what = refused[kind]
-                    if kind != int(wrap.mjWRAP_PULLEY):
-                        geom = mujoco.mj_id2name(mj, enum.mjOBJ_GEOM, int(mj.wrap_objid[w]))
-                        what += f" ({geom or 'unnamed'})"
-                    raise FieldError(
-                        field,
-                        f"tendon {tname!r} has {what}: only straight segments between sites "
-                        "and fixed joint coefficients are supported",
-                        src,
-                    )
+        self.PULLEY, self.CYLINDER = int(wrap.mjWRAP_PULLEY), int(wrap.mjWRAP_CYLINDER)
+        self.GEOMS = (int(wrap.mjWRAP_SPHERE), self.CYLINDER)
         self.q_ref = np.array([mj.qpos0[mj.jnt_qposadr[j]] for j in range(mj.njnt)])
         self.q_range = np.where(
             np.asarray(mj.jnt_limited, bool)[:, None], np.asarray(mj.jnt_range, float), np.nan
         )
+        for t, tname in enumerate(self.tendon_names):
+            for w in self._wraps(t):
+                if int(mj.wrap_type[w]) in self.GEOMS:
+                    self._check_side_site(mujoco, tname, w)
+
+    def _check_side_site(self, mujoco, tendon: str, w: int) -> None:
+        """Refuse a side site that is, or may come, inside its wrapping geom: there MuJoCo
+        wraps by ``wrap_inside``, which :mod:`forcedist.models.wrapping` does not implement. A
+        side site at a fixed distance from the geom's centre (on the geom's body, or moved only
+        by rotations about it) is checked once; one that moves relative to it is refused."""
+        mj, enum = self.mj, mujoco.mjtObj
+        side, geom = round(float(mj.wrap_prm[w])), int(mj.wrap_objid[w])
+        if side < 0:
+            return
+        q = ca.SX.sym("q", mj.njnt)
+        frames = self._frames(CASADI, {j: q[j] for j in range(mj.njnt)})
+        centre, _ = self._geom_frame(frames, geom)
+        gap = _sub3(self._site(frames, side), centre)
+        square = ca.Function("side", [q], [_dot(gap, gap), ca.gradient(_dot(gap, gap), q)])
+        low = np.where(np.isnan(self.q_range[:, 0]), self.q_ref - 1.0, self.q_range[:, 0])
+        high = np.where(np.isnan(self.q_range[:, 1]), self.q_ref + 1.0, self.q_range[:, 1])
+        postures = [self.q_ref, *np.random.default_rng(0).uniform(low, high, (8, mj.njnt))]
+        values = [[float(v) for v in np.ravel(square(p)[0])] for p in postures]
+        slopes = [float(np.abs(np.asarray(square(p)[1])).max(initial=0.0)) for p in postures]
+        names = (
+            mujoco.mj_id2name(mj, enum.mjOBJ_SITE, side) or f"number {side}",
+            mujoco.mj_id2name(mj, enum.mjOBJ_GEOM, geom) or f"number {geom}",
+        )
+        where = f"tendon {tendon!r}: side site {names[0]!r} of geom {names[1]!r}"
+        if max(slopes) > 1e-12:
+            raise FieldError(
+                self.field,
+                f"{where} moves relative to the geom: only a side site at a fixed distance from "
+                "the geom's centre is supported",
+                self.src,
+            )
+        if values[0][0] < float(mj.geom_size[geom][0]) ** 2:
+            raise FieldError(
+                self.field,
+                f"{where} is inside the geom (MuJoCo's inside wrap is not supported)",
+                self.src,
+            )
 
     def _wraps(self, t: int) -> range:
         start = int(self.mj.tendon_adr[t])
@@ -200,10 +226,7 @@ class _Geometry:
                 for w in wraps:
                     total = _add(total, _mul(float(mj.wrap_prm[w]), angle[int(mj.wrap_objid[w])]))
             else:
-                points = [self._site(frames, int(mj.wrap_objid[w])) for w in wraps]
-                for a, b in itertools.pairwise(points):
-                    d = _sub3(b, a)
-                    total = _add(total, ops.sqrt(_dot(d, d)))
+                total = self._spatial_length(ops, frames, wraps)
             out.append(total if not isinstance(total, float) else ops.const(total))
         return ops.stack(out)
 
@@ -223,6 +246,58 @@ class _Geometry:
                 x = _sub3(anchor, _matvec(R, a))
             frames.append((x, R))
         return frames
+
+    def _spatial_length(self, ops: Ops, frames: list[tuple[Vec, Mat]], wraps: list[int]) -> Scalar:
+        """MuJoCo's ``mj_tendon`` on one spatial tendon: straight segments between consecutive
+        sites, a site - geom - site piece around each wrapping geom, and after a pulley each
+        piece divided by the pulley's divisor (a pulley separates branches: no segment joins the
+        sites on either side of it)."""
+        mj = self.mj
+        kind = [int(mj.wrap_type[w]) for w in wraps]
+        obj = [int(mj.wrap_objid[w]) for w in wraps]
+        total: Scalar = 0.0
+        divisor, j = 1.0, 0
+        while j < len(wraps) - 1:
+            if self.PULLEY in (kind[j], kind[j + 1]):
+                if kind[j] == self.PULLEY:
+                    divisor = float(mj.wrap_prm[wraps[j]])
+                j += 1
+                continue
+            x0 = self._site(frames, obj[j])
+            if kind[j + 1] in self.GEOMS:
+                x1 = self._site(frames, obj[j + 2])
+                piece = self._wrap(ops, frames, x0, x1, wraps[j + 1])
+                j += 2
+            else:
+                gap = _sub3(self._site(frames, obj[j + 1]), x0)
+                piece = ops.sqrt(_dot(gap, gap))
+                j += 1
+            total = _add(total, _mul(1.0 / divisor, piece))
+        return total
+
+    def _wrap(self, ops: Ops, frames: list[tuple[Vec, Mat]], x0: Vec, x1: Vec, w: int) -> Scalar:
+        """The piece x0 - geom - x1 around the wrapping geom of wrap ``w`` (its side site, if
+        any, in ``wrap_prm``), in the geom's frame (:func:`wrapped_length`)."""
+        mj = self.mj
+        geom, side = int(mj.wrap_objid[w]), round(float(mj.wrap_prm[w]))
+        centre, R = self._geom_frame(frames, geom)
+
+        def local(x: Vec) -> Vec:
+            return _matTvec(R, _sub3(x, centre))
+
+        return wrapped_length(
+            ops,
+            local(x0),
+            local(x1),
+            float(mj.geom_size[geom][0]),
+            int(mj.wrap_type[w]) == self.CYLINDER,
+            local(self._site(frames, side)) if side >= 0 else None,
+        )
+
+    def _geom_frame(self, frames: list[tuple[Vec, Mat]], g: int) -> tuple[Vec, Mat]:
+        x, R = frames[int(self.mj.geom_bodyid[g])]
+        centre = _add3(x, _matvec(R, _const3(self.mj.geom_pos[g])))
+        return centre, _matmul(R, _quat_matrix(self.mj.geom_quat[g]))
 
     def _site(self, frames: list[tuple[Vec, Mat]], s: int) -> Vec:
         x, R = frames[int(self.mj.site_bodyid[s])]
@@ -268,6 +343,10 @@ def _dot(a: Vec, b: Vec) -> Scalar:
 
 def _matvec(R: Mat, v: Vec) -> Vec:
     return (_dot(R[0], v), _dot(R[1], v), _dot(R[2], v))
+
+
+def _matTvec(R: Mat, v: Vec) -> Vec:
+    return tuple(_dot((R[0][k], R[1][k], R[2][k]), v) for k in range(3))  # type: ignore[return-value]
 
 
 def _matmul(A: Mat, B: Mat) -> Mat:
