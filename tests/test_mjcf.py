@@ -156,15 +156,18 @@ def test_finger_example_is_a_constant_coupling():
         ('<joint name="j" type="slide"/>', "", "joint 'j' is a slide joint"),
         ('<freejoint name="j"/>', "", "joint 'j' is a free joint"),
         (
-            '<joint name="j"/><geom name="knuckle" type="cylinder" size="0.01 0.01"/>',
-            '<spatial name="t"><site site="w"/><geom geom="knuckle"/><site site="s"/></spatial>',
-            "tendon 't' has a wrapping geom (knuckle)",
+            '<joint name="j"/><geom name="knuckle" type="cylinder" size="0.01 0.01"/>'
+            '<site name="in" pos="0.002 0 0.003"/>',
+            '<spatial name="t"><site site="w"/><geom geom="knuckle" sidesite="in"/>'
+            '<site site="s"/></spatial>',
+            "tendon 't': side site 'in' of geom 'knuckle' is inside the geom",
         ),
         (
-            '<joint name="j"/>',
-            '<spatial name="t"><site site="w"/><site site="s"/><pulley divisor="2"/>'
-            '<site site="w"/><site site="s"/></spatial>',
-            "tendon 't' has a pulley",
+            '<joint name="j" axis="0 1 0"/>'
+            '<geom name="knuckle" type="cylinder" size="0.004 0.01" pos="0.01 0 0.005"/>',
+            '<spatial name="t"><site site="w"/><geom geom="knuckle" sidesite="w"/>'
+            '<site site="s"/></spatial>',
+            "tendon 't': side site 'w' of geom 'knuckle' moves relative to the geom",
         ),
         ('<joint name="j"/>', '<spatial><site site="w"/><site site="s"/></spatial>', "no name"),
         ("<joint/>", '<spatial name="t"><site site="w"/><site site="s"/></spatial>', "no name"),

@@ -14,12 +14,16 @@ as for the built-in thumb. The kinematics are MuJoCo's ``mj_kinematics`` for hin
 Tendons:
 
 - fixed (``<fixed>``): h_i = sum_j coef_ij q_j, a constant coupling P = [coef_ij];
-- spatial (``<spatial>``) over sites only: h_i = sum_k |x_{s_k+1} - x_{s_k}|, straight segments
-  between consecutive sites.
+- spatial (``<spatial>``): MuJoCo's ``mj_tendon``: h_i = sum of |x_{s_k+1} - x_{s_k}| over
+  consecutive sites, and for each site - geom - site the path around the sphere or cylinder,
+  with or without a side site (:mod:`forcedist.models.wrapping`); after a ``<pulley>`` each
+  branch's pieces are divided by its divisor.
 
-These are MuJoCo's ``ten_length``, and P(q) its ``ten_moment`` (tests check both to 1e-10).
-Refused, with an error naming the element, rather than approximated: ball, slide and free joints,
-wrapping geoms (spheres, cylinders) and pulleys in spatial tendons, unnamed joints or tendons.
+These are MuJoCo's ``ten_length``, and P(q) its tendon Jacobian (tests check both to 1e-9 and
+d2h/dq2 against differences of the Jacobian). Refused, with an error naming the element, rather
+than approximated: ball, slide and free joints, a side site inside its geom (MuJoCo's inside
+wrap) or one whose distance from the geom's centre changes with q, unnamed joints or tendons
+(MuJoCo itself refuses wrapping geoms other than spheres and cylinders).
 Joints that the model does not list are held at their reference position.
 """
 
@@ -154,25 +158,25 @@ class _Geometry:
         frames = self._frames(CASADI, {j: q[j] for j in range(mj.njnt)})
         centre, _ = self._geom_frame(frames, geom)
         gap = _sub3(self._site(frames, side), centre)
-        square = ca.Function("side", [q], [_dot(gap, gap), ca.gradient(_dot(gap, gap), q)])
+        square = ca.SX(_dot(gap, gap))
+        distance = ca.Function("side", [q], [square, ca.gradient(square, q)])
         low = np.where(np.isnan(self.q_range[:, 0]), self.q_ref - 1.0, self.q_range[:, 0])
         high = np.where(np.isnan(self.q_range[:, 1]), self.q_ref + 1.0, self.q_range[:, 1])
         postures = [self.q_ref, *np.random.default_rng(0).uniform(low, high, (8, mj.njnt))]
-        values = [[float(v) for v in np.ravel(square(p)[0])] for p in postures]
-        slopes = [float(np.abs(np.asarray(square(p)[1])).max(initial=0.0)) for p in postures]
+        values = [[np.asarray(v, float).ravel() for v in distance(p)] for p in postures]
         names = (
             mujoco.mj_id2name(mj, enum.mjOBJ_SITE, side) or f"number {side}",
             mujoco.mj_id2name(mj, enum.mjOBJ_GEOM, geom) or f"number {geom}",
         )
         where = f"tendon {tendon!r}: side site {names[0]!r} of geom {names[1]!r}"
-        if max(slopes) > 1e-12:
+        if max(float(np.abs(slope).max(initial=0.0)) for _, slope in values) > 1e-12:
             raise FieldError(
                 self.field,
                 f"{where} moves relative to the geom: only a side site at a fixed distance from "
                 "the geom's centre is supported",
                 self.src,
             )
-        if values[0][0] < float(mj.geom_size[geom][0]) ** 2:
+        if values[0][0][0] < float(mj.geom_size[geom][0]) ** 2:
             raise FieldError(
                 self.field,
                 f"{where} is inside the geom (MuJoCo's inside wrap is not supported)",

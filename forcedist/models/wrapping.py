@@ -1,37 +1,40 @@
 """A spatial tendon's path around a wrapping geom (sphere or cylinder), as MuJoCo defines it.
 
-MuJoCo's ``mju_wrap`` (``engine_util_misc.c``), written against :class:`~forcedist.backend.Ops`
-so that CasADi, JAX and the generated C all hold it, with every switch of MuJoCo's (wrap or not,
-which of the two tangent solutions, the long way round) an ``Ops.where`` in the graph. In the
-geom's frame, with the sites at p0, p1 and the radius r:
+MuJoCo's ``mju_wrap`` and ``wrap_circle`` (``engine_util_misc.c``, as in MuJoCo 4.1), written
+against :class:`~forcedist.backend.Ops` so that CasADi, JAX and the generated C all hold it, with
+every switch of MuJoCo's (wrap or not, which tangent solution) an ``Ops.where`` in the graph. In
+the geom's frame, with the sites at p0, p1 and the radius r:
 
 - the 2D frame: for a cylinder its x and y axes (the path is projected along the axis); for a
-  sphere the plane through the centre, p0 and p1 (first axis along p0, second in the plane);
-- ``wrap_circle``: no wrap (the straight segment p0 p1) when a site is inside the circle, the
-  sites coincide, or the segment's nearest point to the centre lies outside the circle and,
-  with a side site, on the side site's side; otherwise the two tangent solutions, the better
-  one chosen (the one towards the side site, else the shorter chord; one whose tangent lines
-  cross is never chosen), no wrap if the chosen one crosses, and the arc between its tangent
-  points (the long way round where the side site puts it);
+  sphere the plane through the centre, p0 and p1 (first axis along p0);
+- no wrap (the straight segment p0 p1) when a site is within r of the centre (in the 2D frame),
+  the sites coincide, or the segment clears the circle (its nearest point to the centre lies
+  outside) and, with a side site, winds round the centre as the polyline p0 - side - p1 does
+  (within pi);
+- otherwise one of the two tangent solutions: with a side site the one that turns as that
+  polyline does, else the shorter chord (one whose tangent lines cross is never chosen, and
+  no wrap if the chosen one crosses); the arc between its tangent points: with a side site the
+  polyline's winding less that of the two tangent segments, else the angle between them, the
+  long way round where the solution turns against it (unless under 1e-6 rad);
 - the length: the two tangent lengths sqrt(|d_k|^2 - r^2) plus the arc; a cylinder adds the
-  rise along its axis as a helix, which unrolled makes the whole piece sqrt(planar^2 + dz^2)
-  (MuJoCo interpolates z along the unrolled path, so this is its sum of three pieces);
-- a side site is mapped onto the circle along its projection. A side site inside the geom
-  selects MuJoCo's ``wrap_inside`` (an iterative solve), which this module does not implement:
-  :mod:`forcedist.models.mjcf` refuses it when loading.
+  rise along its axis as a helix, which unrolled makes the piece sqrt(planar^2 + dz^2) (MuJoCo
+  interpolates z along the unrolled path, so this is its sum of three pieces);
+- a side site inside the geom selects MuJoCo's ``wrap_inside`` (an iterative solve), which this
+  module does not implement: :mod:`forcedist.models.mjcf` refuses it when loading.
 
-MuJoCo's Jacobian (``ten_J``) holds the tangent points fixed on the geom; h is stationary in
-them (the wrapped path is a geodesic), so this equals dh/dq by automatic differentiation here.
+MuJoCo's Jacobian (``ten_J``) holds the tangent points fixed on the geom; the wrapped path is a
+geodesic, stationary in them, so that Jacobian is dh/dq, here by automatic differentiation.
 
 Where a tendon switches between wrapped and straight because the straight line starts or stops
 touching the geom, h is C1 (the arc shrinks to zero length with matching slope) and d2h/dq2,
 hence the derivative term of (7.1), jumps. Exactly at that point the graph takes MuJoCo's
-choice: the segment's nearest point at distance exactly r wraps (MuJoCo's test for no wrap is
-``> r^2``), so P(q) is the common value and the derivative term is the wrapped side's limit;
-every solver, the certificate and the exported C evaluate the same graph and so see that side
-there. Elsewhere MuJoCo's own definition has jumps that are followed, not smoothed: a site that
-enters the circle, a side site that sends the path the long way round, the two tangent
-solutions swapping where the segment crosses the centre (h continuous, P jumps).
+choice: a segment whose nearest point is at distance exactly r wraps (MuJoCo's test for clear
+is ``> r^2``), with a zero arc, so P(q) is the common value and the derivative term is the
+wrapped side's limit. Every solver, the certificate and the exported C evaluate this one graph,
+so all of them see that side there. Elsewhere MuJoCo's own definition has jumps, followed here,
+not smoothed: a site that enters the circle, a side site that sends the path the long way
+round, the two tangent solutions swapping where the segment crosses the centre (h continuous,
+P jumps).
 """
 
 from __future__ import annotations

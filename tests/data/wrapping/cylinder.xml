@@ -1,6 +1,7 @@
 <!-- A cylinder along the hinge axis (a knuckle); sites off the cylinder's mid-plane, so the
      wrapped path is a helix; the geom is on the moving link for t2. -->
 <mujoco model="cylinder">
+  <compiler angle="radian"/>
   <worldbody>
     <geom name="knuckle" type="cylinder" size="0.008 0.01" zaxis="0 1 0"/>
     <site name="a" pos="-0.01 0.004 0.03"/>

@@ -1,5 +1,6 @@
 <!-- Several wraps in one tendon: a sphere, a cylinder with a side site, a cylinder without. -->
 <mujoco model="multi">
+  <compiler angle="radian"/>
   <worldbody>
     <geom name="ball" type="sphere" size="0.009"/>
     <site name="a" pos="0.003 0.002 0.03"/>

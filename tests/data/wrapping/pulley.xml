@@ -1,6 +1,7 @@
 <!-- One tendon that splits at a pulley into two branches, each carrying half (divisor 2), one
      of them over a wrapping geom; a second with an unequal divisor. -->
 <mujoco model="pulley">
+  <compiler angle="radian"/>
   <worldbody>
     <site name="a" pos="0 0 0.05"/>
     <site name="m" pos="0 0 0.03"/>

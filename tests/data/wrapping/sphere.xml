@@ -1,5 +1,6 @@
 <!-- One sphere at a two-axis joint; t1 and t2 pass on opposite sides, t3 starts on the link. -->
 <mujoco model="sphere">
+  <compiler angle="radian"/>
   <worldbody>
     <geom name="ball" type="sphere" size="0.01"/>
     <site name="a" pos="0.004 0.002 0.03"/>

@@ -1,5 +1,6 @@
 <!-- A sphere with side sites on either side: the path goes round the side site's side. -->
 <mujoco model="sphere_side">
+  <compiler angle="radian"/>
   <worldbody>
     <site name="a" pos="0.002 0.001 0.03"/>
     <body name="link">

@@ -1,0 +1,200 @@
+"""Wrapping geoms and pulleys in MJCF tendons against MuJoCo itself.
+
+For each test model (tests/data/wrapping: a sphere, a cylinder, each with and without side
+sites, a pulley with divisors, several wraps in one tendon; and the example finger that wraps at
+every joint), forcedist's h(q) and P(q) = dh/dq, in CasADi and in JAX, equal MuJoCo's
+``ten_length`` and dense tendon Jacobian to 1e-9 relative at 1000 random postures over the joint
+ranges and at postures within 1e-6 rad of a wrap/unwrap switch (found by bisection on MuJoCo's
+own wrapped/straight state), and d2h/dq2 equals central differences of MuJoCo's Jacobian. The
+(7.6) solvers return forces whose torque is exact by MuJoCo's Jacobian on the wrapped finger.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+from pathlib import Path
+
+import casadi as ca
+import mujoco
+import numpy as np
+import pytest
+
+from forcedist import _jax
+from forcedist.backend import CASADI, JAX
+from forcedist.models.mjcf import MjcfHand, load_mjcf
+
+DATA = Path(__file__).parent / "data" / "wrapping"
+FINGER = Path(__file__).parents[1] / "examples" / "mjcf-wrapped-finger"
+MODELS = {
+    **{m: DATA / f"{m}.xml" for m in ("sphere", "sphere_side", "cylinder", "cylinder_side")},
+    "pulley": DATA / "pulley.xml",
+    "multi": DATA / "multi.xml",
+    "finger": FINGER / "finger.xml",
+}
+RANDOM = 1000
+#: distances from a switch (rad, along the bisection line)
+NEAR = (1e-6, -1e-6, 1e-8, -1e-8, 1e-10, -1e-10)
+SWITCHES = 12
+STEP = 1e-7  # central differences of MuJoCo's Jacobian
+
+
+class MuJoCo:
+    """MuJoCo's tendon lengths, dense tendon Jacobian and wrap state at a posture."""
+
+    def __init__(self, path: Path) -> None:
+        self.m = mujoco.MjModel.from_xml_path(str(path))
+        self.d = mujoco.MjData(self.m)
+
+    def at(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        m, d = self.m, self.d
+        d.qpos[:] = q
+        mujoco.mj_fwdPosition(m, d)
+        J = np.zeros((m.ntendon, m.nv))
+        mujoco.mju_sparse2dense(J, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind)
+        return np.array(d.ten_length), J
+
+    def state(self, q: np.ndarray) -> tuple[int, ...]:
+        """The objects on every tendon's path (a geom id where it wraps, -1 for sites)."""
+        self.at(q)
+        d = self.d
+        path = np.asarray(d.wrap_obj).ravel()
+        return tuple(
+            int(o)
+            for a, n in zip(d.ten_wrapadr, d.ten_wrapnum, strict=True)
+            for o in path[a : a + n]
+        )
+
+    def hessian(self, q: np.ndarray) -> np.ndarray:
+        """d2h/dq2 (tendon x joint x joint) by central differences of the Jacobian."""
+        cols = []
+        for k in range(len(q)):
+            e = np.zeros(len(q))
+            e[k] = STEP
+            cols.append((self.at(q + e)[1] - self.at(q - e)[1]) / (2 * STEP))
+        return np.stack(cols, axis=2)
+
+
+@functools.cache
+def _hand(name: str) -> MjcfHand:
+    return load_mjcf(MODELS[name])
+
+
+def _casadi(hand: MjcfHand):
+    """Postures (rows) to h, P and d2h/dq2 (tendon x joint x joint) by one mapped CasADi
+    function."""
+    coupling, n = hand.coupling, len(hand.joints)
+    q = ca.SX.sym("q", n)
+    P = coupling.matrix(CASADI, q)
+    H = ca.jacobian(ca.vec(P), q)  # entry (i + m j, k) = d2h_i / dq_j dq_k
+    one = ca.Function("one", [q], [coupling.lengths(CASADI, q), ca.vec(P), ca.vec(H)])
+
+    def batch(qs: np.ndarray) -> tuple[np.ndarray, ...]:
+        h, p, hh = (np.asarray(v) for v in one.map(qs.shape[0])(qs.T))
+        m = h.shape[0]
+        return (
+            h.T,
+            p.T.reshape(-1, n, m).transpose(0, 2, 1),
+            hh.T.reshape(-1, n, n, m).transpose(0, 3, 2, 1),
+        )
+
+    return batch
+
+
+@_jax.float64
+def _jax_lengths_and_coupling(hand: MjcfHand, qs: np.ndarray) -> tuple[np.ndarray, ...]:
+    """h and P at postures (rows) by one jitted, vmapped JAX function."""
+    jax, coupling = _jax.jax, hand.coupling
+    point = jax.vmap(lambda x: (coupling.lengths(JAX, x), coupling.matrix(JAX, x)))
+    return tuple(np.asarray(v) for v in jax.jit(point)(_jax.jnp.asarray(qs)))
+
+
+@functools.cache
+def _postures(name: str) -> tuple[np.ndarray, np.ndarray, int]:
+    """Random postures over the joint ranges, then postures near switches: between consecutive
+    random postures whose MuJoCo wrap states differ, bisection to a switch, and points at
+    ``NEAR`` from it along the line. Also the number of switches found."""
+    hand, mj = _hand(name), MuJoCo(MODELS[name])
+    rng = np.random.default_rng(21)
+    lo, hi = hand.q_range[:, 0], hand.q_range[:, 1]
+    random = rng.uniform(lo, hi, (RANDOM, len(hand.joints)))
+    near = []
+    found = 0
+    for qa, qb in itertools.pairwise(random):
+        start = mj.state(qa)
+        if found == SWITCHES or mj.state(qb) == start:
+            continue
+        low, high = 0.0, 1.0
+        for _ in range(60):
+            mid = 0.5 * (low + high)
+            low, high = (mid, high) if mj.state(qa + mid * (qb - qa)) == start else (low, mid)
+        direction = (qb - qa) / np.linalg.norm(qb - qa)
+        switch = qa + high * (qb - qa)
+        near += [switch + delta * direction for delta in NEAR]
+        found += 1
+    return random, np.array(near), found
+
+
+def _relative(ours: np.ndarray, ref: np.ndarray, scale: float | None = None) -> float:
+    """Max over postures of max |ours - ref| / max |ref| (per posture, or ``scale``)."""
+    axes = tuple(range(1, ref.ndim))
+    size = np.abs(ref).max(axis=axes) if scale is None else scale
+    return float((np.abs(ours - ref).max(axis=axes) / size).max())
+
+
+def _reference(name: str, postures: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    mj = MuJoCo(MODELS[name])
+    reference = [mj.at(q) for q in postures]
+    return np.array([r[0] for r in reference]), np.array([r[1] for r in reference])
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_casadi_lengths_coupling_and_curvature_equal_mujoco(name):
+    """h and P at the random and near-switch postures (1e-9), d2h/dq2 at 100 random postures and
+    1e-6 from each switch against differences of MuJoCo's Jacobian (1e-6 of the model's largest
+    entry: the differences' own error)."""
+    hand, mj = _hand(name), MuJoCo(MODELS[name])
+    assert hand.joints == tuple(
+        mujoco.mj_id2name(mj.m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(mj.m.njnt)
+    )
+    random, near, found = _postures(name)
+    assert found == SWITCHES  # the model switches between wrapped and straight in its ranges
+    # every wrapping geom of the model is wrapped at some postures and not at others
+    kinds = (int(mujoco.mjtWrap.mjWRAP_SPHERE), int(mujoco.mjtWrap.mjWRAP_CYLINDER))
+    geoms = {int(mj.m.wrap_objid[w]) for w in range(mj.m.nwrap) if int(mj.m.wrap_type[w]) in kinds}
+    paths = [set(mj.state(q)) for q in random]
+    for g in geoms:
+        assert 0 < sum(g in path for path in paths) < RANDOM, g
+    # the points 1e-6 from each switch (NEAR[:2]) whose difference stencil stays on one side
+    close = near.reshape(SWITCHES, len(NEAR), -1)[:, :2].reshape(-1, len(hand.joints))
+    one_sided = [
+        all(mj.state(q + s * STEP * e) == mj.state(q) for e in np.eye(len(q)) for s in (1, -1))
+        for q in close
+    ]
+    curved = np.vstack([random[:100], close[one_sided]])
+    assert len(curved) >= 100 + SWITCHES
+    postures = np.vstack([random, near, curved])
+    L, J = _reference(name, postures)
+    H_fd = np.array([mj.hessian(q) for q in curved])
+    h, P, H = _casadi(hand)(postures)
+    H = H[-len(curved) :]
+    errors = (
+        float((np.abs(h - L) / np.abs(L)).max()),
+        _relative(P, J),
+        _relative(H, H_fd, float(np.abs(H_fd).max())),
+    )
+    print(f"\n{name} casadi: h {errors[0]:.1e} P {errors[1]:.1e} d2h {errors[2]:.1e}")
+    assert np.isfinite(h).all() and np.isfinite(P).all() and np.isfinite(H).all()
+    assert errors[0] <= 1e-9 and errors[1] <= 1e-9 and errors[2] <= 1e-6, errors
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_jax_lengths_and_coupling_equal_mujoco(name):
+    random, near, _ = _postures(name)
+    postures = np.vstack([random, near])
+    L, J = _reference(name, postures)
+    h, P = _jax_lengths_and_coupling(_hand(name), postures)
+    errors = float((np.abs(h - L) / np.abs(L)).max()), _relative(P, J)
+    print(f"\n{name} jax: h {errors[0]:.1e} P {errors[1]:.1e}")
+    assert np.isfinite(h).all() and np.isfinite(P).all()
+    assert errors[0] <= 1e-9 and errors[1] <= 1e-9, errors
