@@ -22,7 +22,10 @@ import pytest
 
 from forcedist import _jax
 from forcedist.backend import CASADI, JAX
+from forcedist.models import get_model
 from forcedist.models.mjcf import MjcfHand, load_mjcf
+from forcedist.problem import Request
+from forcedist.solve import make_solver
 
 DATA = Path(__file__).parent / "data" / "wrapping"
 FINGER = Path(__file__).parents[1] / "examples" / "mjcf-wrapped-finger"
@@ -198,3 +201,26 @@ def test_jax_lengths_and_coupling_equal_mujoco(name):
     print(f"\n{name} jax: h {errors[0]:.1e} P {errors[1]:.1e}")
     assert np.isfinite(h).all() and np.isfinite(P).all()
     assert errors[0] <= 1e-9 and errors[1] <= 1e-9, errors
+
+
+@pytest.mark.parametrize("solver", ["ipopt", "global", "realtime"])
+def test_solvers_give_the_torque_by_mujocos_jacobian(solver):
+    """(7.6) on the wrapped finger at random postures: forces in bounds whose torque, by
+    MuJoCo's own tendon Jacobian at the request's q, is the desired one (1e-9 N m)."""
+    model = get_model(str(FINGER / "finger.toml"))
+    mj = MuJoCo(FINGER / "finger.xml")
+    names = [mujoco.mj_id2name(mj.m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(mj.m.njnt)]
+    dofs = [names.index(j) for j in model.joints]
+    assert model.q_range is not None
+    rng = np.random.default_rng(5)
+    run = make_solver(solver, model, "7.6", {})
+    for i in range(4):
+        q = rng.uniform(model.q_range[:, 0], model.q_range[:, 1])
+        _, tau, K = model.evaluate(rng.uniform(20.0, 70.0, model.m), q)
+        result = run.run(Request(tau_des=tau, K_des=K, q=q, id=f"wrapped-{i}"))
+        assert result.success, (result.status, result.error)
+        posture = np.array(mj.m.qpos0)
+        posture[dofs] = q
+        J = mj.at(posture)[1][:, dofs]
+        assert np.abs(J.T @ result.f - tau).max() <= 1e-9
+        assert (result.f >= model.f_min).all() and (result.f <= model.f_max).all()
