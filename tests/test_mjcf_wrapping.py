@@ -5,8 +5,10 @@ sites, a pulley with divisors, several wraps in one tendon; and the example fing
 every joint), forcedist's h(q) and P(q) = dh/dq, in CasADi and in JAX, equal MuJoCo's
 ``ten_length`` and dense tendon Jacobian to 1e-9 relative at 1000 random postures over the joint
 ranges and at postures within 1e-6 rad of a wrap/unwrap switch (found by bisection on MuJoCo's
-own wrapped/straight state), and d2h/dq2 equals central differences of MuJoCo's Jacobian. The
-(7.6) solvers return forces whose torque is exact by MuJoCo's Jacobian on the wrapped finger.
+own wrapped/straight state), and d2h/dq2 (CasADi's, as in IPOPT and the generated C; JAX's
+compile of the second derivative costs a minute per model) equals central differences of
+MuJoCo's Jacobian. The (7.6) solvers return forces whose torque is exact by MuJoCo's Jacobian
+on the wrapped finger, also on either side of a switch.
 """
 
 from __future__ import annotations
@@ -112,30 +114,33 @@ def _jax_lengths_and_coupling(hand: MjcfHand, qs: np.ndarray) -> tuple[np.ndarra
     return tuple(np.asarray(v) for v in jax.jit(point)(_jax.jnp.asarray(qs)))
 
 
-@functools.cache
-def _postures(name: str) -> tuple[np.ndarray, np.ndarray, int]:
-    """Random postures over the joint ranges, then postures near switches: between consecutive
-    random postures whose MuJoCo wrap states differ, bisection to a switch, and points at
-    ``NEAR`` from it along the line. Also the number of switches found."""
-    hand, mj = _hand(name), MuJoCo(MODELS[name])
-    rng = np.random.default_rng(21)
-    lo, hi = hand.q_range[:, 0], hand.q_range[:, 1]
-    random = rng.uniform(lo, hi, (RANDOM, len(hand.joints)))
+def _near_switches(state, postures: np.ndarray, count: int, deltas) -> list[np.ndarray]:
+    """Postures near ``count`` switches of ``state`` (a posture's wrap state): between
+    consecutive ``postures`` whose states differ, bisection to a switch, then the points at
+    ``deltas`` (rad) from it along the line."""
     near = []
-    found = 0
-    for qa, qb in itertools.pairwise(random):
-        start = mj.state(qa)
-        if found == SWITCHES or mj.state(qb) == start:
+    for qa, qb in itertools.pairwise(postures):
+        start = state(qa)
+        if len(near) == count * len(deltas) or state(qb) == start:
             continue
         low, high = 0.0, 1.0
         for _ in range(60):
             mid = 0.5 * (low + high)
-            low, high = (mid, high) if mj.state(qa + mid * (qb - qa)) == start else (low, mid)
+            low, high = (mid, high) if state(qa + mid * (qb - qa)) == start else (low, mid)
         direction = (qb - qa) / np.linalg.norm(qb - qa)
-        switch = qa + high * (qb - qa)
-        near += [switch + delta * direction for delta in NEAR]
-        found += 1
-    return random, np.array(near), found
+        near += [qa + high * (qb - qa) + delta * direction for delta in deltas]
+    return near
+
+
+@functools.cache
+def _postures(name: str) -> tuple[np.ndarray, np.ndarray, int]:
+    """Random postures over the joint ranges and postures at ``NEAR`` from ``SWITCHES`` switches
+    between them; also the number of switches found."""
+    hand, mj = _hand(name), MuJoCo(MODELS[name])
+    rng = np.random.default_rng(21)
+    random = rng.uniform(hand.q_range[:, 0], hand.q_range[:, 1], (RANDOM, len(hand.joints)))
+    near = _near_switches(mj.state, random, SWITCHES, NEAR)
+    return random, np.array(near), len(near) // len(NEAR)
 
 
 def _relative(ours: np.ndarray, ref: np.ndarray, scale: float | None = None) -> float:
@@ -205,8 +210,9 @@ def test_jax_lengths_and_coupling_equal_mujoco(name):
 
 @pytest.mark.parametrize("solver", ["ipopt", "global", "realtime"])
 def test_solvers_give_the_torque_by_mujocos_jacobian(solver):
-    """(7.6) on the wrapped finger at random postures: forces in bounds whose torque, by
-    MuJoCo's own tendon Jacobian at the request's q, is the desired one (1e-9 N m)."""
+    """(7.6) on the wrapped finger at random postures and 1e-7 rad either side of two
+    wrap/unwrap switches: forces in bounds whose torque, by MuJoCo's own tendon Jacobian at the
+    request's q, is the desired one (1e-9 N m)."""
     model = get_model(str(FINGER / "finger.toml"))
     mj = MuJoCo(FINGER / "finger.xml")
     names = [mujoco.mj_id2name(mj.m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(mj.m.njnt)]
@@ -214,13 +220,19 @@ def test_solvers_give_the_torque_by_mujocos_jacobian(solver):
     assert model.q_range is not None
     rng = np.random.default_rng(5)
     run = make_solver(solver, model, "7.6", {})
-    for i in range(4):
-        q = rng.uniform(model.q_range[:, 0], model.q_range[:, 1])
+
+    def full(q: np.ndarray) -> np.ndarray:  # the MJCF posture, mcp_abd at its reference
+        posture = np.array(mj.m.qpos0)
+        posture[dofs] = q
+        return posture
+
+    random = rng.uniform(model.q_range[:, 0], model.q_range[:, 1], (40, model.n))
+    near = _near_switches(lambda q: mj.state(full(q)), random, 2, (1e-7, -1e-7))
+    assert len(near) == 4  # on either side of two wrap/unwrap switches
+    for i, q in enumerate([*random[:3], *near]):
         _, tau, K = model.evaluate(rng.uniform(20.0, 70.0, model.m), q)
         result = run.run(Request(tau_des=tau, K_des=K, q=q, id=f"wrapped-{i}"))
         assert result.success, (result.status, result.error)
-        posture = np.array(mj.m.qpos0)
-        posture[dofs] = q
-        J = mj.at(posture)[1][:, dofs]
+        J = mj.at(full(q))[1][:, dofs]
         assert np.abs(J.T @ result.f - tau).max() <= 1e-9
         assert (result.f >= model.f_min).all() and (result.f <= model.f_max).all()
