@@ -29,6 +29,7 @@ Joints that the model does not list are held at their reference position.
 
 from __future__ import annotations
 
+import functools
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -221,7 +222,7 @@ class _Geometry:
         }
         for k, j in enumerate(self.joint_index):
             angle[j] = q[k]
-        frames = self._frames(ops, angle)
+        path = _Paths(self, ops, self._frames(ops, angle))
         out = []
         for t in self.tendon_index:
             total: Scalar = 0.0
@@ -230,7 +231,7 @@ class _Geometry:
                 for w in wraps:
                     total = _add(total, _mul(float(mj.wrap_prm[w]), angle[int(mj.wrap_objid[w])]))
             else:
-                total = self._spatial_length(ops, frames, wraps)
+                total = self._spatial_length(path, wraps)
             out.append(total if not isinstance(total, float) else ops.const(total))
         return ops.stack(out)
 
@@ -251,7 +252,7 @@ class _Geometry:
             frames.append((x, R))
         return frames
 
-    def _spatial_length(self, ops: Ops, frames: list[tuple[Vec, Mat]], wraps: list[int]) -> Scalar:
+    def _spatial_length(self, path: _Paths, wraps: list[int]) -> Scalar:
         """MuJoCo's ``mj_tendon`` on one spatial tendon: straight segments between consecutive
         sites, a site - geom - site piece around each wrapping geom, and after a pulley each
         piece divided by the pulley's divisor (a pulley separates branches: no segment joins the
@@ -267,36 +268,15 @@ class _Geometry:
                     divisor = float(mj.wrap_prm[wraps[j]])
                 j += 1
                 continue
-            x0 = self._site(frames, obj[j])
             if kind[j + 1] in self.GEOMS:
-                x1 = self._site(frames, obj[j + 2])
-                piece = self._wrap(ops, frames, x0, x1, wraps[j + 1])
+                side = round(float(mj.wrap_prm[wraps[j + 1]]))
+                piece = path.piece(obj[j], obj[j + 2], obj[j + 1], side)
                 j += 2
             else:
-                gap = _sub3(self._site(frames, obj[j + 1]), x0)
-                piece = ops.sqrt(_dot(gap, gap))
+                piece = path.piece(obj[j], obj[j + 1])
                 j += 1
             total = _add(total, _mul(1.0 / divisor, piece))
         return total
-
-    def _wrap(self, ops: Ops, frames: list[tuple[Vec, Mat]], x0: Vec, x1: Vec, w: int) -> Scalar:
-        """The piece x0 - geom - x1 around the wrapping geom of wrap ``w`` (its side site, if
-        any, in ``wrap_prm``), in the geom's frame (:func:`wrapped_length`)."""
-        mj = self.mj
-        geom, side = int(mj.wrap_objid[w]), round(float(mj.wrap_prm[w]))
-        centre, R = self._geom_frame(frames, geom)
-
-        def local(x: Vec) -> Vec:
-            return _matTvec(R, _sub3(x, centre))
-
-        return wrapped_length(
-            ops,
-            local(x0),
-            local(x1),
-            float(mj.geom_size[geom][0]),
-            int(mj.wrap_type[w]) == self.CYLINDER,
-            local(self._site(frames, side)) if side >= 0 else None,
-        )
 
     def _geom_frame(self, frames: list[tuple[Vec, Mat]], g: int) -> tuple[Vec, Mat]:
         x, R = frames[int(self.mj.geom_bodyid[g])]
@@ -306,6 +286,44 @@ class _Geometry:
     def _site(self, frames: list[tuple[Vec, Mat]], s: int) -> Vec:
         x, R = frames[int(self.mj.site_bodyid[s])]
         return _add3(x, _matvec(R, _const3(self.mj.site_pos[s])))
+
+
+class _Paths:
+    """The pieces of tendon paths at one q, each built once however many tendons share it (the
+    graph, and so the generated C, holds it once): site positions, geom frames, sites in a
+    geom's frame, and straight or wrapped pieces between two sites."""
+
+    def __init__(self, geometry: _Geometry, ops: Ops, frames: list[tuple[Vec, Mat]]) -> None:
+        self.mj, self.ops, self.frames = geometry.mj, ops, frames
+        self.cylinder = {
+            int(self.mj.wrap_objid[w]): int(self.mj.wrap_type[w]) == geometry.CYLINDER
+            for w in range(self.mj.nwrap)
+            if int(self.mj.wrap_type[w]) in geometry.GEOMS
+        }
+        self.site = functools.cache(lambda s: geometry._site(frames, s))
+        self.geom = functools.cache(lambda g: geometry._geom_frame(frames, g))
+        self.local = functools.cache(self._local)
+        self.piece = functools.cache(self._piece)
+
+    def _local(self, g: int, s: int) -> Vec:
+        """Site s in the frame of geom g."""
+        centre, R = self.geom(g)
+        return _matTvec(R, _sub3(self.site(s), centre))
+
+    def _piece(self, s0: int, s1: int, geom: int = -1, side: int = -1) -> Scalar:
+        """The path from site s0 to site s1: straight, or around ``geom`` (its side site
+        ``side``, -1 for none) as :func:`wrapped_length`."""
+        if geom < 0:
+            gap = _sub3(self.site(s1), self.site(s0))
+            return self.ops.sqrt(_dot(gap, gap))
+        return wrapped_length(
+            self.ops,
+            self.local(geom, s0),
+            self.local(geom, s1),
+            float(self.mj.geom_size[geom][0]),
+            self.cylinder[geom],
+            self.local(geom, side) if side >= 0 else None,
+        )
 
 
 # -- 3-vectors and 3x3 matrices of scalars, folding the constant zeros and ones --------------
