@@ -107,11 +107,24 @@ def _casadi(hand: MjcfHand):
 
 
 @_jax.float64
-def _jax_lengths_and_coupling(hand: MjcfHand, qs: np.ndarray) -> tuple[np.ndarray, ...]:
-    """h and P at postures (rows) by one jitted, vmapped JAX function."""
+def _jax_batch(hand: MjcfHand, qs: np.ndarray, curvature: bool) -> tuple[np.ndarray, ...]:
+    """h, P and, with ``curvature``, d2h/dq2 at postures (rows) by one jitted, vmapped JAX
+    function."""
     jax, coupling = _jax.jax, hand.coupling
-    point = jax.vmap(lambda x: (coupling.lengths(JAX, x), coupling.matrix(JAX, x)))
-    return tuple(np.asarray(v) for v in jax.jit(point)(_jax.jnp.asarray(qs)))
+
+    def point(x):
+        def matrix(y):
+            return coupling.matrix(JAX, y)
+
+        out = coupling.lengths(JAX, x), matrix(x)
+        return (*out, jax.jacfwd(matrix)(x)) if curvature else out
+
+    return tuple(np.asarray(v) for v in jax.jit(jax.vmap(point))(_jax.jnp.asarray(qs)))
+
+
+#: the model whose d2h/dq2 is also checked in JAX: a sphere and cylinders, with and without a
+#: side site, in one tendon (one only: JAX compiles the second derivative in about a minute)
+JAX_CURVATURE = "multi"
 
 
 def _near_switches(state, postures: np.ndarray, count: int, deltas) -> list[np.ndarray]:
@@ -141,6 +154,20 @@ def _postures(name: str) -> tuple[np.ndarray, np.ndarray, int]:
     random = rng.uniform(hand.q_range[:, 0], hand.q_range[:, 1], (RANDOM, len(hand.joints)))
     near = _near_switches(mj.state, random, SWITCHES, NEAR)
     return random, np.array(near), len(near) // len(NEAR)
+
+
+@functools.cache
+def _curved(name: str) -> np.ndarray:
+    """Where d2h/dq2 is compared: 100 random postures and the points 1e-6 from each switch
+    (NEAR[:2]) whose difference stencil stays on one side of it."""
+    hand, mj = _hand(name), MuJoCo(MODELS[name])
+    random, near, _ = _postures(name)
+    close = near.reshape(SWITCHES, len(NEAR), -1)[:, :2].reshape(-1, len(hand.joints))
+    one_sided = [
+        all(mj.state(q + s * STEP * e) == mj.state(q) for e in np.eye(len(q)) for s in (1, -1))
+        for q in close
+    ]
+    return np.vstack([random[:100], close[one_sided]])
 
 
 def _relative(ours: np.ndarray, ref: np.ndarray, scale: float | None = None) -> float:
@@ -173,13 +200,7 @@ def test_casadi_lengths_coupling_and_curvature_equal_mujoco(name):
     paths = [set(mj.state(q)) for q in random]
     for g in geoms:
         assert 0 < sum(g in path for path in paths) < RANDOM, g
-    # the points 1e-6 from each switch (NEAR[:2]) whose difference stencil stays on one side
-    close = near.reshape(SWITCHES, len(NEAR), -1)[:, :2].reshape(-1, len(hand.joints))
-    one_sided = [
-        all(mj.state(q + s * STEP * e) == mj.state(q) for e in np.eye(len(q)) for s in (1, -1))
-        for q in close
-    ]
-    curved = np.vstack([random[:100], close[one_sided]])
+    curved = _curved(name)
     assert len(curved) >= 100 + SWITCHES
     postures = np.vstack([random, near, curved])
     L, J = _reference(name, postures)
@@ -198,12 +219,20 @@ def test_casadi_lengths_coupling_and_curvature_equal_mujoco(name):
 
 @pytest.mark.parametrize("name", list(MODELS))
 def test_jax_lengths_and_coupling_equal_mujoco(name):
+    """As in CasADi: h and P to 1e-9, and d2h/dq2 on ``JAX_CURVATURE`` (the derivative term of
+    the batch and gradient solvers)."""
     random, near, _ = _postures(name)
     postures = np.vstack([random, near])
     L, J = _reference(name, postures)
-    h, P = _jax_lengths_and_coupling(_hand(name), postures)
-    errors = float((np.abs(h - L) / np.abs(L)).max()), _relative(P, J)
-    print(f"\n{name} jax: h {errors[0]:.1e} P {errors[1]:.1e}")
+    curvature = name == JAX_CURVATURE
+    curved = _curved(name) if curvature else np.empty((0, len(_hand(name).joints)))
+    h, P, *H = _jax_batch(_hand(name), np.vstack([postures, curved]), curvature)
+    errors = [float((np.abs(h[: len(L)] - L) / np.abs(L)).max()), _relative(P[: len(J)], J)]
+    if curvature:
+        H_fd = np.array([MuJoCo(MODELS[name]).hessian(q) for q in curved])
+        errors.append(_relative(H[0][len(L) :], H_fd, float(np.abs(H_fd).max())))
+        assert np.isfinite(H[0]).all() and errors[2] <= 1e-6, errors
+    print(f"\n{name} jax: " + " ".join(f"{e:.1e}" for e in errors))
     assert np.isfinite(h).all() and np.isfinite(P).all()
     assert errors[0] <= 1e-9 and errors[1] <= 1e-9, errors
 
