@@ -24,6 +24,7 @@ import pytest
 
 from forcedist import _jax
 from forcedist.backend import CASADI, JAX
+from forcedist.errors import FieldError
 from forcedist.models import get_model
 from forcedist.models.mjcf import MjcfHand, load_mjcf
 from forcedist.problem import Request
@@ -265,3 +266,15 @@ def test_solvers_give_the_torque_by_mujocos_jacobian(solver):
         J = mj.at(full(q))[1][:, dofs]
         assert np.abs(J.T @ result.f - tau).max() <= 1e-9
         assert (result.f >= model.f_min).all() and (result.f <= model.f_max).all()
+
+
+def test_a_refused_side_site_blocks_only_its_own_tendon(tmp_path):
+    """A tendon the model does not choose is not checked: the file loads without it."""
+    xml = tmp_path / "hand.xml"
+    text = (DATA / "sphere.xml").read_text()
+    text = text.replace('<site name="a2"', '<site name="inside" pos="0.001 0 0"/><site name="a2"')
+    old, new = '<geom geom="ball"/><site site="b2"/>', '<geom geom="ball" sidesite="inside"/>'
+    xml.write_text(text.replace(old, new + '<site site="b2"/>', 1))
+    with pytest.raises(FieldError, match="'t2': side site 'inside' of geom 'ball' is inside"):
+        load_mjcf(xml)
+    assert load_mjcf(xml, tendons=("t1", "t3")).tendons == ("t1", "t3")

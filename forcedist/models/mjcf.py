@@ -105,7 +105,7 @@ class _Geometry:
     """The compiled tree of one MjModel and the symbolic lengths of the chosen tendons."""
 
     def __init__(self, mj, mujoco, src: str, field: str) -> None:
-        self.mj, self.src, self.field = mj, src, field
+        self.mj, self.mujoco, self.src, self.field = mj, mujoco, src, field
         enum = mujoco.mjtObj
 
         def name(kind, i: int, what: str) -> str:
@@ -141,17 +141,14 @@ class _Geometry:
         self.q_range = np.where(
             np.asarray(mj.jnt_limited, bool)[:, None], np.asarray(mj.jnt_range, float), np.nan
         )
-        for t, tname in enumerate(self.tendon_names):
-            for w in self._wraps(t):
-                if int(mj.wrap_type[w]) in self.GEOMS:
-                    self._check_side_site(mujoco, tname, w)
 
-    def _check_side_site(self, mujoco, tendon: str, w: int) -> None:
+    def _check_side_site(self, tendon: str, w: int) -> None:
         """Refuse a side site that is, or may come, inside its wrapping geom: there MuJoCo
         wraps by ``wrap_inside``, which :mod:`forcedist.models.wrapping` does not implement. A
         side site at a fixed distance from the geom's centre (on the geom's body, or moved only
         by rotations about it) is checked once; one that moves relative to it is refused."""
-        mj, enum = self.mj, mujoco.mjtObj
+        mj, mujoco = self.mj, self.mujoco
+        enum = mujoco.mjtObj
         side, geom = round(float(mj.wrap_prm[w])), int(mj.wrap_objid[w])
         if side < 0:
             return
@@ -189,8 +186,13 @@ class _Geometry:
         return range(start, start + int(self.mj.tendon_num[t]))
 
     def select(self, joints: tuple[str, ...], tendons: tuple[str, ...]) -> None:
+        """Choose the joints and tendons; a tendon the model does not use is not checked."""
         self.joint_index = [self.joint_names.index(j) for j in joints]
         self.tendon_index = [self.tendon_names.index(t) for t in tendons]
+        for t in self.tendon_index:
+            for w in self._wraps(t):
+                if int(self.mj.wrap_type[w]) in self.GEOMS:
+                    self._check_side_site(self.tendon_names[t], w)
         self.q_ref = self.q_ref[self.joint_index]
         self.q_range = self.q_range[self.joint_index]
 
