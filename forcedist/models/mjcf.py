@@ -16,28 +16,34 @@ MuJoCo's ``mj_kinematics`` for hinge joints:
 Tendons:
 
 - fixed (``<fixed>``): h_i = sum_j coef_ij q_j, a constant coupling P = [coef_ij];
-- spatial (``<spatial>``) over sites only: h_i = sum_k |x_{s_k+1} - x_{s_k}|, straight segments
-  between consecutive sites.
+- spatial (``<spatial>``): MuJoCo's ``mj_tendon``: h_i = sum of |x_{s_k+1} - x_{s_k}| over
+  consecutive sites, and for each site - geom - site the path around the sphere or cylinder,
+  with or without a side site (:mod:`forcedist.models.wrapping`); after a ``<pulley>`` each
+  branch's pieces are divided by its divisor.
 
-These are MuJoCo's ``ten_length``, and P(q) its ``ten_moment`` (tests check both to 1e-10).
-Refused, with an error naming the element, rather than approximated: ball, slide and free joints,
-wrapping geoms (spheres, cylinders) and pulleys in spatial tendons, unnamed joints or tendons.
+These are MuJoCo's ``ten_length``, and P(q) its tendon Jacobian (tests check both to 1e-9 and
+d2h/dq2 against differences of the Jacobian). Refused, with an error naming the element, rather
+than approximated: ball, slide and free joints, a side site inside its geom (MuJoCo's inside
+wrap) or one whose distance from the geom's centre changes with q, unnamed joints or tendons
+(MuJoCo itself refuses wrapping geoms other than spheres and cylinders).
 Joints that the model does not list are held at their reference position.
 """
 
 from __future__ import annotations
 
-import itertools
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
-from forcedist.backend import Expr, Ops
+from forcedist.backend import CASADI, Expr, Ops
 from forcedist.errors import FieldError
 from forcedist.model import ConstantCoupling, Coupling, LengthCoupling, length_blocks
 from forcedist.models.mjcf_source import MjcfSource, check_compiled, clean_mjcf, compile_mjcf
+from forcedist.models.wrapping import wrapped_length
 from forcedist.validate import is_name
 
 Scalar = float | Expr
@@ -117,7 +123,7 @@ class _Geometry:
     """The compiled tree of one MjModel and the symbolic lengths of the chosen tendons."""
 
     def __init__(self, mj, mujoco, src: str, field: str) -> None:
-        self.mj, self.src, self.field = mj, src, field
+        self.mj, self.mujoco, self.src, self.field = mj, mujoco, src, field
         enum = mujoco.mjtObj
 
         def name(kind, i: int, what: str) -> str:
@@ -152,37 +158,64 @@ class _Geometry:
             raise FieldError(field, "the MJCF file has no tendons", src)
         wrap = mujoco.mjtWrap
         self.SITE, self.JOINT = int(wrap.mjWRAP_SITE), int(wrap.mjWRAP_JOINT)
-        refused = {
-            int(wrap.mjWRAP_PULLEY): "a pulley",
-            int(wrap.mjWRAP_SPHERE): "a wrapping geom",
-            int(wrap.mjWRAP_CYLINDER): "a wrapping geom",
-        }
-        for t, tname in enumerate(self.tendon_names):
-            for w in self._wraps(t):
-                kind = int(mj.wrap_type[w])
-                if kind in refused:
-                    what = refused[kind]
-                    if kind != int(wrap.mjWRAP_PULLEY):
-                        geom = mujoco.mj_id2name(mj, enum.mjOBJ_GEOM, int(mj.wrap_objid[w]))
-                        what += f" ({geom or 'unnamed'})"
-                    raise FieldError(
-                        field,
-                        f"tendon {tname!r} has {what}: only straight segments between sites "
-                        "and fixed joint coefficients are supported",
-                        src,
-                    )
+        self.PULLEY, self.CYLINDER = int(wrap.mjWRAP_PULLEY), int(wrap.mjWRAP_CYLINDER)
+        self.GEOMS = (int(wrap.mjWRAP_SPHERE), self.CYLINDER)
         self.q_ref = np.array([mj.qpos0[mj.jnt_qposadr[j]] for j in range(mj.njnt)])
         self.q_range = np.where(
             np.asarray(mj.jnt_limited, bool)[:, None], np.asarray(mj.jnt_range, float), np.nan
         )
+
+    def _check_side_site(self, tendon: str, w: int) -> None:
+        """Refuse a side site that is, or may come, inside its wrapping geom: there MuJoCo
+        wraps by ``wrap_inside``, which :mod:`forcedist.models.wrapping` does not implement. A
+        side site at a fixed distance from the geom's centre (on the geom's body, or moved only
+        by rotations about it) is checked once; one that moves relative to it is refused."""
+        mj, mujoco = self.mj, self.mujoco
+        enum = mujoco.mjtObj
+        side, geom = round(float(mj.wrap_prm[w])), int(mj.wrap_objid[w])
+        if side < 0:
+            return
+        q = ca.SX.sym("q", mj.njnt)
+        frames = self._frames(CASADI, {j: q[j] for j in range(mj.njnt)})
+        centre, _ = self._geom_frame(frames, geom)
+        gap = _sub3(self._site(frames, side), centre)
+        square = ca.SX(_dot(gap, gap))
+        distance = ca.Function("side", [q], [square, ca.gradient(square, q)])
+        low = np.where(np.isnan(self.q_range[:, 0]), self.q_ref - 1.0, self.q_range[:, 0])
+        high = np.where(np.isnan(self.q_range[:, 1]), self.q_ref + 1.0, self.q_range[:, 1])
+        postures = [self.q_ref, *np.random.default_rng(0).uniform(low, high, (8, mj.njnt))]
+        values = [[np.asarray(v, float).ravel() for v in distance(p)] for p in postures]
+        names = (
+            mujoco.mj_id2name(mj, enum.mjOBJ_SITE, side) or f"number {side}",
+            mujoco.mj_id2name(mj, enum.mjOBJ_GEOM, geom) or f"number {geom}",
+        )
+        where = f"tendon {tendon!r}: side site {names[0]!r} of geom {names[1]!r}"
+        if max(float(np.abs(slope).max(initial=0.0)) for _, slope in values) > 1e-12:
+            raise FieldError(
+                self.field,
+                f"{where} moves relative to the geom: only a side site at a fixed distance from "
+                "the geom's centre is supported",
+                self.src,
+            )
+        if values[0][0][0] < float(mj.geom_size[geom][0]) ** 2:
+            raise FieldError(
+                self.field,
+                f"{where} is inside the geom (MuJoCo's inside wrap is not supported)",
+                self.src,
+            )
 
     def _wraps(self, t: int) -> range:
         start = int(self.mj.tendon_adr[t])
         return range(start, start + int(self.mj.tendon_num[t]))
 
     def select(self, joints: tuple[str, ...], tendons: tuple[str, ...]) -> None:
+        """Choose the joints and tendons; a tendon the model does not use is not checked."""
         self.joint_index = [self.joint_names.index(j) for j in joints]
         self.tendon_index = [self.tendon_names.index(t) for t in tendons]
+        for t in self.tendon_index:
+            for w in self._wraps(t):
+                if int(self.mj.wrap_type[w]) in self.GEOMS:
+                    self._check_side_site(self.tendon_names[t], w)
         self.q_ref = self.q_ref[self.joint_index]
         self.q_range = self.q_range[self.joint_index]
 
@@ -214,7 +247,7 @@ class _Geometry:
         }
         for k, j in enumerate(self.joint_index):
             angle[j] = q[k]
-        frames = self._frames(ops, angle)
+        path = _Paths(self, ops, self._frames(ops, angle))
         out = []
         for t in self.tendon_index:
             total: Scalar = 0.0
@@ -223,10 +256,7 @@ class _Geometry:
                 for w in wraps:
                     total = _add(total, _mul(float(mj.wrap_prm[w]), angle[int(mj.wrap_objid[w])]))
             else:
-                points = [self._site(frames, int(mj.wrap_objid[w])) for w in wraps]
-                for a, b in itertools.pairwise(points):
-                    d = _sub3(b, a)
-                    total = _add(total, ops.sqrt(_dot(d, d)))
+                total = self._spatial_length(path, wraps)
             out.append(total if not isinstance(total, float) else ops.const(total))
         return ops.stack(out)
 
@@ -247,9 +277,78 @@ class _Geometry:
             frames.append((x, R))
         return frames
 
+    def _spatial_length(self, path: _Paths, wraps: list[int]) -> Scalar:
+        """MuJoCo's ``mj_tendon`` on one spatial tendon: straight segments between consecutive
+        sites, a site - geom - site piece around each wrapping geom, and after a pulley each
+        piece divided by the pulley's divisor (a pulley separates branches: no segment joins the
+        sites on either side of it)."""
+        mj = self.mj
+        kind = [int(mj.wrap_type[w]) for w in wraps]
+        obj = [int(mj.wrap_objid[w]) for w in wraps]
+        total: Scalar = 0.0
+        divisor, j = 1.0, 0
+        while j < len(wraps) - 1:
+            if self.PULLEY in (kind[j], kind[j + 1]):
+                if kind[j] == self.PULLEY:
+                    divisor = float(mj.wrap_prm[wraps[j]])
+                j += 1
+                continue
+            if kind[j + 1] in self.GEOMS:
+                side = round(float(mj.wrap_prm[wraps[j + 1]]))
+                piece = path.piece(obj[j], obj[j + 2], obj[j + 1], side)
+                j += 2
+            else:
+                piece = path.piece(obj[j], obj[j + 1])
+                j += 1
+            total = _add(total, _mul(1.0 / divisor, piece))
+        return total
+
+    def _geom_frame(self, frames: list[tuple[Vec, Mat]], g: int) -> tuple[Vec, Mat]:
+        x, R = frames[int(self.mj.geom_bodyid[g])]
+        centre = _add3(x, _matvec(R, _const3(self.mj.geom_pos[g])))
+        return centre, _matmul(R, _quat_matrix(self.mj.geom_quat[g]))
+
     def _site(self, frames: list[tuple[Vec, Mat]], s: int) -> Vec:
         x, R = frames[int(self.mj.site_bodyid[s])]
         return _add3(x, _matvec(R, _const3(self.mj.site_pos[s])))
+
+
+class _Paths:
+    """The pieces of tendon paths at one q, each built once however many tendons share it (the
+    graph, and so the generated C, holds it once): site positions, geom frames, sites in a
+    geom's frame, and straight or wrapped pieces between two sites."""
+
+    def __init__(self, geometry: _Geometry, ops: Ops, frames: list[tuple[Vec, Mat]]) -> None:
+        self.mj, self.ops, self.frames = geometry.mj, ops, frames
+        self.cylinder = {
+            int(self.mj.wrap_objid[w]): int(self.mj.wrap_type[w]) == geometry.CYLINDER
+            for w in range(self.mj.nwrap)
+            if int(self.mj.wrap_type[w]) in geometry.GEOMS
+        }
+        self.site = functools.cache(lambda s: geometry._site(frames, s))
+        self.geom = functools.cache(lambda g: geometry._geom_frame(frames, g))
+        self.local = functools.cache(self._local)
+        self.piece = functools.cache(self._piece)
+
+    def _local(self, g: int, s: int) -> Vec:
+        """Site s in the frame of geom g."""
+        centre, R = self.geom(g)
+        return _matTvec(R, _sub3(self.site(s), centre))
+
+    def _piece(self, s0: int, s1: int, geom: int = -1, side: int = -1) -> Scalar:
+        """The path from site s0 to site s1: straight, or around ``geom`` (its side site
+        ``side``, -1 for none) as :func:`wrapped_length`."""
+        if geom < 0:
+            gap = _sub3(self.site(s1), self.site(s0))
+            return self.ops.sqrt(_dot(gap, gap))
+        return wrapped_length(
+            self.ops,
+            self.local(geom, s0),
+            self.local(geom, s1),
+            float(self.mj.geom_size[geom][0]),
+            self.cylinder[geom],
+            self.local(geom, side) if side >= 0 else None,
+        )
 
 
 # -- 3-vectors and 3x3 matrices of scalars, folding the constant zeros and ones --------------
@@ -291,6 +390,10 @@ def _dot(a: Vec, b: Vec) -> Scalar:
 
 def _matvec(R: Mat, v: Vec) -> Vec:
     return (_dot(R[0], v), _dot(R[1], v), _dot(R[2], v))
+
+
+def _matTvec(R: Mat, v: Vec) -> Vec:
+    return tuple(_dot((R[0][k], R[1][k], R[2][k]), v) for k in range(3))  # type: ignore[return-value]
 
 
 def _matmul(A: Mat, B: Mat) -> Mat:
