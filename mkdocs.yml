@@ -24,7 +24,7 @@ plugins:
   - search
   - mkdocs-jupyter:
       include: ["*.ipynb"]
-      execute: false
+      execute: true
       include_requirejs: false
   - mkdocstrings:
       handlers:
