@@ -120,6 +120,7 @@ def _circle(
     a = ops.minimum(ops.maximum(-_dot(dif, end0) / ops.where(dd < MINVAL, 1.0, dd), 0.0), 1.0)
     nearest = (a * dif[0] + d[0], a * dif[1] + d[1])
     clear = _dot(nearest, nearest) > sqrad
+    wside = None
     if sd is not None:
         # the path is homotopic to the polyline end0 - side - end1: the straight segment stands
         # when it is clear and winds the same way; else the wrap turns as the polyline does
@@ -142,13 +143,13 @@ def _circle(
         good = ops.where(_crosses(ops, end0, t0, end1, t1), -10000.0, -_dot(chord, chord))
         solutions.append((t0, t1, good))
     # with a side site the polyline's orientation chooses, else the shorter chord
-    first = _not(ops, wside > 0.0) if sd is not None else solutions[0][2] > solutions[1][2]
+    first = _not(ops, wside > 0.0) if wside is not None else solutions[0][2] > solutions[1][2]
     t0, t1 = (
         tuple(ops.where(first, u, v) for u, v in zip(solutions[0][k], solutions[1][k], strict=True))
         for k in (0, 1)
     )
     straight = _any(ops, straight, _crosses(ops, end0, t0, end1, t1))
-    if sd is not None:
+    if wside is not None:
         # the winding of the path less that of its tangent segments, signed by the orientation
         # (MuJoCo takes its absolute value: the same but where rounding leaves it at -0)
         arc = wside - _winding(ops, end0, t0) - _winding(ops, t1, end1)
