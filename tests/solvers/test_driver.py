@@ -1,0 +1,315 @@
+"""The driver protocol of the exported solvers (:mod:`forcedist.exported.driver`) on scripted
+solvers: each start's iterates, flags and final values are given, so every rule of
+:meth:`Exported.run` (statuses, the iteration caps, which start's answer is kept, joining, the
+fallback, the safe forces) and of its CasADi twin :func:`stepper` is checked on its own. The
+tuned constants are pinned by value: they are the C driver's too."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from forcedist.exported.driver import (
+    INFEASIBLE,
+    INVALID_INPUT,
+    ITERATION_LIMIT,
+    JOIN_FRAC,
+    KEEP_ABS,
+    KEEP_REL,
+    NUMERICAL_FAILURE,
+    SOLVED,
+    STATUS_CODES,
+    ZERO_ABS,
+    Exported,
+    batch_arrays,
+    joins,
+    keep_score,
+    stepper,
+)
+from forcedist.models import get_model
+from forcedist.problem import Request, Status
+
+F_SAFE = np.array([7.0, 7.0])
+
+
+class Scripted(Exported):
+    """Start j walks the kernel coordinates ``paths[j]`` (one step each; ``flags[j]`` the step
+    flags, 0 when not given) and ends with ``ends[j]`` = (f, need_fallback, solved, objective);
+    the fallback answers ``fallback_answer`` = (f, infeasible, failed)."""
+
+    def __init__(self, paths, flags=None, ends=None, *, max_iter=100, start_iter=10, valid=True):
+        self.model = SimpleNamespace(m=2, f_min=np.zeros(2), f_max=np.full(2, 10.0))
+        self.paths, self.flags = paths, flags or {}
+        self.ends = ends or {}
+        self.starts, self.max_iter, self.start_iter = len(paths), max_iter, start_iter
+        self.join_size, self.join_tol = 1, 0.5
+        self.valid, self.started, self.finished = valid, [], []
+        self.fallback_answer = (np.array([1.0, 2.0]), [0], [0])
+        self.fallback_runs = 0
+        self.fallback = SimpleNamespace(run=self._fallback, functions=lambda: ["fb"])
+
+    def setup(self, tau, K, q, f_prev, have):
+        self.have = have
+        return np.zeros(1), self.valid, F_SAFE
+
+    def start(self, data, f_prev, have, j):
+        self.started.append(j)
+        return np.array([self.paths[j][0], j, 0.0])
+
+    def step(self, state, data):
+        x, j, i = state
+        j, i = int(j), int(i)
+        path, flags = self.paths[j], self.flags.get(j, [])
+        flag = flags[i] if i < len(flags) else 0
+        nxt = path[min(i + 1, len(path) - 1)]
+        return np.array([nxt, j, i + 1.0]), flag, None
+
+    def finish(self, state, data):
+        j = int(state[1])
+        self.finished.append((j, float(state[0])))
+        return self.ends.get(j, (np.array([5.0, 5.0]), 0, 0, 1.0))
+
+    def _fallback(self, data):
+        self.fallback_runs += 1
+        return self.fallback_answer
+
+
+def run(solver, f_prev=None):
+    return solver.run(np.zeros(1), np.eye(1), np.zeros(1), f_prev)
+
+
+def forces(value: float) -> np.ndarray:
+    return np.array([value, value])
+
+
+def test_the_tuned_constants_and_the_status_codes():
+    assert (KEEP_REL, KEEP_ABS, ZERO_ABS, JOIN_FRAC) == (1e-4, 1e-8, 1e-10, 0.01)
+    assert (SOLVED, INFEASIBLE, ITERATION_LIMIT, NUMERICAL_FAILURE, INVALID_INPUT) == (0, 1, 2, 3, 4)
+    assert STATUS_CODES == (
+        Status.SOLVED,
+        Status.INFEASIBLE_TORQUE,
+        Status.ITERATION_LIMIT,
+        Status.NUMERICAL_FAILURE,
+        Status.INVALID_INPUT,
+    )
+
+
+def test_keep_score():
+    assert keep_score(2.0, 0.0) == 2.0
+    assert keep_score(2.0, 1.0) == pytest.approx(2.0 - 2e-4 - 1e-8, rel=1e-15)
+    assert keep_score(-2.0, 1.0) == pytest.approx(-2.0 - 2e-4 - 1e-8, rel=1e-15)
+
+
+def test_invalid_input_returns_the_safe_forces_and_runs_nothing():
+    s = Scripted([[0.0]], valid=False)
+    f, code, k = run(s)
+    assert code == INVALID_INPUT and k == 0 and s.started == []
+    np.testing.assert_array_equal(f, F_SAFE)
+
+
+def test_a_start_that_converges():
+    """Flag 1: the current state is the answer; flag 3: the next one is (and counts)."""
+    s = Scripted([[0.0, 1.0, 2.0, 3.0]], {0: [0, 0, 1]}, {0: (forces(4.0), 0, 0, 0.5)})
+    f, code, k = run(s)
+    assert (code, k, s.finished) == (SOLVED, 2, [(0, 2.0)])
+    np.testing.assert_array_equal(f, forces(4.0))
+    s = Scripted([[0.0, 1.0, 2.0, 3.0]], {0: [0, 3]})
+    assert run(s)[1:] == (SOLVED, 2) and s.finished == [(0, 2.0)]
+
+
+def test_the_iteration_cap_and_the_solvers_own_final_test():
+    """A start that never converges stops at the cap: iteration_limit, or solved when the
+    solver's own final test passes; a stop (flag 2) is judged the same way, where it is."""
+    s = Scripted([list(range(50))], max_iter=5)
+    assert run(s)[1:] == (ITERATION_LIMIT, 5) and s.finished == [(0, 5.0)]
+    s = Scripted([list(range(50))], ends={0: (forces(4.0), 0, 1, 0.5)}, max_iter=5)
+    assert run(s)[1:] == (SOLVED, 5)
+    s = Scripted([list(range(50))], {0: [0, 0, 2]}, max_iter=5)
+    assert run(s)[1:] == (ITERATION_LIMIT, 2) and s.finished == [(0, 2.0)]
+    s = Scripted([list(range(50))], {0: [0, 0, 1]}, max_iter=2)
+    assert run(s)[1:] == (SOLVED, 2)
+
+
+def test_the_caps_of_the_starts():
+    """Start j stops at max_iter - (starts - 1 - j) start_iter: each further start adds its
+    budget, the last one ends at max_iter."""
+    s = Scripted([list(range(100))] * 3, max_iter=50, start_iter=10)
+    assert [s.cap(j) for j in range(3)] == [30, 40, 50]
+    s.ends = {j: (forces(4.0), 0, 0, 1.0) for j in range(3)}
+    assert run(s)[1:] == (ITERATION_LIMIT, 50)
+    assert [j for j, _ in s.finished] == [0, 1, 2]
+
+
+def two_starts(J0, J1, code1=1, need1=0, have=None):
+    """Two converging starts (the second by flag ``code1``: 1 converged, 0 never) ending at
+    objectives J0 and J1."""
+    s = Scripted(
+        [[0.0, 1.0], [50.0, 51.0, 52.0]],
+        {0: [1], 1: [0, code1]},
+        {0: (forces(1.0), 0, 0, J0), 1: (forces(2.0), need1, 0, J1)},
+        max_iter=20,
+        start_iter=2,
+    )
+    return s, run(s, None if have is None else np.zeros(2))
+
+
+def test_a_lower_later_start_replaces_the_first():
+    s, (f, code, k) = two_starts(1.0, 0.5)
+    assert code == SOLVED and s.started == [0, 1]
+    np.testing.assert_array_equal(f, forces(2.0))
+    _, (f, _, _) = two_starts(1.0, 1.0)  # not lower: the first stays
+    np.testing.assert_array_equal(f, forces(1.0))
+
+
+@pytest.mark.parametrize(("gain", "moves"), [(0.9e-4, False), (1.1e-4, True)])
+def test_with_a_previous_tick_only_a_clearly_lower_start_replaces_the_first(gain, moves):
+    """Basin keeping: with a previous tick, a further start must be lower by KEEP_REL J +
+    KEEP_ABS = 1e-4 J + 1e-8 (pinned by value); without one, by anything."""
+    J0 = 1.0
+    J1 = J0 - gain * J0 - KEEP_ABS
+    _, (f, _, _) = two_starts(J0, J1, have=True)
+    np.testing.assert_array_equal(f, forces(2.0 if moves else 1.0))
+    _, (f, _, _) = two_starts(J0, J1)
+    np.testing.assert_array_equal(f, forces(2.0))
+
+
+def test_a_later_start_must_converge_to_feasible_forces():
+    """A lower start that did not converge, or converged to forces that are not primal
+    feasible (need_fallback), is never chosen: the first start's answer stands."""
+    for code1, need1 in ((0, 0), (1, 1)):
+        s, (f, code, _) = two_starts(1.0, 0.1, code1=code1, need1=need1)
+        assert code == SOLVED and s.fallback_runs == 0
+        np.testing.assert_array_equal(f, forces(1.0))
+
+
+def test_further_starts_are_skipped_once_nothing_can_be_lower():
+    """A first objective at most ZERO_ABS ends the search; one just above it does not."""
+    for J0, started in ((ZERO_ABS, [0]), (2 * ZERO_ABS, [0, 1]), (-1.0, [0])):
+        s, _ = two_starts(J0, J0 / 2)
+        assert s.started == started
+
+
+def test_a_start_that_comes_near_a_converged_one_joins_it():
+    """Within join_tol of the first (converged) start's answer: stopped and never judged, its
+    steps counted; a start that stays farther away runs on."""
+    s = Scripted(
+        [[0.0, 1.0], [9.0, 5.0, 1.4]],
+        {0: [0, 1], 1: [0, 0, 1]},
+        {0: (forces(1.0), 0, 0, 1.0), 1: (forces(2.0), 0, 0, 0.1)},
+        max_iter=50,
+        start_iter=10,
+    )
+    f, code, k = run(s)
+    assert (code, k) == (SOLVED, 3) and [j for j, _ in s.finished] == [0]
+    np.testing.assert_array_equal(f, forces(1.0))
+    s.paths[1] = [9.0, 5.0, 1.6]
+    s.finished = []
+    f, code, k = run(s)
+    assert k == 3 and s.finished == [(0, 1.0), (1, 1.6)]
+    np.testing.assert_array_equal(f, forces(2.0))
+
+
+def test_an_unconverged_start_is_no_join_target():
+    s = Scripted([[0.0] * 30, [0.0] * 30], max_iter=20, start_iter=5)
+    run(s)
+    assert [j for j, _ in s.finished] == [0, 1]
+
+
+def test_the_fallback_when_the_first_start_is_not_primal_feasible():
+    """need_fallback on the first start: no further start; the fallback's forces, with its
+    verdict: infeasible torque, a failure (the safe forces), or else iteration_limit in place
+    of a claimed solved (the iterate was not an answer)."""
+    ends = {0: (forces(3.0), 1, 0, 0.1)}
+    s = Scripted([[0.0, 1.0], [5.0]], {0: [1]}, ends)
+    s.fallback_answer = (np.array([1.0, 2.0]), [1], [0])
+    f, code, _ = run(s)
+    assert code == INFEASIBLE and s.started == [0] and s.fallback_runs == 1
+    np.testing.assert_array_equal(f, [1.0, 2.0])
+    s.fallback_answer = (np.array([1.0, 2.0]), [0], [1])
+    f, code, _ = run(s)
+    assert code == NUMERICAL_FAILURE
+    np.testing.assert_array_equal(f, F_SAFE)
+    s.fallback_answer = (np.array([1.0, 2.0]), [0], [0])
+    assert run(s)[1] == ITERATION_LIMIT
+    s.flags = {}
+    s.max_iter = 3
+    assert run(s)[1] == ITERATION_LIMIT
+
+
+def test_forces_out_of_bounds_are_replaced_by_the_safe_forces():
+    for bad in ([-1e-12, 5.0], [5.0, 10.0 + 1e-9], [np.nan, 5.0]):
+        s = Scripted([[0.0, 1.0]], {0: [1]}, {0: (np.array(bad), 0, 0, 0.1)})
+        f, code, _ = run(s)
+        assert code == NUMERICAL_FAILURE
+        np.testing.assert_array_equal(f, F_SAFE)
+    s = Scripted([[0.0, 1.0]], {0: [1]}, {0: (np.array([0.0, 10.0]), 0, 0, 0.1)})
+    f, code, _ = run(s)
+    assert code == SOLVED
+    np.testing.assert_array_equal(f, [0.0, 10.0])
+
+
+def test_the_previous_tick_is_passed_on():
+    s = Scripted([[0.0, 1.0]], {0: [1]})
+    run(s)
+    assert s.have == 0.0
+    run(s, np.ones(2))
+    assert s.have == 1.0
+
+
+def test_functions_lists_the_c_drivers_calls():
+    s = Scripted([[0.0]])
+    s.setup, s.start, s.step, s.finish = "setup", "start", "step", "finish"  # type: ignore
+    assert s.functions() == ["setup", "start", "step", "finish", "fb"]
+
+
+def test_joins():
+    x = ca.SX.sym("x", 2)
+    known = ca.SX.sym("known", 6)
+    f = ca.Function("j", [x, known], [joins(x, known, 2, 0.5)])
+    near, far = [0.3, 0.4], [0.3, 0.41]  # at distance 0.5 exactly, and beyond
+    assert float(f([0, 0], [*near, 1, 9, 9, 1])) == 1.0
+    assert float(f([0, 0], [9, 9, 1, *near, 1])) == 1.0
+    assert float(f([0, 0], [*far, 1, 9, 9, 1])) == 0.0
+    assert float(f([0, 0], [*near, 0, 9, 9, 1])) == 0.0  # an invalid column is ignored
+
+
+def test_stepper_is_the_drivers_stopping_rule():
+    """[state, flag, k] after one application, for each raw flag of the step (the data's first
+    entry), with the cap at k = 3 and one known converged start at x = 10."""
+    s, d = ca.SX.sym("s", 2), ca.SX.sym("d", 1)
+    step = ca.Function("step", [s, d], [s + 1, d[0], 0])
+    it = stepper(step, max_iter=3, size=2, r=1, starts=1, join_tol=0.5)
+    far = [100.0, 1.0]
+
+    def apply(state, flag, k, raw, known=far):
+        return np.asarray(it([*state, flag, k], [raw], known)).ravel().tolist()
+
+    assert apply([0, 0], 0, 0, 0) == [1, 1, 0, 1]  # runs on
+    assert apply([0, 0], 0, 0, 1) == [0, 0, 1, 0]  # converged: the state is the answer
+    assert apply([0, 0], 0, 0, 3) == [1, 1, 1, 1]  # converged: the next one is
+    assert apply([0, 0], 0, 0, 2) == [0, 0, 2, 0]  # failed
+    assert apply([0, 0], 0, 3, 0) == [0, 0, 4, 3]  # the cap
+    assert apply([0, 0], 0, 3, 1) == [0, 0, 1, 3]  # converged at the cap
+    assert apply([0, 0], 0, 3, 2) == [0, 0, 4, 3]
+    assert apply([9.2, 0], 0, 0, 0, [10.0, 1.0]) == [10.2, 1, 5, 1]  # joined
+    assert apply([9.2, 0], 0, 0, 0, [10.0, 0.0]) == [10.2, 1, 0, 1]  # not a converged one
+    assert apply([8.0, 0], 0, 0, 0, [10.0, 1.0]) == [9, 1, 0, 1]
+    assert apply([9.2, 0], 0, 0, 3, [10.0, 1.0]) == [10.2, 1, 1, 1]
+    for flag in (1, 2, 4, 5):  # a stopped state is a fixed point
+        assert apply([0, 0], flag, 1, 0) == [0, 0, flag, 1]
+
+
+def test_batch_arrays_fill_in_the_nominal_joint_position():
+    model = get_model("awiwi-thumb")
+    n = model.n
+    q = np.full(n, 0.2)
+    reqs = [Request(np.ones(n), 2 * np.eye(n)), Request(np.zeros(n), np.eye(n), q=q)]
+    tau, K, Q = batch_arrays(model, [r.validated(n) for r in reqs])
+    assert tau.shape == (2, n) and K.shape == (2, n, n) and Q.shape == (2, n)
+    np.testing.assert_array_equal(Q[0], model.q_nominal)
+    np.testing.assert_array_equal(Q[1], q)
+    np.testing.assert_array_equal(K[0], 2 * np.eye(n))
+    np.testing.assert_array_equal(tau[0], np.ones(n))
