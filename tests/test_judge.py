@@ -7,7 +7,6 @@ from forcedist import Request, get_model, judge
 from forcedist.models.awiwi import INDEX_COUPLING
 
 
-
 def test_known_metrics(index):
     f = np.full(8, 50.0)
     f[0], f[1] = 130.0, 2.0  # 10 N above f_max, 3 N below f_min

@@ -144,8 +144,10 @@ def report() -> int:
             print(f"stale entry in {EQUIVALENT.name}: {e['function']}: {e['before']!r}")
     counted = total["mutants"] - total["equivalent"]
     rate = total["killed"] / counted if counted else 0.0
-    print(f"{'all':36} {total['mutants']:7} {total['killed']:6} {total['survived']:8} "
-          f"{total['equivalent']:5} {total['timeout']:7}")
+    print(
+        f"{'all':36} {total['mutants']:7} {total['killed']:6} {total['survived']:8} "
+        f"{total['equivalent']:5} {total['timeout']:7}"
+    )
     print(f"kill rate {rate:.1%} (killed / (mutants - equivalent)); required {MIN_KILL_RATE:.0%}")
     for line in survivors:
         print("survived", line)

@@ -60,7 +60,7 @@ class Scripted(Exported):
         return np.array([self.paths[j][0], j, 0.0])
 
     def step(self, state, data):
-        x, j, i = state
+        _, j, i = state
         j, i = int(j), int(i)
         path, flags = self.paths[j], self.flags.get(j, [])
         flag = flags[i] if i < len(flags) else 0
@@ -87,7 +87,8 @@ def forces(value: float) -> np.ndarray:
 
 def test_the_tuned_constants_and_the_status_codes():
     assert (KEEP_REL, KEEP_ABS, ZERO_ABS, JOIN_FRAC) == (1e-4, 1e-8, 1e-10, 0.01)
-    assert (SOLVED, INFEASIBLE, ITERATION_LIMIT, NUMERICAL_FAILURE, INVALID_INPUT) == (0, 1, 2, 3, 4)
+    codes = (SOLVED, INFEASIBLE, ITERATION_LIMIT, NUMERICAL_FAILURE, INVALID_INPUT)
+    assert codes == (0, 1, 2, 3, 4)
     assert STATUS_CODES == (
         Status.SOLVED,
         Status.INFEASIBLE_TORQUE,
@@ -157,7 +158,7 @@ def two_starts(J0, J1, code1=1, need1=0, have=None):
 
 
 def test_a_lower_later_start_replaces_the_first():
-    s, (f, code, k) = two_starts(1.0, 0.5)
+    s, (f, code, _) = two_starts(1.0, 0.5)
     assert code == SOLVED and s.started == [0, 1]
     np.testing.assert_array_equal(f, forces(2.0))
     _, (f, _, _) = two_starts(1.0, 1.0)  # not lower: the first stays
