@@ -4,6 +4,8 @@ epigraph LP, the mid-range start, the saturation repair and the status check."""
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -67,13 +69,15 @@ def test_closest_torque_forces_are_clipped_into_the_bounds(index, monkeypatch):
         P.T, -tau, np.zeros((0, index.m)), np.zeros(0), index.f_min, index.f_max
     )
     assert exact is not None
-    off = exact + np.where(np.arange(index.m) % 2, 1e-7, -1e-7)
+    off = exact.copy()
+    off[0], off[1] = index.f_min[0] - 1e-7, index.f_max[1] + 1e-7
     monkeypatch.setattr(feasibility, "minimise_max_abs", lambda *a, **k: off)
     f, t = closest_torque_forces(index, P, tau)
-    np.testing.assert_array_equal(f, np.clip(off, index.f_min, index.f_max))
+    assert f[0] == index.f_min[0] and f[1] == index.f_max[1]
+    np.testing.assert_array_equal(f[2:], off[2:])
     assert t == np.abs(P.T @ f - tau).max()
     monkeypatch.setattr(feasibility, "minimise_max_abs", lambda *a, **k: None)
-    with pytest.raises(RuntimeError, match="torque feasibility LP failed"):
+    with pytest.raises(RuntimeError, match="^torque feasibility LP failed$"):
         closest_torque_forces(index, P, tau)
 
 
@@ -101,6 +105,23 @@ def test_minimise_max_abs_with_and_without_equalities():
     assert minimise_max_abs(G, -c, np.ones((1, 2)), np.array([3.0]), lb, ub) is None
     x = minimise_max_abs(np.eye(1), np.array([-0.25]), np.zeros((0, 1)), np.zeros(0), [0], [1])
     assert x is not None and x.shape == (1,) and x[0] == pytest.approx(0.25)
+    with pytest.raises(ValueError):  # a bound per variable, or an error
+        minimise_max_abs(G, -c, *none, lb, np.ones(3))
+
+
+def test_fix_saturated_takes_integer_forces_and_accepts_the_tolerance_exactly():
+    """Integer reference forces are forces; a torque error of exactly TORQUE_TOL is met (one
+    tendon pinned at 0 for a torque of 1e-9), one of twice that is not."""
+    P, lb, ub = box_problem()
+    f, _ = fix_saturated(P, np.array([8.0, 3.0]), np.array([4, 4, 3]), lb, ub)
+    np.testing.assert_array_equal(f, [4.0, 4.0, 3.0])
+    one = np.ones((1, 1))
+    f, rounds = fix_saturated(
+        one, np.array([TORQUE_TOL]), np.array([5.0]), np.zeros(1), np.zeros(1)
+    )
+    assert rounds == 2 and f is not None and f.tolist() == [0.0]
+    f, _ = fix_saturated(one, np.array([2 * TORQUE_TOL]), np.array([5.0]), np.zeros(1), np.zeros(1))
+    assert f is None
 
 
 def test_midrange_forces(index, thumb):
@@ -184,6 +205,8 @@ def test_exactly_feasible_at_the_edges(index):
     g = f.copy()
     g[2] = np.nan
     assert not exactly_feasible(index, P, tau, g)
+    one = SimpleNamespace(f_min=np.zeros(1), f_max=np.ones(1))
+    assert exactly_feasible(one, np.ones((1, 1)), np.array([TORQUE_TOL]), np.zeros(1))
 
 
 def test_checked_status(index):

@@ -32,13 +32,22 @@ MIN_KILL_RATE = 0.90
 MODULES: dict[str, list[str]] = {
     "forcedist/judge.py": ["tests/test_judge.py"],
     "forcedist/feasibility.py": [
+        "tests/test_feasibility.py",
         "tests/solvers/test_closest_torque.py",
-        "tests/solvers/test_baselines.py",
     ],
-    "forcedist/validate.py": ["tests/hostile/test_requests.py"],
-    "forcedist/exported/driver.py": ["tests/solvers/test_realtime.py", "-k", "not c:"],
-    "forcedist/solvers/branch_bound.py": ["tests/solvers/test_global.py"],
-    "forcedist/springs.py": ["tests/test_springs.py"],
+    "forcedist/validate.py": ["tests/test_validate.py"],
+    "forcedist/exported/driver.py": ["tests/solvers/test_driver.py"],
+    "forcedist/solvers/branch_bound.py": ["tests/solvers/test_branch_bound.py"],
+    "forcedist/springs.py": [
+        "tests/test_spring_laws.py",
+        *(
+            f"tests/test_springs.py::test_law_matches_pchip_and_continuation[{law}-casadi-{via}]"
+            for law in ("t1.csv", "t6.csv", "softening")
+            for via in ("ad", "jet")
+        ),
+        "tests/test_springs.py::test_polynomial_law_is_exact_at_its_knots",
+        "tests/test_springs.py::test_jet_equals_automatic_differentiation",
+    ],
 }
 
 
