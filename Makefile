@@ -4,10 +4,16 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: bench test lint install install-check results firmware-check fuzz lock test-latest
+.PHONY: bench test lint install install-check results firmware-check fuzz lock test-latest mutation
 
 #: inputs of the long sanitizer fuzz run of the generated C (make fuzz)
 FUZZ_INPUTS ?= 1000000
+#: the modules `make mutation` mutates (all six by default), its mutmut workers and the time
+#: limit of each module's run (s)
+MUTATION_MODULES ?= forcedist/judge.py forcedist/feasibility.py forcedist/validate.py \
+	forcedist/exported/driver.py forcedist/solvers/branch_bound.py forcedist/springs.py
+MUTATION_JOBS ?= 1
+MUTATION_TIMEOUT ?= 3600
 
 # the pinned versions of constraints.txt: a fresh clone installs what the tests and the committed
 # results were run with, not whatever the registry serves that day
@@ -72,3 +78,16 @@ install-check:
 fuzz: $(VENV)/.installed
 	FORCEDIST_FUZZ_INPUTS=$(FUZZ_INPUTS) $(BIN)/python -m pytest -q -s tests/hostile/test_c_fuzz.py
 
+
+# mutation testing (mutmut, not part of `make test` or CI: about an hour on 2 cores): each module
+# of MUTATION_MODULES mutated in turn, its mutants run against that module's own fast tests
+# (tests/mutation/run.py), into mutants/<module>/ (a rerun tests only what changed); then the
+# per-module counts with the equivalent mutants of tests/mutation/equivalent.toml set aside
+# (fails below a 90 % kill rate), and the issue's hand-made sample (tests/mutation/hand_sample.py)
+mutation: $(VENV)/.installed
+	for m in $(MUTATION_MODULES); do \
+		MUTATION_JOBS=$(MUTATION_JOBS) timeout $(MUTATION_TIMEOUT) \
+			$(BIN)/python tests/mutation/run.py run $$m || exit 1; \
+	done
+	$(BIN)/python tests/mutation/run.py report
+	$(BIN)/python tests/mutation/hand_sample.py
