@@ -52,10 +52,12 @@ class Scripted(Exported):
         self.fallback = SimpleNamespace(run=self._fallback, functions=lambda: ["fb"])
 
     def setup(self, tau, K, q, f_prev, have):
+        self.inputs = (tau, K, q, f_prev)
         self.have = have
         return np.zeros(1), self.valid, F_SAFE
 
     def start(self, data, f_prev, have, j):
+        self.start_inputs = (f_prev, have)
         self.started.append(j)
         return np.array([self.paths[j][0], j, 0.0])
 
@@ -252,12 +254,26 @@ def test_forces_out_of_bounds_are_replaced_by_the_safe_forces():
     np.testing.assert_array_equal(f, [0.0, 10.0])
 
 
-def test_the_previous_tick_is_passed_on():
+def test_the_inputs_and_the_previous_tick_are_passed_on():
+    """setup gets tau, K_des column by column (as the C driver stores it), q and the previous
+    tick (zeros and have = 0 without one); every start gets the same."""
     s = Scripted([[0.0, 1.0]], {0: [1]})
-    run(s)
+    tau, K, q = np.array([0.5, -0.5]), np.array([[1.0, 2.0], [3.0, 4.0]]), np.array([0.1, 0.2])
+    s.run(tau, K, q, None)
     assert s.have == 0.0
-    run(s, np.ones(2))
-    assert s.have == 1.0
+    (t, k, qq, prev), (start_prev, start_have) = s.inputs, s.start_inputs
+    assert t is tau and qq is q and k.tolist() == [1.0, 3.0, 2.0, 4.0]
+    assert prev.tolist() == [0.0, 0.0] and start_prev.tolist() == [0.0, 0.0] and start_have == 0
+    tick = np.array([3.0, 4.0])
+    s.run(tau, K, q, tick)
+    assert s.have == 1.0 and s.inputs[3] is tick and s.start_inputs == (tick, 1.0)
+
+
+def test_the_safe_forces_are_a_copy():
+    """The forces returned on a failure are the safe forces' values, not the setup's array."""
+    s = Scripted([[0.0, 1.0]], {0: [1]}, {0: (np.array([-1.0, 5.0]), 0, 0, 0.1)})
+    f, code, _ = run(s)
+    assert code == NUMERICAL_FAILURE and not np.shares_memory(f, F_SAFE)
 
 
 def test_functions_lists_the_c_drivers_calls():
