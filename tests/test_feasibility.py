@@ -77,7 +77,7 @@ def test_closest_torque_forces_are_clipped_into_the_bounds(index, monkeypatch):
     np.testing.assert_array_equal(f[2:], off[2:])
     assert t == np.abs(P.T @ f - tau).max()
     monkeypatch.setattr(feasibility, "minimise_max_abs", lambda *a, **k: None)
-    with pytest.raises(RuntimeError, match="^torque feasibility LP failed$"):
+    with pytest.raises(RuntimeError, match=r"^torque feasibility LP failed$"):
         closest_torque_forces(index, P, tau)
 
 

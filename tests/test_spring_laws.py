@@ -82,19 +82,25 @@ def test_force_and_elongation_are_inverse():
 
 def test_piecewise_constructors_check_their_input():
     bad = PPoly(np.array([[0.0], [0.0], [-1.0], [1.0]]), np.array([0.0, 2.0]))  # k(2) = -1
-    with pytest.raises(ValueError, match="^the stiffness must be positive"):
+    with pytest.raises(
+        ValueError, match=r"^the stiffness must be positive over the calibrated range$"
+    ):
         PiecewiseSpring.from_ppoly(bad, "x")
     nan = PPoly(np.array([[0.0], [0.0], [np.nan], [1.0]]), np.array([0.0, 2.0]))
-    with pytest.raises(ValueError, match="^the stiffness must be positive"):
+    with pytest.raises(
+        ValueError, match=r"^the stiffness must be positive over the calibrated range$"
+    ):
         PiecewiseSpring.from_ppoly(nan, "x")
-    with pytest.raises(ValueError, match=r"^the polynomial f\(h\) must be strictly increasing"):
+    with pytest.raises(
+        ValueError, match=r"^the polynomial f\(h\) must be strictly increasing on \[0, h_max\]$"
+    ):
         PiecewiseSpring.from_polynomial([0.0, 20000.0, -1.0e6], 0.011)
     h, f = np.array([0.0, 1e-3, 2e-3, 3e-3]), np.array([0.0, 5.0, 12.0, 30.0])
     for hh, ff in ((h[:2], f[:2]), (h, f[:3]), (h[None], f[None])):
         with pytest.raises(ValueError, match=r"^a table needs at least 3 \(h, f\) points$"):
             PiecewiseSpring.from_table(hh, ff)
     for hh, ff in ((h[[0, 2, 1, 3]], f), (h, f[[0, 2, 1, 3]]), (h, np.r_[f[:3], f[2]])):
-        with pytest.raises(ValueError, match="^h and f must both be strictly increasing$"):
+        with pytest.raises(ValueError, match=r"^h and f must both be strictly increasing$"):
             PiecewiseSpring.from_table(hh, ff)
     law = PiecewiseSpring.from_table(list(h), list(f))
     assert law.source == "table"
