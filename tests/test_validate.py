@@ -27,8 +27,12 @@ NAME_RULE = "must be 1-64 letters, digits, '_', '.' or '-', starting with a lett
 
 
 def message(call, *args, **kw) -> str:
+    """The one-line error of ``call``; given a source, the same line prefixed by it."""
     with pytest.raises(FieldError) as err:
         call(*args, **kw)
+    with pytest.raises(FieldError) as sourced:
+        call(*args, **kw, source="in.json")
+    assert str(sourced.value) == f"in.json: {err.value}"
     return str(err.value)
 
 
@@ -47,7 +51,7 @@ def test_valid_names_pass_unchanged(name):
 )
 def test_invalid_names_are_refused(name):
     assert message(check_name, name) == f"name: {NAME_RULE}"
-    assert message(check_name, name, "model", "hand.toml") == f"hand.toml: model: {NAME_RULE}"
+    assert message(check_name, name, "model") == f"model: {NAME_RULE}"
 
 
 @pytest.mark.parametrize(
@@ -60,6 +64,8 @@ def test_invalid_names_are_refused(name):
         ("...", "model"),
         ("", "model"),
         ("ok-name_1.2", "ok-name_1.2"),
+        ("My Hand", "My_Hand"),
+        ("X-ray_X", "X-ray_X"),
     ],
 )
 def test_slug(text, expected):
@@ -97,7 +103,6 @@ def test_inside_resolves_files_in_the_folder(tmp_path):
 def test_inside_refuses_what_is_not_a_relative_path(tmp_path, name):
     rule = "table: must be a relative path inside the model file's folder"
     assert message(inside, tmp_path, name, "table") == rule
-    assert message(inside, tmp_path, name, "table", "h.toml") == f"h.toml: {rule}"
 
 
 def test_inside_refuses_a_way_out(tmp_path):
@@ -123,8 +128,8 @@ def test_read_text_limit_and_encoding(tmp_path):
     path = tmp_path / "a.toml"
     for size in (11, 10_000):
         path.write_bytes(b"x" * size)
-        assert message(read_text, path, "model", "src", 10) == (
-            f"src: model: {path} is larger than 10 bytes"
+        assert message(read_text, path, "model", limit=10) == (
+            f"model: {path} is larger than 10 bytes"
         )
     path.write_bytes(b"x" * (TEXT_FILE_LIMIT + 1))
     assert message(read_text, path, "model") == (
@@ -134,14 +139,42 @@ def test_read_text_limit_and_encoding(tmp_path):
     assert message(read_text, path, "model") == f"model: {path} is not UTF-8 text (byte 3)"
 
 
+def test_read_text_reads_at_most_one_byte_beyond_the_limit(tmp_path, monkeypatch):
+    """Reads may return fewer bytes than asked (POSIX allows it; here at most 3 a call): the
+    text is still whole, a file one byte over the limit is still refused, and no more than
+    limit + 1 bytes are read from a file of any size. A limit of 0 admits empty files only."""
+    read, total = os.read, []
+
+    def short_read(fd, n):
+        chunk = read(fd, min(n, 3))
+        total.append(len(chunk))
+        return chunk
+
+    monkeypatch.setattr(os, "read", short_read)
+    path = tmp_path / "a.toml"
+    path.write_bytes(b"0123456789")
+    assert read_text(path, "model", limit=10) == "0123456789"
+    for size in (11, 12, 1000):
+        total.clear()
+        path.write_bytes(b"x" * size)
+        assert message(read_text, path, "model", limit=10) == (
+            f"model: {path} is larger than 10 bytes"
+        )
+        assert sum(total) <= 2 * 11  # the message helper reads twice
+    monkeypatch.setattr(os, "read", read)
+    assert message(read_text, path, "model", limit=0) == f"model: {path} is larger than 0 bytes"
+    path.write_bytes(b"")
+    assert read_text(path, "model", limit=0) == ""
+
+
 def test_read_text_refuses_what_is_not_a_regular_file(tmp_path):
     fifo = tmp_path / "fifo"
     os.mkfifo(fifo)
     for path in (tmp_path, fifo, "/dev/zero"):
         assert message(read_text, path, "model") == f"model: {path} is not a regular file"
     missing = tmp_path / "missing.toml"
-    assert message(read_text, missing, "model", "cli") == (
-        f"cli: model: cannot read {missing} (No such file or directory)"
+    assert message(read_text, missing, "model") == (
+        f"model: cannot read {missing} (No such file or directory)"
     )
 
 
@@ -169,9 +202,7 @@ def test_real_accepts_up_to_the_limit():
     assert real(10**12, "x") == 1e12
     above = float(np.nextafter(1e12, np.inf))
     assert message(real, above, "x") == f"x: must have magnitude <= 1e+12 (got {above:g})"
-    assert message(real, -above, "x", "r.json") == (
-        f"r.json: x: must have magnitude <= 1e+12 (got {-above:g})"
-    )
+    assert message(real, -above, "x") == (f"x: must have magnitude <= 1e+12 (got {-above:g})")
     assert real(5.0, "x", limit=5.0) == 5.0
     assert message(real, 6.0, "x", limit=5.0) == "x: must have magnitude <= 5 (got 6)"
 
@@ -219,7 +250,10 @@ def test_real_array_refusals_name_the_field_and_the_shape():
     assert message(real_array, [1, True, 2], (3,), "tau") == f"tau: {three}, got a boolean in it"
     assert message(real_array, [1, None, 2], (3,), "tau") == f"tau: {three}, got null in it"
     assert message(real_array, [[1, 2], [3]], (2, 2), "K") == f"K: {matrix}, got 1 entries"
-    assert message(real_array, [1, 2], (2, 2), "K", "r") == f"r: K: {matrix}, got int"
+    assert message(real_array, [1, 2], (2, 2), "K") == f"K: {matrix}, got int"
+    assert message(real_array, [[1, 2]], (2, 3), "K") == (
+        "K: must be a 2 x 3 matrix of numbers (a list of rows), got 1 entries"
+    )
     assert message(real_array, {}, (), "x") == "x: must be a number, got an object in it"
     assert message(real_array, [1, "a"], (2,), "q", what="two angles") == (
         "q: must be two angles, got a string in it"
