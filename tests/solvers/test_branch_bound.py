@@ -6,6 +6,7 @@ local searches miss the global minimum. Budget: ~20 s on 2 cores."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -271,9 +272,62 @@ def test_an_infeasible_torque(finger):
 
 
 def test_options_and_formulation_are_checked():
-    for bad in ({"rel_gap": -1e-9}, {"abs_gap": 0.0}, {"max_nodes": 0}, {"time_limit": 0.0}):
-        with pytest.raises(ValueError):
+    gaps, limits = (
+        r"^rel_gap must be >= 0 and abs_gap > 0$",
+        r"^max_nodes must be >= 1 and time_limit > 0$",
+    )
+    for bad, rule in (
+        ({"rel_gap": -1e-9}, gaps),
+        ({"abs_gap": 0.0}, gaps),
+        ({"max_nodes": 0}, limits),
+        ({"time_limit": 0.0}, limits),
+    ):
+        with pytest.raises(ValueError, match=rule):
             GlobalOptions(**bad)
-    assert GlobalOptions(rel_gap=0.0, max_nodes=1).max_nodes == 1
-    with pytest.raises(UsageError, match="norm=fro only"):
+    ok = GlobalOptions(rel_gap=0.0, abs_gap=1e-300, max_nodes=1, time_limit=1e-300)
+    assert (ok.rel_gap, ok.max_nodes) == (0.0, 1)
+    with pytest.raises(UsageError, match=r"^solver 'global' solves \(7.6\) with norm=fro only"):
         make_solver("global", get_model(FINGER), options={"norm": "max"})
+
+
+class Fitted:
+    """A law without interval bounds (the global solver cannot bound it)."""
+
+    def stiffness(self, ops, f):
+        return 1000.0 + 0.0 * f
+
+    def jet(self, ops, f):
+        return 1000.0 + 0.0 * f, 0.0 * f, 0.0 * f
+
+
+def test_laws_without_interval_bounds_are_refused():
+    model = get_model(FINGER)
+    fitted = dataclasses.replace(model, springs=(model.springs[0], Fitted(), model.springs[2]))
+    with pytest.raises(UsageError) as err:
+        make_solver("global", fitted)
+    assert str(err.value) == (
+        "solver 'global' needs interval bounds of every spring law (quadratic, polynomial, "
+        "table); tendon 'extensor' has Fitted"
+    )
+
+
+def test_a_qp_daqp_cannot_solve_goes_to_clarabel(monkeypatch):
+    """min 0.5 |x|^2 -+ 2 (x0 + x1) on [0, 1.5]^2 with 2 <= x0 + x1 <= 2.5: x = (1, 1) at the
+    upper side, multiplier 1 (> 0); x = (1.25, 1.25) at the lower side, multiplier -3.25. The
+    same from Clarabel when DAQP reports failure; an empty set: None from both."""
+    box = (np.zeros(2), np.full(2, 1.5), np.ones((1, 2)), np.array([-10.0]), np.array([2.0]))
+    low = (np.zeros(2), np.full(2, 1.5), np.ones((1, 2)), np.array([2.5]), np.array([10.0]))
+    empty = (np.zeros(2), np.full(2, 1.5), np.ones((1, 2)), np.array([4.0]), np.array([5.0]))
+    up, down = np.array([-2.0, -2.0]), np.array([2.0, 2.0])
+    solve = bb.daqp.solve
+    for failing in (False, True):
+        if failing:
+            monkeypatch.setattr(bb.daqp, "solve", lambda *a: (*solve(*a)[:2], -1, {}))
+        tol = 1e-6 if failing else 1e-9
+        x, lam = bb._qp(np.eye(2), up, *box)
+        np.testing.assert_allclose(x, [1.0, 1.0], atol=tol)
+        np.testing.assert_allclose(lam, [1.0], atol=tol)
+        x, lam = bb._qp(np.eye(2), down, *low)
+        np.testing.assert_allclose(x, [1.25, 1.25], atol=tol)
+        np.testing.assert_allclose(lam, [-3.25], atol=tol)
+        assert bb._qp(np.eye(2), up, *empty) is None
