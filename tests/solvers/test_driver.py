@@ -33,6 +33,7 @@ from forcedist.models import get_model
 from forcedist.problem import Request, Status
 
 F_SAFE = np.array([7.0, 7.0])
+DATA = np.array([0.25])  #: the request data of the scripted solver, passed to every function
 
 
 class Scripted(Exported):
@@ -54,14 +55,16 @@ class Scripted(Exported):
     def setup(self, tau, K, q, f_prev, have):
         self.inputs = (tau, K, q, f_prev)
         self.have = have
-        return np.zeros(1), self.valid, F_SAFE
+        return DATA, self.valid, F_SAFE
 
     def start(self, data, f_prev, have, j):
+        assert data is DATA
         self.start_inputs = (f_prev, have)
         self.started.append(j)
         return np.array([self.paths[j][0], j, 0.0])
 
     def step(self, state, data):
+        assert data is DATA
         _, j, i = state
         j, i = int(j), int(i)
         path, flags = self.paths[j], self.flags.get(j, [])
@@ -70,11 +73,13 @@ class Scripted(Exported):
         return np.array([nxt, j, i + 1.0]), flag, None
 
     def finish(self, state, data):
+        assert data is DATA
         j = int(state[1])
         self.finished.append((j, float(state[0])))
         return self.ends.get(j, (np.array([5.0, 5.0]), 0, 0, 1.0))
 
     def _fallback(self, data):
+        assert data is DATA
         self.fallback_runs += 1
         return self.fallback_answer
 
@@ -191,8 +196,10 @@ def test_a_later_start_must_converge_to_feasible_forces():
 def test_further_starts_are_skipped_once_nothing_can_be_lower():
     """A first objective at most ZERO_ABS ends the search; one just above it does not."""
     for J0, started in ((ZERO_ABS, [0]), (2 * ZERO_ABS, [0, 1]), (-1.0, [0])):
-        s, _ = two_starts(J0, J0 / 2)
+        s, (f, code, k) = two_starts(J0, J0 / 2)
         assert s.started == started
+        assert code == SOLVED and k == (0 if started == [0] else 1)
+        np.testing.assert_array_equal(f, forces(1.0 if started == [0] else 2.0))
 
 
 def test_a_start_that_comes_near_a_converged_one_joins_it():
@@ -213,6 +220,22 @@ def test_a_start_that_comes_near_a_converged_one_joins_it():
     f, code, k = run(s)
     assert k == 3 and s.finished == [(0, 1.0), (1, 1.6)]
     np.testing.assert_array_equal(f, forces(2.0))
+
+
+def test_joining_is_within_the_tolerance_inclusive_and_ends_only_that_start():
+    """A start at exactly join_tol from a converged one joins it; the next start still runs
+    (and is kept when lower)."""
+    s = Scripted(
+        [[0.0, 1.0], [9.0, 1.5], [20.0, 30.0]],
+        {0: [0, 1], 2: [0, 1]},
+        {0: (forces(1.0), 0, 0, 1.0), 1: (forces(2.0), 0, 0, 0.1), 2: (forces(3.0), 0, 0, 0.5)},
+        max_iter=50,
+        start_iter=10,
+    )
+    f, code, k = run(s)
+    assert [j for j, _ in s.finished] == [0, 2] and s.started == [0, 1, 2]
+    assert (code, k) == (SOLVED, 3)
+    np.testing.assert_array_equal(f, forces(3.0))
 
 
 def test_an_unconverged_start_is_no_join_target():
@@ -315,8 +338,24 @@ def test_stepper_is_the_drivers_stopping_rule():
     assert apply([9.2, 0], 0, 0, 0, [10.0, 0.0]) == [10.2, 1, 0, 1]  # not a converged one
     assert apply([8.0, 0], 0, 0, 0, [10.0, 1.0]) == [9, 1, 0, 1]
     assert apply([9.2, 0], 0, 0, 3, [10.0, 1.0]) == [10.2, 1, 1, 1]
+    assert apply([0, 0], 0, 3, 3) == [0, 0, 4, 3]  # the cap before a late convergence
     for flag in (1, 2, 4, 5):  # a stopped state is a fixed point
         assert apply([0, 0], flag, 1, 0) == [0, 0, flag, 1]
+    assert (it.name(), it.name_in(), it.name_out()) == (
+        "iterate",
+        ["aug", "data", "known"],
+        ["next"],
+    )
+
+
+def test_stepper_takes_the_steps_data():
+    """The data input has the step's size (here 2: the raw flag and an offset)."""
+    s, d = ca.SX.sym("s", 1), ca.SX.sym("d", 2)
+    step = ca.Function("step", [s, d], [s + d[1], d[0], 0])
+    it = stepper(step, max_iter=5, size=1, r=1, starts=1, join_tol=0.0)
+    assert it.size1_in(1) == 2
+    out = np.asarray(it([1.0, 0, 0], [0, 2.5], [0.0, 0.0])).ravel().tolist()
+    assert out == [3.5, 0, 1]
 
 
 def test_batch_arrays_fill_in_the_nominal_joint_position():
