@@ -74,6 +74,26 @@ def test_the_kernel_form_is_the_judges_objective(finger):
                 assert prob.objective(alpha) == pytest.approx(m.objective, rel=1e-9)
 
 
+@pytest.mark.parametrize("symmetric", [True, False])
+def test_the_kernel_form_weights_the_entries_as_the_judge(symmetric):
+    """With an element-wise weight W (symmetric: each off-diagonal pair once, times sqrt 2;
+    otherwise every entry), J is the judge's weighted objective."""
+    model = get_model("awiwi-index")
+    W = np.array(
+        [[1.0, 2.0, 0.5, 1.0], [2.0, 3.0, 1.0, 0.0], [0.5, 1.0, 1.0, 4.0], [1.0, 0.0, 4.0, 2.0]]
+    )
+    if not symmetric:
+        W[0, 1], W[3, 2] = 0.25, 1.5
+    solver = make_solver("global", model, options={"weight": W.tolist()})
+    req = random_requests(model, 1, seed=6)[0].validated(model.n)
+    prob = solver.impl.problem(req)
+    _, _, extremes = root_box(prob)
+    alpha = np.mean(extremes, axis=0)
+    expected = judge(model, req, prob.forces(alpha), W).objective
+    assert expected != pytest.approx(judge(model, req, prob.forces(alpha)).objective)
+    assert prob.objective(alpha) == pytest.approx(expected, rel=1e-9)
+
+
 def test_derivatives_are_those_of_the_objective(two_minima):
     """Gradient and Hessian against central differences of J (and of the gradient)."""
     sheath = get_model(SHEATH)
@@ -128,8 +148,26 @@ def test_local_minima_and_the_local_minimum_test(two_minima):
     convex = np.flatnonzero(curvature[1:-1] > 0) + 1
     assert convex.size
     slope = np.array([alpha[convex[len(convex) // 2]]])
-    assert stationarity(prob, slope) > 1e-3
+    grad = np.linalg.norm(prob.derivatives(slope)[1])
+    assert stationarity(prob, slope) == pytest.approx(grad / (1 + grad), rel=1e-12)
+    assert grad > 1e-3
     assert not is_local_minimum(prob, slope)
+
+
+def test_rows_within_the_tolerance_count_as_active(two_minima):
+    """The upper end is a minimum on its bound: a point 0.5 x 1e-7 (1 + |h_i|) inside it is
+    still stationary and a minimum (the row is active); one 1e-7 (1.5 + |h_i|) or 1.5 x the
+    tolerance inside is not."""
+    _, prob, alpha, _ = two_minima
+    top = np.array([alpha[-1]])
+    i = int(np.argmin(prob.h - prob.C @ top))
+    tol = 1e-7 * (1 + abs(prob.h[i]))
+    for share, active in ((0.5, True), (1 + 0.5 / (1 + abs(prob.h[i])), False), (1.5, False)):
+        a = top - share * tol / abs(prob.C[i, 0])
+        slack = prob.h - prob.C @ a
+        assert slack[i] == pytest.approx(share * tol, rel=1e-6)
+        assert (stationarity(prob, a) <= 1e-9) == active
+        assert is_local_minimum(prob, a) == active
 
 
 def test_the_linear_dual_bound_is_below_the_lps_minimum(two_minima):
@@ -141,6 +179,7 @@ def test_the_linear_dual_bound_is_below_the_lps_minimum(two_minima):
     lo, hi, extremes = root_box(prob)
     centre = np.mean(extremes, axis=0)
     rng = np.random.default_rng(9)
+    tight = 0
     for _ in range(30):
         blo = centre - rng.uniform(0.1, 1.0, prob.r) * (centre - lo)
         bhi = centre + rng.uniform(0.1, 1.0, prob.r) * (hi - centre)
@@ -151,6 +190,15 @@ def test_the_linear_dual_bound_is_below_the_lps_minimum(two_minima):
         exact = float(g @ (res.x - a0))
         for lam in (np.zeros(prob.m), rng.normal(size=prob.m), np.abs(rng.normal(size=prob.m))):
             assert bb._linear_dual_bound(prob, g, a0, lam, blo, bhi) <= exact + 1e-9
+        # at HiGHS's multipliers of the force rows (W a <= upper, then -W a <= -lower) the
+        # bound is the minimum itself (strong duality)
+        duals = res.ineqlin.marginals
+        lam = duals[prob.m :] - duals[: prob.m]
+        assert bb._linear_dual_bound(prob, g, a0, lam, blo, bhi) == pytest.approx(
+            exact, rel=1e-7, abs=1e-9
+        )
+        tight += bool(np.any(lam != 0))
+    assert tight >= 5
     box_lo, box_hi = centre - 1e-3, centre + 1e-3
     g = np.array([1.0, -2.0])
     expected = float(g @ (np.where(g > 0, box_lo, box_hi) - centre))
@@ -198,14 +246,18 @@ def test_tightening_drops_and_shrinks_boxes(two_minima):
     np.testing.assert_allclose([tlo[0], thi[0]], [lo[0], hi[0]], rtol=1e-9)
 
 
-@pytest.mark.parametrize("hand", [FINGER, SHEATH], ids=["finger-3t", "sheath-hand"])
-def test_the_tree_finds_the_global_minimum_the_local_searches_miss(hand, monkeypatch):
+@pytest.mark.parametrize(
+    ("hand", "index"),
+    [(FINGER, 3), (SHEATH, 0), (SHEATH, 1)],
+    ids=["finger-3t-3", "sheath-hand-0", "sheath-hand-1"],
+)
+def test_the_tree_finds_the_global_minimum_the_local_searches_miss(hand, index, monkeypatch):
     """The local searches before the tree restricted to one start, the worst local minimum:
     the tree itself must find the global one (a lower minimum found by the unrestricted
     searches, certified), with a lower bound below it and within the gap tolerance."""
     model = get_model(hand)
     solver = make_solver("global", model)
-    req = random_requests(model, 4, seed=0)[3 if hand == FINGER else 1]
+    req = random_requests(model, 4, seed=0)[index]
     prob = solver.impl.problem(req.validated(model.n))
     found = bb._local_searches(prob, *root_box(prob), [], 1e-5)
     assert len(found.minima) >= 2
@@ -220,6 +272,7 @@ def test_the_tree_finds_the_global_minimum_the_local_searches_miss(hand, monkeyp
     assert bb._local_searches(prob, *root_box(prob), [], 1e-5).value == pytest.approx(J_worst)
     result = solver.run(req)
     assert result.status == Status.SOLVED and result.info["certified"]
+    assert result.info["stopped"] is False and result.info["point_boxes"] == 0
     J = result.metrics.objective
     assert pytest.approx(J_best, rel=1e-9) == J
     lb = result.info["lower_bound"]
@@ -254,20 +307,28 @@ def test_stopping_early_is_labelled(finger):
     below the answer."""
     model, _ = finger
     req = random_requests(model, 4, seed=0)[1]
-    for options in ({"max_nodes": 1}, {"time_limit": 1e-9}):
+    for options, nodes in (({"max_nodes": 1}, 1), ({"time_limit": 1e-9}, 0)):
         result = make_solver("global", model, options=options).run(req)
         assert result.status == Status.ITERATION_LIMIT, options
-        assert result.info["stopped"] and not result.info["certified"]
+        assert result.info["stopped"] is True and result.info["certified"] is False
+        assert result.info["nodes"] == nodes
         assert result.info["lower_bound"] <= result.metrics.objective
-    full = make_solver("global", model, options={"max_nodes": 5}).run(req)
-    assert full.status == Status.SOLVED and full.info["nodes"] == 5
+        assert result.info["gap"] == result.metrics.objective - result.info["lower_bound"] > 0
+    needed = make_solver("global", model).run(req).info["nodes"]
+    assert needed > 1
+    full = make_solver("global", model, options={"max_nodes": needed}).run(req)
+    assert full.status == Status.SOLVED and full.info["certified"]
 
 
 def test_an_infeasible_torque(finger):
+    """No polytope: the search says so; the solver returns the closest-torque forces."""
     model, solver = finger
     d = np.array([0.6, -0.8])
-    result = solver.run(Request(1.5 * max_torque_along(model, None, d) * d, np.eye(model.n)))
-    assert result.status == Status.INFEASIBLE_TORQUE and result.info["certified"] is False
+    req = Request(1.5 * max_torque_along(model, None, d) * d, np.eye(model.n))
+    inc, info = bb.search(solver.impl.problem(req.validated(model.n)), GlobalOptions(), [])
+    assert info == {"infeasible": True} and inc.alpha is None and inc.value == np.inf
+    result = solver.run(req)
+    assert result.status == Status.INFEASIBLE_TORQUE and result.info == {"certified": False}
     assert result.metrics.bound_violation == 0.0 and result.metrics.tau_error > 1e-3
 
 
