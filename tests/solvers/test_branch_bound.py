@@ -254,9 +254,10 @@ def test_tightening_drops_and_shrinks_boxes(two_minima):
 def test_the_tree_finds_the_global_minimum_the_local_searches_miss(hand, index, monkeypatch):
     """The local searches before the tree restricted to one start, the worst local minimum:
     the tree itself must find the global one (a lower minimum found by the unrestricted
-    searches, certified), with a lower bound below it and within the gap tolerance."""
+    searches, certified within 100 nodes), with a lower bound below it and within the gap
+    tolerance."""
     model = get_model(hand)
-    solver = make_solver("global", model)
+    solver = make_solver("global", model, options={"max_nodes": 100})
     req = random_requests(model, 4, seed=0)[index]
     prob = solver.impl.problem(req.validated(model.n))
     found = bb._local_searches(prob, *root_box(prob), [], 1e-5)
@@ -282,8 +283,10 @@ def test_the_tree_finds_the_global_minimum_the_local_searches_miss(hand, index, 
 
 def test_answers_are_exactly_in_bounds(finger):
     """Optima at an end of the polytope: f0 + W alpha misses a bound by rounding (request 7
-    falls 7e-15 N below f_min); the answer is clipped into the bounds."""
-    model, solver = finger
+    falls 7e-15 N below f_min); the answer is clipped into the bounds. With one kernel
+    coordinate the bounds are tight: each request is certified within 10 nodes."""
+    model, _ = finger
+    solver = make_solver("global", model, options={"max_nodes": 10})
     for req in random_requests(model, 12, seed=0):
         result = solver.run(req)
         assert result.status == Status.SOLVED
