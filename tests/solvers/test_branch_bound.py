@@ -279,6 +279,25 @@ def test_the_tree_finds_the_global_minimum_the_local_searches_miss(hand, index, 
     lb = result.info["lower_bound"]
     assert lb <= J_best and J - lb <= max(1e-6 * J, 1e-9)
     assert result.info["gap"] == pytest.approx(J - lb, rel=1e-6, abs=1e-15)
+    assert result.info["rel_gap"] == pytest.approx(result.info["gap"] / J, rel=1e-9, abs=1e-300)
+
+
+def test_without_the_envelope_bound_the_convexity_bound_certifies(finger, monkeypatch):
+    """The envelope QP failing on every box (its bound None): each box is checked for
+    feasible points (HiGHS) and bounded by the convexity bound alone, which still certifies
+    the optimum."""
+    model, solver = finger
+    req = random_requests(model, 4, seed=0)[1]
+    ref = solver.run(req)
+    monkeypatch.setattr(bb, "_envelope_bound", lambda *a: None)
+    calls = []
+    empty = bb._empty
+    monkeypatch.setattr(bb, "_empty", lambda *a: calls.append(1) or empty(*a))
+    result = solver.run(req)
+    assert result.status == Status.SOLVED and result.info["certified"] and calls
+    assert result.metrics.objective == pytest.approx(ref.metrics.objective, rel=1e-9)
+    assert result.info["lower_bound"] <= result.metrics.objective
+    assert result.metrics.objective - result.info["lower_bound"] <= 1e-6 * ref.metrics.objective
 
 
 def test_answers_are_exactly_in_bounds(finger):
