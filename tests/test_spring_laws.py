@@ -86,6 +86,11 @@ def test_piecewise_constructors_check_their_input():
         ValueError, match=r"^the stiffness must be positive over the calibrated range$"
     ):
         PiecewiseSpring.from_ppoly(bad, "x")
+    zero = PPoly(np.array([[0.0], [0.0], [-0.5], [1.0]]), np.array([0.0, 2.0]))  # k(2) = 0
+    with pytest.raises(
+        ValueError, match=r"^the stiffness must be positive over the calibrated range$"
+    ):
+        PiecewiseSpring.from_ppoly(zero, "x")
     nan = PPoly(np.array([[0.0], [0.0], [np.nan], [1.0]]), np.array([0.0, 2.0]))
     with pytest.raises(
         ValueError, match=r"^the stiffness must be positive over the calibrated range$"
