@@ -72,6 +72,9 @@ def configure(module: str) -> None:
 
 
 def run(module: str) -> None:
+    # one thread per worker: the timeouts are CPU time, which BLAS threads would multiply
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"
     configure(module)
     from mutmut.__main__ import cli
 
