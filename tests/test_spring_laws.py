@@ -67,6 +67,8 @@ def test_quadratic_spring_closed_form():
 
 
 def test_a_linear_spring():
+    soft = QuadraticSpring(0.5, 0.0)  # any k0 > 0, also below 1 N/m
+    np.testing.assert_allclose(evaluate(soft, [-5.0, 0.0, 7.0]).ravel(), [0.5] * 3)
     law = QuadraticSpring(K0, 0.0)
     np.testing.assert_allclose(evaluate(law, [-5.0, 0.0, 7.0], jet=True), [[K0, 0, 0]] * 3)
     np.testing.assert_allclose(law.elongation(np.array([0.0, 50.0])), [0.0, 0.05])
@@ -104,11 +106,14 @@ def test_piecewise_constructors_check_their_input():
     for hh, ff in ((h[:2], f[:2]), (h, f[:3]), (h[None], f[None])):
         with pytest.raises(ValueError, match=r"^a table needs at least 3 \(h, f\) points$"):
             PiecewiseSpring.from_table(hh, ff)
-    for hh, ff in ((h[[0, 2, 1, 3]], f), (h, f[[0, 2, 1, 3]]), (h, np.r_[f[:3], f[2]])):
+    repeated = (h, np.r_[f[:3], f[2]]), (np.r_[h[:3], h[2]], f)
+    for hh, ff in ((h[[0, 2, 1, 3]], f), (h, f[[0, 2, 1, 3]]), *repeated):
         with pytest.raises(ValueError, match=r"^h and f must both be strictly increasing$"):
             PiecewiseSpring.from_table(hh, ff)
     law = PiecewiseSpring.from_table(list(h), list(f))
     assert law.source == "table"
+    fine = PiecewiseSpring.from_table(h, np.array([0.0, 0.25, 0.5, 0.75]))  # steps below 1 N
+    assert fine.breaks.tolist() == [0.0, 0.25, 0.5, 0.75]
     assert PiecewiseSpring.from_table(h[:3], f[:3], "t1.csv").source == "t1.csv"
 
 
