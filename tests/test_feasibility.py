@@ -93,6 +93,25 @@ def test_closest_torque_meets_feasible_torques_to_the_tolerance(index):
         assert t <= TORQUE_TOL
 
 
+def test_torques_at_the_edge_of_the_feasible_set_are_feasible(index):
+    """Just inside the largest feasible torque along seeded directions (1 - 1e-9 of it): the
+    LP meets them to TORQUE_TOL (HiGHS's default primal tolerance leaves up to 1.6e-9 Nm on
+    some, which would flag them infeasible), the epigraph LP too when given the tolerance."""
+    rng = np.random.default_rng(1)
+    P = index.P()
+    none = np.zeros((0, index.m)), np.zeros(0)
+    for _ in range(40):
+        d = rng.normal(size=index.n)
+        d /= np.linalg.norm(d)
+        for share in (1 - 1e-9, 1 - 1e-6):
+            tau = share * max_torque_along(index, None, d) * d
+            assert closest_torque_forces(index, P, tau)[1] <= TORQUE_TOL
+            x = minimise_max_abs(P.T, -tau, *none, index.f_min, index.f_max, primal_tol=1e-10)
+            assert x is not None
+            f = np.clip(x, index.f_min, index.f_max)
+            assert np.abs(P.T @ f - tau).max() <= TORQUE_TOL
+
+
 def test_minimise_max_abs_with_and_without_equalities():
     """min max |x - c| over the box [0, 1]^2, then with x0 + x1 = 1; an empty set: None."""
     G, c, lb, ub = np.eye(2), np.array([2.0, 0.5]), np.zeros(2), np.ones(2)
