@@ -10,7 +10,7 @@ BIN := $(VENV)/bin
 FUZZ_INPUTS ?= 1000000
 #: the modules `make mutation` mutates (all six by default), its mutmut workers and the time
 #: limit of each module's run (s)
-MUTATION_MODULES ?= forcedist/judge.py forcedist/feasibility.py forcedist/validate.py \
+MUTATION_MODULES ?= forcedist/judging.py forcedist/feasibility.py forcedist/validate.py \
 	forcedist/exported/driver.py forcedist/solvers/branch_bound.py forcedist/springs.py
 MUTATION_JOBS ?= 1
 MUTATION_TIMEOUT ?= 3600

@@ -30,7 +30,7 @@ MIN_KILL_RATE = 0.90
 #: module -> the tests its mutants run (pytest arguments: files, node ids, -k, -m); mutmut then
 #: runs, per mutant, only the selected tests that executed the mutated function
 MODULES: dict[str, list[str]] = {
-    "forcedist/judge.py": ["tests/test_judge.py"],
+    "forcedist/judging.py": ["tests/test_judge.py"],
     "forcedist/feasibility.py": [
         "tests/test_feasibility.py",
         "tests/solvers/test_closest_torque.py",

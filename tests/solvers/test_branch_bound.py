@@ -16,7 +16,7 @@ from scipy.optimize import linprog, minimize_scalar
 import forcedist.solvers.branch_bound as bb
 from forcedist.bench.suites import max_torque_along
 from forcedist.errors import UsageError
-from forcedist.judge import judge
+from forcedist.judging import judge
 from forcedist.models import get_model
 from forcedist.problem import Request, Status
 from forcedist.sampling import random_requests
@@ -268,7 +268,9 @@ def test_the_tree_finds_the_global_minimum_the_local_searches_miss(hand, index, 
     start = prob.W.T @ (f_worst - prob.f0)
     searches = bb._local_searches
     monkeypatch.setattr(
-        bb, "_local_searches", lambda p, lo, hi, e, s, tol: searches(p, lo, hi, [start], [], tol)
+        bb,
+        "_local_searches",
+        lambda p, lo, hi, e, s, tol, *deadline: searches(p, lo, hi, [start], [], tol, *deadline),
     )
     assert bb._local_searches(prob, *root_box(prob), [], 1e-5).value == pytest.approx(J_worst)
     result = solver.run(req)
