@@ -13,11 +13,11 @@ from forcedist.feasibility import TORQUE_TOL, closest_torque_forces
 from forcedist.formulations import get_formulation
 from forcedist.formulations.base import Formulation, StiffnessOptions
 from forcedist.judging import judge
+from forcedist.kernel import KernelForm, stationarity
 from forcedist.model import HandModel
 from forcedist.options import split_options
 from forcedist.problem import ACCEPT_TOL, Optimality, Request, Result, Status
 from forcedist.solvers import get_solver
-from forcedist.solvers.branch_bound import KernelForm, stationarity
 from forcedist.solvers.registry import SolverSpec
 from forcedist.validate import MAGNITUDE_LIMIT
 
@@ -110,7 +110,7 @@ class BoundSolver:
         return result
 
     #: a (7.6) answer is a stationary point ("local") when its first-order residual
-    #: (:func:`forcedist.solvers.branch_bound.stationarity`) is at most this
+    #: (:func:`forcedist.kernel.stationarity`) is at most this
     STATIONARITY_TOL = 1e-5
 
     def _label(self, req: Request, result: Result) -> None:

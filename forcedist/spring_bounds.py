@@ -1,5 +1,5 @@
 """Ranges of a spring law k_t(f) and of its derivatives over a force interval, for the
-convex relaxations of the global solver (:mod:`forcedist.solvers.branch_bound`).
+convex relaxations of the global solver (:mod:`forcedist.kernel.bounds`).
 
 Every law of :mod:`forcedist.springs` is a chain of elementary pieces on consecutive force
 intervals: ``sqrt(a + b f)`` (the quadratic spring for f >= 0), ``k0 exp(g (f - f0))`` (every

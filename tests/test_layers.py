@@ -30,7 +30,7 @@ LAYERS: list[set[str]] = [
     },
     {"formulations", "feasibility", "judging", "sampling", "symbolic", "options", "jsonl"},
     {"spring_bounds"},
-    {"exported", "qp"},
+    {"exported", "qp", "kernel"},
     {"codegen"},
     {"solvers"},
     {"solve"},
@@ -80,6 +80,43 @@ def test_every_unit_has_a_layer():
 def test_no_import_from_a_layer_above(unit, path):
     above = {u for u in _imported_units(path) if LAYER.get(u, len(LAYERS)) > LAYER[unit]}
     assert not above, f"{path.relative_to(ROOT)} ({unit}) imports from a layer above: {above}"
+
+
+#: what a unit above the solvers may import from them: the registry, never a plugin's module
+#: (shared maths lives below the solvers, e.g. :mod:`forcedist.kernel`)
+SOLVER_FRONT = {"forcedist.solvers", "forcedist.solvers.registry"}
+
+
+def _solver_modules(path: Path) -> set[str]:
+    mods = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = (
+            [node.module]
+            if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module
+            else [a.name for a in node.names]
+            if isinstance(node, ast.Import)
+            else []
+        )
+        mods |= {n for n in names if n.startswith("forcedist.solvers")}
+    return mods
+
+
+@pytest.mark.parametrize(
+    ("unit", "path"),
+    [(u, p) for u, p in SOURCES if LAYER[u] > LAYER["solvers"]],
+    ids=[str(p.relative_to(ROOT)) for u, p in SOURCES if LAYER[u] > LAYER["solvers"]],
+)
+def test_no_solver_plugin_imported_from_above(unit, path):
+    """The front, the batch, the bench, the control loop and the CLI reach solvers through
+    the registry only."""
+    plugins = _solver_modules(path) - SOLVER_FRONT
+    assert not plugins, f"{path.relative_to(ROOT)} imports solver plugins: {plugins}"
+
+
+def test_the_plugin_check_sees_plugin_imports(tmp_path):
+    src = tmp_path / "x.py"
+    src.write_text("from forcedist.solvers.branch_bound import search\nimport forcedist.solvers\n")
+    assert _solver_modules(src) == {"forcedist.solvers.branch_bound", "forcedist.solvers"}
 
 
 def test_the_check_sees_upward_imports(tmp_path):

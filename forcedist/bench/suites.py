@@ -30,10 +30,10 @@ from forcedist.bench.config import _get
 from forcedist.errors import FieldError
 from forcedist.feasibility import TORQUE_TOL, closest_torque_forces
 from forcedist.formulations.base import StiffnessOptions
+from forcedist.kernel import KernelForm, local_minima
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.sampling import closure, random_requests
-from forcedist.solvers.branch_bound import KernelForm, local_minima
 
 
 @dataclass(frozen=True, eq=False)
@@ -214,7 +214,7 @@ _STRESS = ("torque_limit", "unreachable", "active_bounds")
 def multimodal_suite(model: HandModel, params: dict[str, Any], seed: int) -> Suite:
     """The first ``n`` requests of a seeded pool of ``pool`` random requests (as the random
     suite draws them) on which the global solver's local searches find two or more local
-    minima of (7.6) (:func:`forcedist.solvers.branch_bound.local_minima`)."""
+    minima of (7.6) (:func:`forcedist.kernel.local_minima`)."""
     where = "suites.multimodal"
     count, pool = _get(params, "n", int, where), _get(params, "pool", int, where)
     requests = _random_requests(model, params, pool, seed, where)

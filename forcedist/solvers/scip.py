@@ -23,9 +23,9 @@ import numpy as np
 from forcedist.errors import UsageError
 from forcedist.feasibility import closest_torque_forces
 from forcedist.formulations.base import Formulation, StiffnessOptions
+from forcedist.kernel import KernelForm, root_box
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
-from forcedist.solvers.branch_bound import KernelForm, root_box
 from forcedist.solvers.registry import Output, register
 from forcedist.springs import QuadraticSpring
 

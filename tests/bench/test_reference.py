@@ -14,8 +14,8 @@ from forcedist.bench.config import load_config
 from forcedist.bench.reference import best_known, cache_path, global_optimum, model_key
 from forcedist.bench.suites import make_suite
 from forcedist.formulations.base import StiffnessOptions
+from forcedist.kernel import KernelForm, local_minima, root_box
 from forcedist.models import get_model
-from forcedist.solvers.branch_bound import KernelForm, local_minima, root_box
 
 FINGER = str(Path(__file__).resolve().parents[2] / "examples" / "finger-3t" / "hand.toml")
 

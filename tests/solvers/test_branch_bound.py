@@ -1,4 +1,5 @@
-"""The parts of the certified global solver (:mod:`forcedist.solvers.branch_bound`) one by one,
+"""The parts of the certified global solver (:mod:`forcedist.kernel`,
+:mod:`forcedist.solvers.branch_bound`) one by one,
 on the small example hands (the 3-tendon finger: one kernel coordinate, two local minima on
 ordinary requests; the sheath hand: two): the kernel form against the judge, each bound
 against the function it bounds, the local-minimum test, and the tree on its own where the
@@ -13,21 +14,17 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog, minimize_scalar
 
+import forcedist.qp.dense as dense
 import forcedist.solvers.branch_bound as bb
 from forcedist.bench.suites import max_torque_along
 from forcedist.errors import UsageError
 from forcedist.judging import judge
+from forcedist.kernel import is_local_minimum, local_minima, root_box, stationarity
 from forcedist.models import get_model
 from forcedist.problem import Request, Status
 from forcedist.sampling import random_requests
 from forcedist.solve import make_solver
-from forcedist.solvers.branch_bound import (
-    GlobalOptions,
-    is_local_minimum,
-    local_minima,
-    root_box,
-    stationarity,
-)
+from forcedist.solvers.branch_bound import GlobalOptions
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 FINGER = str(EXAMPLES / "finger-3t" / "hand.toml")
@@ -189,12 +186,12 @@ def test_the_linear_dual_bound_is_below_the_lps_minimum(two_minima):
         assert res.status == 0
         exact = float(g @ (res.x - a0))
         for lam in (np.zeros(prob.m), rng.normal(size=prob.m), np.abs(rng.normal(size=prob.m))):
-            assert bb._linear_dual_bound(prob, g, a0, lam, blo, bhi) <= exact + 1e-9
+            assert bb.linear_dual_bound(prob, g, a0, lam, blo, bhi) <= exact + 1e-9
         # at HiGHS's multipliers of the force rows (W a <= upper, then -W a <= -lower) the
         # bound is the minimum itself (strong duality)
         duals = res.ineqlin.marginals
         lam = duals[prob.m :] - duals[: prob.m]
-        assert bb._linear_dual_bound(prob, g, a0, lam, blo, bhi) == pytest.approx(
+        assert bb.linear_dual_bound(prob, g, a0, lam, blo, bhi) == pytest.approx(
             exact, rel=1e-7, abs=1e-9
         )
         tight += bool(np.any(lam != 0))
@@ -202,7 +199,7 @@ def test_the_linear_dual_bound_is_below_the_lps_minimum(two_minima):
     box_lo, box_hi = centre - 1e-3, centre + 1e-3
     g = np.array([1.0, -2.0])
     expected = float(g @ (np.where(g > 0, box_lo, box_hi) - centre))
-    bound = bb._linear_dual_bound(prob, g, centre, np.zeros(prob.m), box_lo, box_hi)
+    bound = bb.linear_dual_bound(prob, g, centre, np.zeros(prob.m), box_lo, box_hi)
     assert bound == pytest.approx(expected, rel=1e-12)
 
 
@@ -216,7 +213,7 @@ def test_box_bounds_are_below_the_function_on_the_box(two_minima):
     for _ in range(12):
         i, j = np.sort(rng.choice(len(alpha), 2, replace=False))
         blo, bhi = alpha[i : i + 1], alpha[j : j + 1]
-        box = bb._tighten(prob, blo, bhi)
+        box = bb.tighten(prob, blo, bhi)
         assert box is not None
         tlo, thi, f_lo, f_hi = box
         assert tlo[0] <= blo[0] + 1e-9 and thi[0] >= bhi[0] - 1e-9
@@ -226,23 +223,23 @@ def test_box_bounds_are_below_the_function_on_the_box(two_minima):
         ranges = [
             law.derivative_ranges(a, b) for law, a, b in zip(prob.laws, f_lo, f_hi, strict=True)
         ]
-        env = bb._envelope_bound(prob, tlo, thi, f_lo, f_hi, ranges)
+        env = bb.envelope_bound(prob, tlo, thi, f_lo, f_hi, ranges)
         assert env is not None
         lb, a_rel = env
         assert lb <= J[i : j + 1].min() + 1e-9
         assert tlo[0] - 1e-9 <= a_rel[0] <= thi[0] + 1e-9
-        floor = bb._hessian_floor(prob, tlo, thi, f_lo, f_hi, ranges)
+        floor = bb.hessian_floor(prob, tlo, thi, f_lo, f_hi, ranges)
         assert floor <= curvature[i : j + 1].min() + 1e-9
-    assert not bb._empty(prob, alpha[:1], alpha[-1:])
+    assert not bb.is_empty(prob, alpha[:1], alpha[-1:])
 
 
 def test_tightening_drops_and_shrinks_boxes(two_minima):
     _, prob, alpha, _ = two_minima
     lo, hi = alpha[:1], alpha[-1:]
-    assert bb._tighten(prob, hi + 1.0, hi + 2.0) is None
-    assert bb._tighten(prob, lo - 2.0, lo - 1.0) is None
-    assert bb._empty(prob, hi + 1.0, hi + 2.0)
-    tlo, thi, _, _ = bb._tighten(prob, lo - 5.0, hi + 5.0)
+    assert bb.tighten(prob, hi + 1.0, hi + 2.0) is None
+    assert bb.tighten(prob, lo - 2.0, lo - 1.0) is None
+    assert bb.is_empty(prob, hi + 1.0, hi + 2.0)
+    tlo, thi, _, _ = bb.tighten(prob, lo - 5.0, hi + 5.0)
     np.testing.assert_allclose([tlo[0], thi[0]], [lo[0], hi[0]], rtol=1e-9)
 
 
@@ -260,19 +257,19 @@ def test_the_tree_finds_the_global_minimum_the_local_searches_miss(hand, index, 
     solver = make_solver("global", model, options={"max_nodes": 100})
     req = random_requests(model, 4, seed=0)[index]
     prob = solver.impl.problem(req.validated(model.n))
-    found = bb._local_searches(prob, *root_box(prob), [], 1e-5)
+    found = bb.local_searches(prob, *root_box(prob), [], 1e-5)
     assert len(found.minima) >= 2
     J_best = min(v for v, _ in found.minima)
     J_worst, f_worst = max(found.minima, key=lambda m: m[0])
     assert J_worst > 1.05 * J_best
     start = prob.W.T @ (f_worst - prob.f0)
-    searches = bb._local_searches
+    searches = bb.local_searches
     monkeypatch.setattr(
         bb,
-        "_local_searches",
+        "local_searches",
         lambda p, lo, hi, e, s, tol, *deadline: searches(p, lo, hi, [start], [], tol, *deadline),
     )
-    assert bb._local_searches(prob, *root_box(prob), [], 1e-5).value == pytest.approx(J_worst)
+    assert bb.local_searches(prob, *root_box(prob), [], 1e-5).value == pytest.approx(J_worst)
     result = solver.run(req)
     assert result.status == Status.SOLVED and result.info["certified"]
     assert result.info["stopped"] is False and result.info["point_boxes"] == 0
@@ -291,10 +288,10 @@ def test_without_the_envelope_bound_the_convexity_bound_certifies(finger, monkey
     model, solver = finger
     req = random_requests(model, 4, seed=0)[1]
     ref = solver.run(req)
-    monkeypatch.setattr(bb, "_envelope_bound", lambda *a: None)
+    monkeypatch.setattr(bb, "envelope_bound", lambda *a: None)
     calls = []
-    empty = bb._empty
-    monkeypatch.setattr(bb, "_empty", lambda *a: calls.append(1) or empty(*a))
+    empty = bb.is_empty
+    monkeypatch.setattr(bb, "is_empty", lambda *a: calls.append(1) or empty(*a))
     result = solver.run(req)
     assert result.status == Status.SOLVED and result.info["certified"] and calls
     assert result.metrics.objective == pytest.approx(ref.metrics.objective, rel=1e-9)
@@ -404,15 +401,15 @@ def test_a_qp_daqp_cannot_solve_goes_to_clarabel(monkeypatch):
     low = (np.zeros(2), np.full(2, 1.5), np.ones((1, 2)), np.array([2.5]), np.array([10.0]))
     empty = (np.zeros(2), np.full(2, 1.5), np.ones((1, 2)), np.array([4.0]), np.array([5.0]))
     up, down = np.array([-2.0, -2.0]), np.array([2.0, 2.0])
-    solve = bb.daqp.solve
+    solve = dense.daqp.solve
     for failing in (False, True):
         if failing:
-            monkeypatch.setattr(bb.daqp, "solve", lambda *a: (*solve(*a)[:2], -1, {}))
+            monkeypatch.setattr(dense.daqp, "solve", lambda *a: (*solve(*a)[:2], -1, {}))
         tol = 1e-6 if failing else 1e-9
-        x, lam = bb._qp(np.eye(2), up, *box)
+        x, lam = dense.dense_qp(np.eye(2), up, *box)
         np.testing.assert_allclose(x, [1.0, 1.0], atol=tol)
         np.testing.assert_allclose(lam, [1.0], atol=tol)
-        x, lam = bb._qp(np.eye(2), down, *low)
+        x, lam = dense.dense_qp(np.eye(2), down, *low)
         np.testing.assert_allclose(x, [1.25, 1.25], atol=tol)
         np.testing.assert_allclose(lam, [-3.25], atol=tol)
-        assert bb._qp(np.eye(2), up, *empty) is None
+        assert dense.dense_qp(np.eye(2), up, *empty) is None

@@ -13,11 +13,11 @@ from scipy.optimize import minimize_scalar
 
 from forcedist.bench.suites import max_torque_along
 from forcedist.judging import judge
+from forcedist.kernel import Problem, is_local_minimum, root_box
 from forcedist.models import get_model
 from forcedist.problem import Request, Status
 from forcedist.sampling import random_requests
 from forcedist.solve import make_solver
-from forcedist.solvers.branch_bound import Problem, is_local_minimum, root_box
 from forcedist.spring_bounds import law_bounds
 from forcedist.springs import PiecewiseSpring, QuadraticSpring
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import forcedist.solvers.branch_bound as branch_bound
+import forcedist.kernel.local as kernel_local
 from forcedist.feasibility import TORQUE_TOL, closest_torque_forces
 from forcedist.jsonl import result_record
 from forcedist.models import get_model
@@ -98,13 +98,13 @@ def test_the_time_limit_stops_the_local_searches(monkeypatch):
     model = get_model("awiwi-index")
     req = random_requests(model, 1, seed=3)[0]
     calls = []
-    sqp = branch_bound._sqp
+    sqp = kernel_local.local_sqp
 
     def counted(*args, **kwargs):
         calls.append(1)
         return sqp(*args, **kwargs)
 
-    monkeypatch.setattr(branch_bound, "_sqp", counted)
+    monkeypatch.setattr(kernel_local, "local_sqp", counted)
     result = make_solver("global", model, options={"time_limit": 1e-9}).run(req)
     assert result.status == Status.ITERATION_LIMIT and result.iterations == 0
     assert len(calls) == 1
