@@ -21,6 +21,7 @@ import casadi as ca
 import mujoco
 import numpy as np
 import pytest
+from mujoco_tendons import MuJoCo
 
 from forcedist import _jax
 from forcedist.backend import CASADI, JAX
@@ -43,42 +44,6 @@ RANDOM = 1000
 NEAR = (1e-6, -1e-6, 1e-8, -1e-8, 1e-10, -1e-10)
 SWITCHES = 12
 STEP = 1e-7  # central differences of MuJoCo's Jacobian
-
-
-class MuJoCo:
-    """MuJoCo's tendon lengths, dense tendon Jacobian and wrap state at a posture."""
-
-    def __init__(self, path: Path) -> None:
-        self.m = mujoco.MjModel.from_xml_path(str(path))
-        self.d = mujoco.MjData(self.m)
-
-    def at(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        m, d = self.m, self.d
-        d.qpos[:] = q
-        mujoco.mj_fwdPosition(m, d)
-        J = np.zeros((m.ntendon, m.nv))
-        mujoco.mju_sparse2dense(J, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind)
-        return np.array(d.ten_length), J
-
-    def state(self, q: np.ndarray) -> tuple[int, ...]:
-        """The objects on every tendon's path (a geom id where it wraps, -1 for sites)."""
-        self.at(q)
-        d = self.d
-        path = np.asarray(d.wrap_obj).ravel()
-        return tuple(
-            int(o)
-            for a, n in zip(d.ten_wrapadr, d.ten_wrapnum, strict=True)
-            for o in path[a : a + n]
-        )
-
-    def hessian(self, q: np.ndarray) -> np.ndarray:
-        """d2h/dq2 (tendon x joint x joint) by central differences of the Jacobian."""
-        cols = []
-        for k in range(len(q)):
-            e = np.zeros(len(q))
-            e[k] = STEP
-            cols.append((self.at(q + e)[1] - self.at(q - e)[1]) / (2 * STEP))
-        return np.stack(cols, axis=2)
 
 
 @functools.cache
@@ -205,7 +170,7 @@ def test_casadi_lengths_coupling_and_curvature_equal_mujoco(name):
     assert len(curved) >= 100 + SWITCHES
     postures = np.vstack([random, near, curved])
     L, J = _reference(name, postures)
-    H_fd = np.array([mj.hessian(q) for q in curved])
+    H_fd = np.array([mj.hessian(q, STEP) for q in curved])
     h, P, H = _casadi(hand)(postures)
     H = H[-len(curved) :]
     errors = (
@@ -230,7 +195,7 @@ def test_jax_lengths_and_coupling_equal_mujoco(name):
     h, P, *H = _jax_batch(_hand(name), np.vstack([postures, curved]), curvature)
     errors = [float((np.abs(h[: len(L)] - L) / np.abs(L)).max()), _relative(P[: len(J)], J)]
     if curvature:
-        H_fd = np.array([MuJoCo(MODELS[name]).hessian(q) for q in curved])
+        H_fd = np.array([MuJoCo(MODELS[name]).hessian(q, STEP) for q in curved])
         errors.append(_relative(H[0][len(L) :], H_fd, float(np.abs(H_fd).max())))
         assert np.isfinite(H[0]).all() and errors[2] <= 1e-6, errors
     print(f"\n{name} jax: " + " ".join(f"{e:.1e}" for e in errors))

@@ -111,7 +111,7 @@ def clean_mjcf(
     folder = (folder or path.parent).resolve()
     # MuJoCo resolves includes against the main file's folder: that folder, relative to ``folder``
     here = Path(os.path.relpath(path.parent.resolve(), folder))
-    _include(root, 1, folder, here, {path.resolve()}, origins, field, src)
+    _include(root, 1, folder, here, here, {path.resolve()}, origins, field, src)
     counts: Counter[str] = Counter()
     _strip(root, counts)
     for el in root.iter():
@@ -146,12 +146,22 @@ def clean_mjcf(
     return MjcfSource(xml=_serialize(root, origins, path.name), ignored=ignored)
 
 
+#: the root element of the main file, and those an included file may have (MuJoCo's
+#: ``<mujocoinclude>`` for files written to be included)
+MAIN_ROOT, INCLUDED_ROOTS = "mujoco", ("mujoco", "mujocoinclude")
+
+
 def _read(
-    path: Path, label: str, origins: dict[int, tuple[str, int]], field: str, src: str
+    path: Path,
+    label: str,
+    origins: dict[int, tuple[str, int]],
+    field: str,
+    src: str,
+    roots: tuple[str, ...] = (MAIN_ROOT,),
 ) -> ET.Element:
-    """The ``<mujoco>`` element of one file (a regular UTF-8 file of at most 1 MiB), each
-    element's file and line recorded in ``origins`` (by ``id``); DOCTYPE and entity
-    declarations are refused before anything is expanded."""
+    """The root element (one of ``roots``) of one file (a regular UTF-8 file of at most
+    1 MiB), each element's file and line recorded in ``origins`` (by ``id``); DOCTYPE and
+    entity declarations are refused before anything is expanded."""
     text = read_text(path, field, src)
     parser = expat.ParserCreate()
     builder = ET.TreeBuilder()
@@ -176,8 +186,9 @@ def _read(
     except expat.ExpatError as e:
         raise FieldError(field, f"{label} is not valid XML ({e})", src) from e
     root = builder.close()
-    if root.tag != "mujoco":
-        raise FieldError(field, f"{label}: the root element is <{root.tag}>, not <mujoco>", src)
+    if root.tag not in roots:
+        expected = " or ".join(f"<{r}>" for r in roots)
+        raise FieldError(field, f"{label}: the root element is <{root.tag}>, not {expected}", src)
     return root
 
 
@@ -186,37 +197,57 @@ def _include(
     depth: int,
     folder: Path,
     here: Path,
+    parent: Path,
     seen: set[Path],
     origins: dict[int, tuple[str, int]],
     field: str,
     src: str,
 ) -> None:
-    """Replace each ``<include file=...>`` below ``el`` by the children of that file's
-    ``<mujoco>`` (as MuJoCo does, the name relative to the main file's folder ``here``, itself
-    relative to ``folder``, which the file must be inside), at most INCLUDE_LIMIT files, each
-    once, nesting at most DEPTH_LIMIT."""
+    """Replace each ``<include file=...>`` below ``el`` by the children of that file's root
+    element, resolving the name as MuJoCo does: against the main file's folder ``here``, and
+    where no file is there, against the including file's folder ``parent`` (both relative to
+    ``folder``, which the file must be inside); at most INCLUDE_LIMIT files, each once, nesting
+    at most DEPTH_LIMIT."""
     if depth > DEPTH_LIMIT:
         raise FieldError(field, f"{_where(el, origins)}: nested deeper than {DEPTH_LIMIT}", src)
     children: list[ET.Element] = []
     for child in el:
         if child.tag != "include":
-            _include(child, depth + 1, folder, here, seen, origins, field, src)
+            _include(child, depth + 1, folder, here, parent, seen, origins, field, src)
             children.append(child)
             continue
         where, name = _where(child, origins), child.attrib.get("file", "")
-        try:
-            path = inside(folder, str(here / name) if name else name, field, src)
-        except FieldError as e:
-            raise FieldError(field, f"{where} file={name!r}: {e.problem}", src) from e
+        path = _include_path(folder, name, [here] if parent == here else [here, parent])
+        if isinstance(path, FieldError):
+            raise FieldError(field, f"{where} file={name!r}: {path.problem}", src) from path
         if path in seen:
             raise FieldError(field, f"{where} file={name!r}: included twice", src)
         if len(seen) > INCLUDE_LIMIT:
             raise FieldError(field, f"{where}: more than {INCLUDE_LIMIT} included files", src)
         seen.add(path)
-        included = _read(path, name, origins, field, src)
-        _include(included, depth, folder, here, seen, origins, field, src)
+        included = _read(path, name, origins, field, src, INCLUDED_ROOTS)
+        sub = Path(os.path.relpath(path.parent, folder))
+        _include(included, depth, folder, here, sub, seen, origins, field, src)
         children.extend(included)
     el[:] = children
+
+
+def _include_path(folder: Path, name: str, bases: list[Path]) -> Path | FieldError:
+    """The first of ``base / name`` that is a file inside ``folder`` (the last candidate inside
+    it when none exists, for the read to report), or the first candidate's error; a candidate
+    outside ``folder`` is never opened."""
+    found: Path | FieldError | None = None
+    for base in bases:
+        try:
+            path = inside(folder, str(base / name) if name else name, "include")
+        except FieldError as e:
+            found = found or e
+            continue
+        if path.exists():
+            return path
+        found = path
+    assert found is not None
+    return found
 
 
 def _strip(el: ET.Element, counts: Counter[str]) -> None:

@@ -219,6 +219,45 @@ def test_an_included_file_inside_the_folder_is_read(tmp_path):
     assert model.tendons == ("t", "f", "g")
 
 
+@pytest.mark.parametrize("beside_main", [True, False])
+def test_includes_resolve_as_mujoco_resolves_them(beside_main, tmp_path):
+    """An included file may have MuJoCo's ``<mujocoinclude>`` root; a name inside an included
+    file is looked up in the main file's folder first, then in the including file's (MuJoCo's
+    rule, checked against MuJoCo compiling the same files itself)."""
+    import mujoco
+
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "more.xml").write_text(
+        '<mujocoinclude><include file="tendons.xml"/></mujocoinclude>'
+    )
+    beside = TENDONS.replace('name="g"', 'name="beside"')
+    (tmp_path / "parts" / "tendons.xml").write_text(beside)
+    if beside_main:
+        (tmp_path / "tendons.xml").write_text(TENDONS)
+    model = load_toml(_files(tmp_path, _hand(extra='<include file="parts/more.xml"/>')))
+    mj = mujoco.MjModel.from_xml_path(str(tmp_path / "hand.xml"))
+    names = tuple(mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_TENDON, i) for i in range(mj.ntendon))
+    assert model.tendons == names == ("t", "f", "g" if beside_main else "beside")
+
+
+def test_the_main_file_must_have_a_mujoco_root(tmp_path, capsys):
+    xml = _hand().replace("<mujoco", "<mujocoinclude", 1).replace("</mujoco>", "</mujocoinclude>")
+    _refused(tmp_path, xml, "the root element is <mujocoinclude>, not <mujoco>", capsys)
+
+
+def test_a_fallback_include_outside_the_folder_is_refused(tmp_path, capsys):
+    """Neither lookup may leave the model's folder: the including file's folder is not a way
+    out."""
+    (tmp_path / "outside").mkdir()
+    (tmp_path / "outside" / "tendons.xml").write_text(TENDONS)
+    model = tmp_path / "model"
+    (model / "parts").mkdir(parents=True)
+    (model / "parts" / "more.xml").write_text(
+        '<mujocoinclude><include file="../../outside/tendons.xml"/></mujocoinclude>'
+    )
+    _refused(model, _hand(extra='<include file="parts/more.xml"/>'), "is outside", capsys)
+
+
 @pytest.mark.parametrize(
     ("name", "loads"), [("../shared/tendons.xml", True), ("../../tendons.xml", False)]
 )
