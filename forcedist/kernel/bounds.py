@@ -164,3 +164,14 @@ def hessian_floor(prob: Problem, lo, hi, f_lo, f_hi, ranges) -> float:
     d2 = np.array([rg[2] for rg in ranges])
     prods = np.stack([d2[:, a] * (rho_mid + sgn * rho_rad) for a in (0, 1) for sgn in (-1.0, 1.0)])
     return max(0.0, sigma - spread) ** 2 + float(prods.min())
+
+
+__all__ = [
+    "envelope_bound",
+    "hessian_floor",
+    "is_empty",
+    "linear_dual_bound",
+    "root_box",
+    "row_dual",
+    "tighten",
+]

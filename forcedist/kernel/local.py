@@ -145,3 +145,6 @@ def local_minima(prob: Problem, tol: float = MINIMUM_TOL) -> list[float]:
     if root is None:
         return []
     return sorted(v for v, _ in local_searches(prob, *root, [], tol).minima)
+
+
+__all__ = ["MINIMUM_TOL", "SAME_VALUE", "Incumbent", "local_minima", "local_searches", "local_sqp"]

@@ -147,3 +147,6 @@ class KernelForm:
             f_max=model.f_max,
             laws=self.laws,
         )
+
+
+__all__ = ["KernelForm", "Problem", "is_local_minimum", "stationarity"]

@@ -57,3 +57,6 @@ def dense_qp(
 
 CLARABEL_SETTINGS = clarabel.DefaultSettings()
 CLARABEL_SETTINGS.verbose = False
+
+
+__all__ = ["CLARABEL_SETTINGS", "dense_qp"]
