@@ -40,7 +40,7 @@ def _make(pkg: Package, target: str) -> Path:
     return pkg.directory / target
 
 
-def _callgrind_counts(program: Path, suite: Path, work: Path) -> list[int]:
+def callgrind_counts(program: Path, suite: Path, work: Path) -> list[int]:
     """Instructions of each solve: one callgrind dump per request."""
     out = work / f"{program.name}.cg"
     subprocess.run(
@@ -64,7 +64,7 @@ def instruction_counts(
     None) pair, in the package's ``timing_callgrind`` build."""
     suite = work / "counts.txt"
     write_vectors(suite, pkg.functions, list(pairs), expected=False)
-    return _callgrind_counts(_make(pkg, "timing_callgrind"), suite, work)
+    return callgrind_counts(_make(pkg, "timing_callgrind"), suite, work)
 
 
 def _chained(pkg: Package, requests: list[Request]) -> list[tuple[Request, np.ndarray | None]]:
@@ -172,15 +172,15 @@ def c_timing(
             f"instructions_{k}_{q}": None for k in ("infeasible", "warm") for q in ("median", "max")
         }
         if shutil.which("valgrind"):
-            counts = _callgrind_counts(_make(pkg, "timing_callgrind"), suite, work)
+            counts = callgrind_counts(_make(pkg, "timing_callgrind"), suite, work)
             hard = work / "adversarial.txt"
             write_vectors(
                 hard, pkg.functions, [(r, None) for r in adversarial_requests(model)], False
             )
             forced = _make(pkg, "timing_worst")
             worst = max(
-                *_callgrind_counts(forced, suite, work),
-                *_callgrind_counts(forced, hard, work),
+                *callgrind_counts(forced, suite, work),
+                *callgrind_counts(forced, hard, work),
                 *counts,
             )
             bound = math.ceil(WORST_CASE_MARGIN * worst)
@@ -214,6 +214,7 @@ def c_timing(
 
 __all__ = [
     "c_timing",
+    "callgrind_counts",
     "instruction_counts",
     "vector_timing",
 ]
