@@ -131,6 +131,7 @@ class BenchConfig:
             "repeats": _get(q, "compiled_repeats", int, "quick"),
             "suites": _strings(q, "compiled_suites", "quick"),
             "solvers": _strings(q, "compiled_solvers", "quick"),
+            "anchors": _strings(q, "compiled_anchors", "quick"),
         }
         batch = {**self.batch, "requests": _get(q, "batch_requests", int, "quick")}
         return replace(

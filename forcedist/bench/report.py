@@ -279,6 +279,12 @@ def compiled_table(
     def pair(t: dict[str, Any], key: str) -> str:
         return f"{count(t, key + '_median')} / {count(t, key + '_max')}"
 
+    def optimum(t: dict[str, Any]) -> str:
+        # an anchor's answers at the certified optimum (forcedist's: its Python-call rows)
+        if "at_optimum" not in t:
+            return "—"
+        return f"{t['at_optimum']} / {t['optima_known']}"
+
     rows = [
         [
             f"`{name}`",
@@ -290,6 +296,7 @@ def compiled_table(
             pair(t, "warm"),
             count(t, "worst_case"),
             count(t, "bound"),
+            optimum(t),
             str(t.get("cpu", "")),
         ]
         for name, t in sorted(timings.items())
@@ -306,6 +313,7 @@ def compiled_table(
             "warm-started median / max",
             "worst case measured",
             "bound",
+            "at the optimum",
             "cpu",
         ],
         rows,
@@ -315,7 +323,12 @@ def compiled_table(
         "suite's infeasible torques (closest-torque fallback); the suite's requests each "
         "warm-started from the previous answer (a trajectory suite only); the worst case of a "
         "build that runs every iteration of both caps, over these and adversarial requests, "
-        "and the documented bound (that times forcedist.codegen.timing.WORST_CASE_MARGIN).",
+        "and the documented bound (that times forcedist.codegen.timing.WORST_CASE_MARGIN). "
+        "The `anchor:` rows are reference solvers of (7.6) in C, not forcedist's, built and "
+        "timed the same way (forcedist.codegen.anchors): CasADi's generated sqpmethod + qrqp "
+        "with a Gauss-Newton Hessian, and a Gauss-Newton SQP on DAQP's C source; at the "
+        "optimum: how many of their judged answers meet the bench's test against the certified "
+        "optimum, of the requests with one.",
     )
     exact = timings.get(cfg.compiled["exact"])
     if exact is None:

@@ -17,6 +17,7 @@ from tqdm import tqdm
 from forcedist.atlas import label_achievable
 from forcedist.batch import throughput
 from forcedist.bench import environment, harness, plots, report
+from forcedist.bench.anchors import anchor_rows
 from forcedist.bench.config import REFERENCE_DIR, BenchConfig, Profile
 from forcedist.bench.metrics import aggregate, make_row, max_step, multimodality, recommend
 from forcedist.bench.reference import best_known, cache_path, check_scheduler
@@ -194,7 +195,7 @@ def _assemble(
     sections: dict[str, dict[str, Any]] = {}
     for m in sorted({r["model"] for r in rows}):
         sections[m] = previous.get(m, {}) if m != model.name else {}
-    sections[model.name] = _optional_sections(model, suite, cfg, params, run.notes)
+    sections[model.name] = _optional_sections(model, suite, cfg, params, run.notes, best)
     run.notes = [f"{model.name}: {n}" for n in run.notes] + [
         n
         for n in previous_notes
@@ -342,10 +343,15 @@ def _previous_summary(path: Path) -> tuple[dict[str, dict[str, Any]], list[str]]
 
 
 def _optional_sections(
-    model: HandModel, suite: Suite, cfg: BenchConfig, params: dict[str, Any], notes: list[str]
+    model: HandModel,
+    suite: Suite,
+    cfg: BenchConfig,
+    params: dict[str, Any],
+    notes: list[str],
+    best: dict[int, Any],
 ) -> dict[str, Any]:
-    """The compiled C latency, batched throughput and Algorithm 2 convergence sections of the
-    suites that ask for them."""
+    """The compiled C latency (with the anchors, judged against the optima ``best``), batched
+    throughput and Algorithm 2 convergence sections of the suites that ask for them."""
     sec: dict[str, Any] = {}
     requests = [c.request for c in suite.cases if c.feasible]
     if suite.name in cfg.compiled["suites"]:
@@ -368,6 +374,7 @@ def _optional_sections(
             # noted, so that the rest of the report is still written
             except (UsageError, OSError, subprocess.CalledProcessError) as e:
                 notes.append(f"compiled C latency: compiled `{solver}`: {e}")
+        compiled |= anchor_rows(model, suite, cfg, best, notes)
         if compiled:
             sec["compiled"] = compiled
     if suite.name in cfg.batch["suites"]:

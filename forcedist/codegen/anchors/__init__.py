@@ -22,6 +22,7 @@ many of the requests the anchor answered at the certified optimum, judged by
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import subprocess
 import tempfile
@@ -36,8 +37,8 @@ from forcedist.backend import CASADI
 from forcedist.codegen.build import compiler
 from forcedist.codegen.timing import callgrind_counts
 from forcedist.errors import UsageError
-from forcedist.exported.request import RequestData
 from forcedist.exported.realtime import stiffness_residual
+from forcedist.exported.request import RequestData
 from forcedist.exported.sx import kernel_basis
 from forcedist.formulations import get_formulation
 from forcedist.formulations.base import StiffnessOptions
@@ -269,9 +270,14 @@ def anchor_timing(
         "cflags": " ".join(CFLAGS),
     }
     if optima is not None and reached is not None:
-        pairs = list(zip(iterations, metrics, optima, strict=True))
-        out["at_optimum"] = sum(bool(it >= 0 and reached(x, j)) for it, x, j in pairs)
-        out["objective_excess_max"] = max(x.objective - j for _, x, j in pairs)
+        known = [
+            (it, x, j)
+            for it, x, j in zip(iterations, metrics, optima, strict=True)
+            if math.isfinite(j)
+        ]
+        out["optima_known"] = len(known)
+        out["at_optimum"] = sum(bool(it >= 0 and reached(x, j)) for it, x, j in known)
+        out["objective_excess_max"] = max((x.objective - j for _, x, j in known), default=None)
     return out
 
 
