@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import subprocess
+from collections.abc import Callable
 from typing import Any
 
 from forcedist.bench.config import BenchConfig
@@ -18,6 +19,17 @@ from forcedist.model import HandModel
 from forcedist.problem import Metrics
 
 
+def reaches_optimum(cfg: BenchConfig) -> Callable[[Metrics, float], bool]:
+    """The bench's test of an answer at the optimum J*: success (torque and bounds within
+    their tolerances) and suboptimality at most ``subopt_tol``."""
+
+    def reached(m: Metrics, optimum: float) -> bool:
+        sub = suboptimality(m.objective, optimum, cfg.subopt_floor)
+        return is_success("solved", m.tau_error, m.bound_violation, cfg) and sub <= cfg.subopt_tol
+
+    return reached
+
+
 def anchor_rows(
     model: HandModel, suite: Suite, cfg: BenchConfig, best: dict[int, Optimum], notes: list[str]
 ) -> dict[str, dict[str, Any]]:
@@ -25,12 +37,6 @@ def anchor_rows(
     built or run is noted instead, so that the rest of the report is still written."""
     cases = [c for c in suite.cases if c.feasible]
     optima = [best[c.index].objective if c.index in best else math.nan for c in cases]
-
-    def reached(m: Metrics, optimum: float) -> bool:
-        # the bench's "at the optimum": success and suboptimality within subopt_tol
-        sub = suboptimality(m.objective, optimum, cfg.subopt_floor)
-        return is_success("solved", m.tau_error, m.bound_violation, cfg) and sub <= cfg.subopt_tol
-
     rows = {}
     for name in cfg.compiled.get("anchors", ()):
         try:
@@ -40,11 +46,11 @@ def anchor_rows(
                 [c.request for c in cases],
                 int(cfg.compiled["repeats"]),
                 optima=optima,
-                reached=reached,
+                reached=reaches_optimum(cfg),
             )
         except (UsageError, OSError, subprocess.CalledProcessError) as e:
             notes.append(f"compiled C latency: anchor `{name}`: {e}")
     return rows
 
 
-__all__ = ["anchor_rows"]
+__all__ = ["anchor_rows", "reaches_optimum"]
