@@ -15,6 +15,8 @@
 #include "anchor.h"
 #include "anchor_functions.h"
 #include "api.h"
+#include "auxiliary.h"
+#include "utils.h"
 
 #define ANCHOR_MAX_ITER 50
 #define ANCHOR_MAX_LS 30
@@ -32,6 +34,13 @@ static casadi_int* iw;
 static const casadi_real** arg;
 static casadi_real** res;
 static DAQPSettings settings;
+/* one DAQP workspace for every QP: set up once, its LDP updated per QP (DAQP's documented
+ * update path), the working set cleared at each request and kept between its iterations */
+static double H[ANCHOR_R * ANCHOR_R], g[ANCHOR_R], A[ANCHOR_M * ANCHOR_R], bl[ANCHOR_M],
+    bu[ANCHOR_M];
+static DAQPProblem qp = {ANCHOR_R, ANCHOR_M, 0, H, g, A, bu, bl, NULL, NULL, 0, 0};
+static DAQPWorkspace work;
+#define ANCHOR_UPDATE (DAQP_UPDATE_Rinv | DAQP_UPDATE_M | DAQP_UPDATE_v | DAQP_UPDATE_d)
 
 int anchor_init(void) {
     casadi_int sz_arg = 0, sz_res = 0, sz_iw = 0, sz_w = 0, a, r, i_, w_;
@@ -51,6 +60,14 @@ int anchor_init(void) {
     res = (casadi_real**)malloc((size_t)(sz_res + 1) * sizeof *res);
     daqp_default_settings(&settings);
     settings.primal_tol = 1e-9;
+    work.settings = &settings;
+    for (i = 0; i < ANCHOR_R; ++i) H[i * (ANCHOR_R + 1)] = 1.0;
+    for (i = 0; i < ANCHOR_M; ++i) {
+        A[i * ANCHOR_R + i % ANCHOR_R] = 1.0;
+        bl[i] = -1.0;
+        bu[i] = 1.0;
+    }
+    if (setup_daqp(&qp, &work, NULL) < 0) return 1;
     return w == NULL || iw == NULL || arg == NULL || res == NULL;
 }
 
@@ -64,9 +81,7 @@ static void cost(const double* alpha, const double* data, double* f, double* J) 
 
 int anchor_solve(const double* tau, const double* K_des, const double* q, double* f) {
     double data[ANCHOR_DATA], valid, alpha[ANCHOR_R], trial[ANCHOR_R], d[ANCHOR_R],
-        lam[ANCHOR_M], H[ANCHOR_R * ANCHOR_R], g[ANCHOR_R], W[ANCHOR_M * ANCHOR_R],
-        A[ANCHOR_M * ANCHOR_R], bl[ANCHOR_M], bu[ANCHOR_M], J, J_trial, slope, t, move, zero = 0;
-    DAQPProblem qp = {ANCHOR_R, ANCHOR_M, 0, H, g, A, bu, bl, NULL, NULL, 0, 0};
+        lam[ANCHOR_M], W[ANCHOR_M * ANCHOR_R], J, J_trial, slope, t, move, zero = 0;
     DAQPResult out;
     int it, ls, i, j, feasible = 0, qps = 0;
     arg[0] = tau;
@@ -84,6 +99,7 @@ int anchor_solve(const double* tau, const double* K_des, const double* q, double
     anchor_start(arg, res, iw, w, 0);
     out.x = d;
     out.lam = lam;
+    daqp_deactivate_constraints(&work);
     for (it = 0; it < ANCHOR_MAX_ITER; ++it) {
         arg[0] = alpha;
         arg[1] = data;
@@ -101,7 +117,8 @@ int anchor_solve(const double* tau, const double* K_des, const double* q, double
             bu[i] = hi[i] - f[i];
             for (j = 0; j < ANCHOR_R; ++j) A[i * ANCHOR_R + j] = W[i + j * ANCHOR_M];
         }
-        daqp_quadprog(&out, &qp, &settings);
+        out.exitflag = daqp_update_ldp(ANCHOR_UPDATE, &work, &qp);
+        if (out.exitflag >= 0) daqp_solve(&out, &work);
         ++qps;
         if (out.exitflag < 0) {
             if (!feasible) return -1; /* an infeasible torque */
