@@ -61,6 +61,7 @@ int anchor_init(void) {
     daqp_default_settings(&settings);
     settings.primal_tol = 1e-9;
     work.settings = &settings;
+    /* a placeholder QP for the setup (sizes, allocation); each QP overwrites all of it */
     for (i = 0; i < ANCHOR_R; ++i) H[i * (ANCHOR_R + 1)] = 1.0;
     for (i = 0; i < ANCHOR_M; ++i) {
         A[i * ANCHOR_R + i % ANCHOR_R] = 1.0;
