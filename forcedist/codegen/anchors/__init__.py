@@ -53,8 +53,9 @@ DAQP = SOURCES / "daqp"
 CFLAGS = ("-std=c99", "-O2")
 CASADI_SQP = "anchor:casadi-sqp-qrqp-gn"
 DAQP_GN_SQP = "anchor:daqp-gn-sqp"
-#: the sqpmethod settings: quiet, failures returned rather than raised (the harness reports
-#: them), the rest CasADi's defaults
+#: the sqpmethod settings: quiet, a failed solve returning its last iterate rather than raising,
+#: the rest CasADi's defaults (tol_pr = tol_du = 1e-6). The generated C reports no
+#: status either way: whether it succeeded is what the judge and the optimum say
 SQP_OPTIONS: dict[str, Any] = {
     "qpsol": "qrqp",
     "print_time": False,
