@@ -18,10 +18,14 @@ command line are checked here, once, before anything else sees them.
 
 from __future__ import annotations
 
+import hashlib
 import numbers
 import os
 import re
 import stat
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 from typing import Any
 
@@ -103,9 +107,54 @@ def read_text(path: Path, field: str, source: str = "", limit: int = TEXT_FILE_L
     if len(data) > limit:
         raise FieldError(field, f"{path} is larger than {limit} bytes", source)
     try:
-        return data.decode("utf-8-sig")
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
         raise FieldError(field, f"{path} is not UTF-8 text (byte {e.start + 1})", source) from e
+    reads = _reads.get()
+    if reads is not None:
+        reads.append((path, text_digest(text)))
+    return text
+
+
+#: the files :func:`read_text` read inside :func:`recording_reads` (None outside it)
+_reads: ContextVar[list[tuple[Path, str]] | None] = ContextVar("forcedist_reads", default=None)
+
+
+def text_digest(text: str) -> str:
+    """The SHA-256 of a file's text: what a cached model remembers of each file it was read
+    from."""
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+#: the digest of a file that is not there (a sidecar looked for and not found)
+ABSENT = "absent"
+
+
+def file_digest(path: Path) -> str:
+    """The :func:`text_digest` of the file ``path`` read as :func:`read_text` reads it, or
+    :data:`ABSENT`."""
+    return text_digest(read_text(path, "file")) if os.path.lexists(path) else ABSENT
+
+
+def record_absent(path: Path) -> None:
+    """Inside :func:`recording_reads`: ``path`` was looked for and is not there, so that a
+    file appearing there later changes what was read."""
+    reads = _reads.get()
+    if reads is not None:
+        reads.append((path, ABSENT))
+
+
+@contextmanager
+def recording_reads() -> Iterator[list[tuple[Path, str]]]:
+    """Every file :func:`read_text` reads inside the block, with its :func:`text_digest`: the
+    files a model was built from (its TOML, tables, MJCF and includes), so a cache can tell
+    when one has changed."""
+    reads: list[tuple[Path, str]] = []
+    token = _reads.set(reads)
+    try:
+        yield reads
+    finally:
+        _reads.reset(token)
 
 
 def is_real(value: Any) -> bool:
@@ -219,6 +268,7 @@ def _kind(value: Any) -> str:
 
 
 __all__ = [
+    "ABSENT",
     "ARG_PATTERN",
     "MAGNITUDE_LIMIT",
     "NAME_LIST_LIMIT",
@@ -226,11 +276,15 @@ __all__ = [
     "TEXT_FILE_LIMIT",
     "check_name",
     "echo_arg",
+    "file_digest",
     "inside",
     "is_name",
     "is_real",
     "read_text",
     "real",
     "real_array",
+    "record_absent",
+    "recording_reads",
     "slug",
+    "text_digest",
 ]

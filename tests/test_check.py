@@ -14,7 +14,7 @@ from forcedist.backend import Expr, Ops
 from forcedist.cli import main
 from forcedist.model import HandModel, LengthCoupling
 from forcedist.models import get_model
-from forcedist.models.toml import model_from_dict
+from forcedist.models.table import model_from_dict
 from forcedist.springs import PiecewiseSpring, QuadraticSpring
 
 EXAMPLES = Path(__file__).parents[1] / "examples"

@@ -19,7 +19,7 @@ from forcedist.errors import FieldError
 from forcedist.models import get_model
 from forcedist.models.awiwi import awiwi_thumb
 from forcedist.models.mjcf import load_mjcf
-from forcedist.models.toml import model_from_dict
+from forcedist.models.table import model_from_dict
 
 EXAMPLES = Path(__file__).parents[1] / "examples"
 

@@ -15,7 +15,7 @@ from forcedist.backend import CASADI, JAX
 from forcedist.errors import FieldError
 from forcedist.models import get_model
 from forcedist.models.routing import ViaPoints
-from forcedist.models.toml import model_from_dict
+from forcedist.models.table import model_from_dict
 
 EXAMPLE = Path(__file__).parents[1] / "examples" / "routed-finger" / "finger.toml"
 

@@ -43,8 +43,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--model",
         "-m",
         default=None,
-        help="built-in model name or path to a TOML model file (default: the default_runs of "
-        f"the configuration without --suite, {DEFAULT_MODEL} with it)",
+        help="built-in model name or a model file (.toml, or an MJCF .xml) (default: the "
+        f"default_runs of the configuration without --suite, {DEFAULT_MODEL} with it)",
     )
     p.add_argument("--solvers", default=None, help="comma-separated solver names or labels")
     p.add_argument("--formulations", default=None, help="comma-separated, e.g. 7.6,7.7")

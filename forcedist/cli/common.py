@@ -19,7 +19,7 @@ def add_model_argument(
         "--model",
         "-m",
         default=default,
-        help=f"built-in model name or path to a TOML model file (default: {default})",
+        help=f"built-in model name or a model file (.toml, or an MJCF .xml) (default: {default})",
     )
 
 

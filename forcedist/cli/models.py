@@ -1,4 +1,4 @@
-"""``forcedist models``: the built-in models (and a TOML file's, with --model); ``--check FILE``
+"""``forcedist models``: the built-in models (and a model file's, with --model); ``--check FILE``
 checks a model before it is solved (see :mod:`forcedist.atlas.check`)."""
 
 from __future__ import annotations
@@ -22,8 +22,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "k_t(f) curves in a PNG. Exit status 0 when the model can work (warnings or not), 2 "
         "when it cannot (the reason is printed) or on a usage error.",
     )
-    p.add_argument("--model", "-m", default=None, help="describe this model name or TOML file")
-    p.add_argument("--check", default=None, metavar="FILE", help="check this model or TOML file")
+    p.add_argument(
+        "--model", "-m", default=None, help="describe this model name or model file (.toml, .xml)"
+    )
+    p.add_argument(
+        "--check",
+        default=None,
+        metavar="FILE",
+        help="check this model name or model file (.toml, .xml)",
+    )
     p.add_argument(
         "--out",
         default=None,

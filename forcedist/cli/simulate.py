@@ -33,9 +33,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "-m",
         default=None,
         metavar="M",
-        help=f"cascade and closed-loop only: built-in model name or path to a TOML model file "
-        f"(default: {DEFAULT_MODEL}); a model with an MJCF file runs on that file as the MuJoCo "
-        f"plant. The report of another model goes to {DEFAULT_ROOT}/NAME/<model name>/",
+        help="cascade and closed-loop only: built-in model name or a model file (.toml, or an "
+        f"MJCF .xml) (default: {DEFAULT_MODEL}); a model with an MJCF file runs on that file as "
+        f"the MuJoCo plant. The report of another model goes to {DEFAULT_ROOT}/NAME/<model name>/",
     )
     p.add_argument(
         "--out",

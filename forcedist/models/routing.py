@@ -26,7 +26,7 @@ neither P nor K_q sees). P(q) = dh/dq and the derivative term of (7.1) come by a
 differentiation (:class:`~forcedist.model.LengthCoupling`); with pulleys only, P is constant.
 The convention is the model's (errata 1): tau = P^T f with P = dh/dq.
 
-In TOML (``forcedist.models.toml``):
+In TOML (``forcedist.models.table``):
 
 ```toml
 joints = ["mcp", "pip"]
