@@ -51,7 +51,7 @@ def test_solvers_table_has_a_header_and_every_solver_with_its_options():
         i = next(k for k, line in enumerate(lines) if line.startswith(f"{name} "))
         options = lines[i + 1].split("options: ")[1]
         assert options.startswith(("(none)", *(f"{f}=" for f in spec.options.__dataclass_fields__)))
-    rt = lines[next(k for k, x in enumerate(lines) if x.startswith("kernel-interior-point ")) + 1]
+    rt = lines[next(k for k, x in enumerate(lines) if x.startswith("realtime ")) + 1]
     assert "max_iter=40" in rt and "multistart=True" in rt and "start_iter=4" in rt
 
 

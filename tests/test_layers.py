@@ -27,6 +27,7 @@ LAYERS: list[set[str]] = [
         "serialize",
         "validate",
         "interrupt",
+        "solver_names",
     },
     {"formulations", "feasibility", "judging", "sampling", "symbolic", "options", "jsonl"},
     {"spring_bounds"},

@@ -55,7 +55,7 @@ def profiles(
         if not any(p.label == name for p in found):
             found += [Profile(name, name, form) for form in spec.formulations]
     for p in cfg.profiles:
-        if any(q.solver == p.solver for q in found):
+        if any(_canonical(q.solver) == _canonical(p.solver) for q in found):
             found.append(p)
         else:
             notes.append(f"profile `{p.label}`: solver `{p.solver}` is not available")

@@ -1,14 +1,17 @@
-"""``forcedist solvers``: which solver runs which formulation, and whether it is installed."""
+"""``forcedist solvers``: which solver runs which formulation, whether it is installed, and the
+aliases (:data:`forcedist.solver_names.SOLVER_ALIASES`)."""
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
 
+from forcedist.solver_names import SOLVER_ALIASES
 from forcedist.solvers import REGISTRY
 from forcedist.solvers.registry import SolverSpec
 
 HEADER = ("solver", "formulations", "backend", "summary")
+ALIASES_HEADER = "\naliases (another name of a solver; c:ALIAS is c:SOLVER, its compiled form):"
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -17,7 +20,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="list the solvers",
         description="List every registered solver: the formulations it solves, whether its "
         "backend is installed, a summary, and under it its options with their defaults (set "
-        "them with -o KEY=VALUE in solve, bench and codegen).",
+        "them with -o KEY=VALUE in solve, bench and codegen); then the aliases, the other names "
+        "each solver answers to.",
     )
     p.set_defaults(run=run)
 
@@ -45,10 +49,15 @@ def run(args: argparse.Namespace) -> int:
         alias = f" (alias: {', '.join(spec.aliases)})" if spec.aliases else ""
         print(f"{name:<{width}}  {forms:<12}  {state:<10}  {spec.summary}{alias}")
         print(f"{'':<{width}}  options: {options_line(spec)}")
+    print(ALIASES_HEADER)
+    width = max(len(alias) for alias in SOLVER_ALIASES)
+    for alias, name in SOLVER_ALIASES.items():
+        print(f"  {alias:<{width}}  = {name}")
     return 0
 
 
 __all__ = [
+    "ALIASES_HEADER",
     "HEADER",
     "add_parser",
     "options_line",

@@ -17,35 +17,36 @@ what builds them, :func:`build_export` builds them.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from forcedist.errors import UsageError
 from forcedist.exported.driver import STATUS_CODES, Exported
 from forcedist.exported.gradient import GradientFunctions, GradientOptions
-from forcedist.exported.interior_point import RealtimeOptions
+from forcedist.exported.options import RealtimeOptions
 from forcedist.exported.realtime import RealtimeFunctions
 from forcedist.formulations import get_formulation
 from forcedist.formulations.base import StiffnessOptions
 from forcedist.model import HandModel
 from forcedist.options import split_options
+from forcedist.solver_names import canonical_solver
 
 
 @dataclass(frozen=True)
 class Export:
-    name: str  #: the registered solver that runs the same functions in Python
+    name: str  #: its key in :data:`EXPORTS`: the solver that runs the same functions in Python
     options: type  #: its options dataclass
     formulation: str
     builder: Any
     title: str  #: for the generated files
     method: str  #: one paragraph for the package README
-    aliases: tuple[str, ...] = field(default=())
 
 
-#: the exportable solvers, by the name ``forcedist codegen --solver`` takes
+#: the exportable solvers, by their canonical names (``forcedist codegen --solver`` takes these
+#: and their aliases, :data:`forcedist.solver_names.SOLVER_ALIASES`)
 EXPORTS: dict[str, Export] = {
     "realtime": Export(
-        "kernel-interior-point",
+        "realtime",
         RealtimeOptions,
         "7.6",
         RealtimeFunctions,
@@ -56,10 +57,9 @@ EXPORTS: dict[str, Export] = {
         "Cholesky solve per iteration) from 1 + 2r structured starts (the previous tick or the "
         "mid-range point, and points towards the force polytope's boundary along the kernel "
         "axes), the best kept, within one fixed iteration budget.",
-        aliases=("realtime",),
     ),
     "active-set": Export(
-        "kernel-active-set",
+        "active-set",
         RealtimeOptions,
         "7.6",
         functools.partial(RealtimeFunctions, method="active-set"),
@@ -69,7 +69,6 @@ EXPORTS: dict[str, Export] = {
         "each start a primal active-set iteration: Gauss-Newton steps with the tendons of the "
         "working set held on their bounds (a Schur complement on the held rows), a ratio test "
         "adding the first bound met, the held tendon of the most negative multiplier released.",
-        aliases=("active-set",),
     ),
     "gradient": Export(
         "gradient",
@@ -88,10 +87,9 @@ EXPORTS: dict[str, Export] = {
 def export_key(solver: str) -> str:
     """The key of :data:`EXPORTS` for a solver name, alias or ``c:<name>``; else a
     :class:`UsageError` listing what can be exported."""
-    name = solver.removeprefix("c:")
-    for key, spec in EXPORTS.items():
-        if name in (key, spec.name, *spec.aliases):
-            return key
+    key = canonical_solver(solver.removeprefix("c:"))
+    if key in EXPORTS:
+        return key
     raise UsageError(f"solver {solver!r} cannot be exported to C; exportable: {', '.join(EXPORTS)}")
 
 

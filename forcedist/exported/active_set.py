@@ -56,9 +56,9 @@ from forcedist.exported.interior_point import (
     SHORT_STEP,
     STEP_TOL,
     LocalResidual,
-    RealtimeOptions,
     residual_model,
 )
+from forcedist.exported.options import RealtimeOptions
 from forcedist.exported.sx import (
     Sym,
     argmin,

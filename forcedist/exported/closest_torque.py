@@ -35,7 +35,8 @@ import casadi as ca
 import numpy as np
 
 from forcedist.backend import CASADI
-from forcedist.exported.interior_point import PRIMAL_TOL, TAU_MIN, RealtimeOptions
+from forcedist.exported.interior_point import PRIMAL_TOL, TAU_MIN
+from forcedist.exported.options import RealtimeOptions
 from forcedist.exported.sx import (
     cholesky,
     cholesky_solve,

@@ -28,7 +28,8 @@ import casadi as ca
 
 from forcedist.backend import CASADI
 from forcedist.exported.driver import Exported
-from forcedist.exported.interior_point import PRIMAL_TOL, RealtimeOptions, check_iterations
+from forcedist.exported.interior_point import PRIMAL_TOL
+from forcedist.exported.options import RealtimeOptions, check_iterations
 from forcedist.exported.request import RequestData
 from forcedist.exported.sx import clip, finite, function, in_box
 from forcedist.formulations.base import Formulation, StiffnessOptions, objective

@@ -1,14 +1,14 @@
 """The primal-dual interior-point iteration of the exported solvers (:class:`BoxIP`), written
-once for (7.6) in the kernel coordinates and for the closest-torque fallback, its options and
-its tolerances (see :mod:`forcedist.exported.realtime` for the method)."""
+once for (7.6) in the kernel coordinates and for the closest-torque fallback, and its
+tolerances (its options: :mod:`.options`; the method: :mod:`forcedist.exported.realtime`)."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import casadi as ca
 
+from forcedist.exported.options import RealtimeOptions
 from forcedist.exported.sx import (
     Sym,
     cholesky,
@@ -33,54 +33,11 @@ COLD_MARGIN, COLD_MU = 1.0, 3.0
 WARM_MARGIN, WARM_MU = 0.1, 1.0e-3
 #: the Armijo test is made on the full step; when it fails the step is cut to this fraction
 SHORT_STEP = 1.0 / 16
-#: the most iterations an option of an exported solver may ask for (``max_iter``,
-#: ``start_iter``, ``fallback_iter``, the gradient's ``iterations``): the C driver counts them
-#: in an ``int`` (the total over the 1 + 2r starts, checked against :data:`C_INT_MAX`, is then
-#: far below it for every hand of up to 256 tendons), and writing a package runs its test
-#: vectors to the cap in Python (about 0.1 ms an iteration each)
-MAX_ITERATIONS = 100_000
-#: the C driver's iteration counter is an ``int`` (32 bits on every target of the package)
-C_INT_MAX = 2**31 - 1
-
-
-def check_iterations(options: object, *names: str) -> None:
-    """A :class:`ValueError` naming the first of these iteration-count fields of ``options``
-    that is not from 1 to :data:`MAX_ITERATIONS`."""
-    for name in names:
-        value = getattr(options, name)
-        if not 1 <= value <= MAX_ITERATIONS:
-            raise ValueError(f"{name} must be from 1 to {MAX_ITERATIONS}, got {value}")
-
-
 #: ``local(y, g) -> (r_y, p, p_g)``: a model of the residual near the forces g, as an
 #: expression r_y in symbols y (the forces) and p (its parameters) with the residual's value
 #: and first two derivatives at y = g, p = p_g. :meth:`BoxIP.step` differentiates r_y in y, then
 #: substitutes (g, p_g): what p_g costs is paid once, and nothing in it is differentiated.
 LocalResidual = Callable[[ca.SX, ca.SX], tuple[ca.SX, ca.SX, ca.SX]]
-
-
-@dataclass(frozen=True)
-class RealtimeOptions:
-    #: cap on the interior-point iterations of the first start (the previous tick, or the
-    #: mid-range point): a 3-tendon request of the multimodality issue needs 37
-    max_iter: int = 40
-    #: the further 2r structured starts (:mod:`forcedist.exported.realtime`); False: the first
-    #: start only (the single-start solver)
-    multistart: bool = True
-    #: iterations each further start adds to the total budget (with what earlier starts left,
-    #: which the joins of :mod:`.driver` make most of it): 3 to 8 reached the same shares at the
-    #: certified optimum on every suite (benchmarks/tools/check_realtime.py); 4 keeps a margin
-    start_iter: int = 4
-    #: converged when s^T z <= tol (1 + phi), ||dual residual|| <= tol_dual (1 + ||J^T r||) and
-    #: ||primal residual|| <= PRIMAL_TOL (2-norms)
-    tol: float = 1.0e-10
-    tol_dual: float = 1.0e-6
-    fallback_iter: int = 30  #: iteration cap of the closest-torque fallback (.closest_torque)
-
-    def __post_init__(self) -> None:
-        check_iterations(self, "max_iter", "start_iter", "fallback_iter")
-        if not (self.tol > 0 and self.tol_dual > 0):
-            raise ValueError("tol and tol_dual must be > 0")
 
 
 class BoxIP:
@@ -240,8 +197,6 @@ def residual_model(
 __all__ = [
     "COLD_MARGIN",
     "COLD_MU",
-    "C_INT_MAX",
-    "MAX_ITERATIONS",
     "PRIMAL_TOL",
     "SHORT_STEP",
     "STEP_TOL",
@@ -250,7 +205,5 @@ __all__ = [
     "WARM_MU",
     "BoxIP",
     "LocalResidual",
-    "RealtimeOptions",
-    "check_iterations",
     "residual_model",
 ]

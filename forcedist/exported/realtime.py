@@ -1,8 +1,9 @@
 """The exact real-time solver of (7.6): a local method in the kernel coordinates, from
-structured starts. The local method is the primal-dual interior point :class:`.BoxIP`
-(``method="interior-point"``, the solver ``realtime``, described below) or the primal active
-set :class:`.BoxActiveSet` (``method="active-set"``, the solver ``active-set``: see
-:mod:`.active_set`); both run in the same starts, driver, finish, fallback, batch and C export.
+structured starts. The local method is the primal-dual interior point :class:`.BoxIP` (the
+solver ``realtime``, ``method="realtime"`` or its alias ``"interior-point"``, described below)
+or the primal active set :class:`.BoxActiveSet` (the solver ``active-set``,
+``method="active-set"``: see :mod:`.active_set`); both run in the same starts, driver, finish,
+fallback, batch and C export.
 
     f(alpha) = f_0(tau) + W alpha,     W an orthonormal basis of ker P(q)^T     (7.7, errata 2)
     min_alpha  0.5 ||W_e o (K_q(f(alpha)) - K_des)||_F^2                       (7.6, errata 6)
@@ -102,24 +103,21 @@ from forcedist.exported.driver import (
     Exported,
     stepper,
 )
-from forcedist.exported.interior_point import (
-    C_INT_MAX,
-    PRIMAL_TOL,
-    BoxIP,
-    LocalResidual,
-    RealtimeOptions,
-)
+from forcedist.exported.interior_point import PRIMAL_TOL, BoxIP, LocalResidual
+from forcedist.exported.options import C_INT_MAX, RealtimeOptions
 from forcedist.exported.request import RequestData
 from forcedist.exported.sx import clip, function, in_box, maximum, vmin
 from forcedist.formulations.base import Formulation, Params, StiffnessOptions
 from forcedist.model import HandModel
+from forcedist.solver_names import canonical_solver
 from forcedist.springs import Jet
 
-#: the local methods, by the ``method`` of :class:`RealtimeFunctions`: each offers ``size``,
+#: the local methods, by the ``method`` of :class:`RealtimeFunctions` (the solver's name, or an
+#: alias of it: :data:`forcedist.solver_names.SOLVER_ALIASES`): each offers ``size``,
 #: ``split(state)`` (x first), ``start(x0, g0, lo, hi, warm, held, x_in, g_in)`` and
 #: ``step(state, g0, G, lo, hi, residual, local) -> (next, flag, measures)``
 METHODS: dict[str, type[BoxIP] | type[BoxActiveSet]] = {
-    "interior-point": BoxIP,
+    "realtime": BoxIP,
     "active-set": BoxActiveSet,
 }
 #: the further starts lie this fraction of the way from the mid-range point to the boundary
@@ -138,7 +136,7 @@ class RealtimeFunctions(Exported):
         fopts: StiffnessOptions,
         options: RealtimeOptions,
         prefix: str = "fd",
-        method: str = "interior-point",
+        method: str = "realtime",
     ) -> None:
         if fopts.norm != "fro":
             raise UsageError("solver 'realtime' solves (7.6) with norm=fro only, not (7.10)")
@@ -156,7 +154,7 @@ class RealtimeFunctions(Exported):
                 f"{self.max_iter} iterations exceeds the C driver's int ({C_INT_MAX})"
             )
         rd = RequestData(model, prefix)
-        self.iteration = METHODS[method](r, model.m, options)
+        self.iteration = METHODS[canonical_solver(method)](r, model.m, options)
         self.state_size, self.data_size = self.iteration.size, rd.size
         d, params, lo, hi = rd.d, rd.params, rd.lo, rd.hi
         self.setup = rd.setup

@@ -8,7 +8,7 @@ import numpy as np
 
 from forcedist.backend import CASADI
 from forcedist.exported.closest_torque import ClosestTorque
-from forcedist.exported.interior_point import RealtimeOptions
+from forcedist.exported.options import RealtimeOptions
 from forcedist.exported.sx import (
     function,
     in_box,

@@ -184,7 +184,6 @@ def search(
 
 @register(
     "global",
-    aliases=("branch-and-bound",),
     formulations=("7.6",),
     options=GlobalOptions,
     requires=("daqp",),

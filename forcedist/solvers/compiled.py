@@ -17,7 +17,7 @@ import numpy as np
 from forcedist.codegen.build import CompiledLibrary, compiled_package
 from forcedist.exported.driver import STATUS_CODES, batch_arrays
 from forcedist.exported.gradient import GradientOptions
-from forcedist.exported.interior_point import RealtimeOptions
+from forcedist.exported.options import RealtimeOptions
 from forcedist.formulations.base import Formulation, StiffnessOptions
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status

@@ -1,15 +1,17 @@
-"""The exact real-time solver of (7.6) registered as ``kernel-interior-point`` (alias
-``realtime``) and, with the active-set local method, ``kernel-active-set`` (alias
-``active-set``): thin adapters around :class:`forcedist.exported.realtime.RealtimeFunctions`,
-the CasADi functions the code generator also exports (method, guarantees and limits: see
-:mod:`forcedist.exported.realtime` and :mod:`forcedist.exported.active_set`)."""
+"""The exact real-time solver of (7.6) registered as ``realtime`` and, with the active-set
+local method, ``active-set`` (their aliases ``kernel-interior-point``, ``kernel-active-set``:
+:data:`forcedist.solver_names.SOLVER_ALIASES`): thin adapters around
+:class:`forcedist.exported.realtime.RealtimeFunctions`, the CasADi functions the code generator
+also exports (method, guarantees and limits: see :mod:`forcedist.exported.realtime` and
+:mod:`forcedist.exported.active_set`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from forcedist.exported.driver import STATUS_CODES, batch_arrays
-from forcedist.exported.realtime import RealtimeFunctions, RealtimeOptions
+from forcedist.exported.options import RealtimeOptions
+from forcedist.exported.realtime import RealtimeFunctions
 from forcedist.formulations.base import Formulation, StiffnessOptions
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
@@ -17,16 +19,15 @@ from forcedist.solvers.registry import Output, register
 
 
 @register(
-    "kernel-interior-point",
-    aliases=("realtime",),
+    "realtime",
     formulations=("7.6",),
     optimality="local",
     options=RealtimeOptions,
     requires=("casadi",),
     summary="(7.6) exactly: multi-start interior point in the kernel of P^T, fixed budget (C)",
 )
-class KernelInteriorPoint:
-    method = "interior-point"
+class Realtime:
+    method = "realtime"
 
     def __init__(
         self,
@@ -51,21 +52,20 @@ class KernelInteriorPoint:
 
 
 @register(
-    "kernel-active-set",
-    aliases=("active-set",),
+    "active-set",
     formulations=("7.6",),
     optimality="local",
     options=RealtimeOptions,
     requires=("casadi",),
     summary="(7.6) exactly: multi-start primal active set in the kernel of P^T, fixed budget (C)",
 )
-class KernelActiveSet(KernelInteriorPoint):
+class ActiveSet(Realtime):
     """The same solver with the active-set iteration (:mod:`forcedist.exported.active_set`)."""
 
     method = "active-set"
 
 
 __all__ = [
-    "KernelActiveSet",
-    "KernelInteriorPoint",
+    "ActiveSet",
+    "Realtime",
 ]

@@ -4,7 +4,8 @@ A solver is a class: ``__init__(model, formulation, formulation_options, options
 build work (symbolic graphs, factorizations, problem objects), once; ``solve(request,
 warm_start)`` takes a validated :class:`~forcedist.problem.Request` and returns an
 :class:`Output`. Everything else (validation, timing, the judge, infeasible-torque detection) is
-done once for all solvers by :class:`forcedist.solve.BoundSolver`.
+done once for all solvers by :class:`forcedist.solve.BoundSolver`. A solver has one name; its
+other names are aliases in :data:`forcedist.solver_names.SOLVER_ALIASES`.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 
 from forcedist.errors import UnknownNameError
 from forcedist.problem import Status
+from forcedist.solver_names import aliases_of, canonical_solver
 
 
 @dataclass
@@ -38,10 +40,14 @@ class SolverSpec:
     options: type
     summary: str
     requires: tuple[str, ...] = ()
-    aliases: tuple[str, ...] = ()
     #: what the solver's answers can be: "certified" (global, with a bound), "local" (a
     #: stationary point) or "none"; each answer's label is checked (forcedist.solve)
     optimality: str = "none"
+
+    @property
+    def aliases(self) -> tuple[str, ...]:
+        """Its other names (:data:`forcedist.solver_names.SOLVER_ALIASES`)."""
+        return aliases_of(self.name)
 
     @property
     def installed(self) -> bool:
@@ -63,17 +69,15 @@ def register(
     options: type,
     summary: str,
     requires: tuple[str, ...] = (),
-    aliases: tuple[str, ...] = (),
     optimality: str = "none",
 ) -> Callable[[type], type]:
-    """Class decorator: register a solver under ``name`` (and ``aliases``)."""
+    """Class decorator: register a solver under its canonical ``name`` (its aliases:
+    :data:`forcedist.solver_names.SOLVER_ALIASES`)."""
 
     def decorate(cls: type) -> type:
-        if name in REGISTRY:
-            raise ValueError(f"solver {name!r} registered twice")
-        REGISTRY[name] = SolverSpec(
-            name, cls, formulations, options, summary, requires, aliases, optimality
-        )
+        if name in REGISTRY or canonical_solver(name) != name:
+            raise ValueError(f"solver {name!r} registered twice, or under an alias")
+        REGISTRY[name] = SolverSpec(name, cls, formulations, options, summary, requires, optimality)
         return cls
 
     return decorate
@@ -81,10 +85,10 @@ def register(
 
 def get_solver(name: str) -> SolverSpec:
     """A solver by name or alias."""
-    for spec in REGISTRY.values():
-        if name == spec.name or name in spec.aliases:
-            return spec
-    raise UnknownNameError("solver", name, list(REGISTRY))
+    spec = REGISTRY.get(canonical_solver(name))
+    if spec is None:
+        raise UnknownNameError("solver", name, list(REGISTRY))
+    return spec
 
 
 def available() -> list[str]:

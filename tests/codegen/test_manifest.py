@@ -18,7 +18,7 @@ from forcedist.codegen import manifest, package
 from forcedist.codegen.build import CompiledLibrary, compiled_package
 from forcedist.errors import UsageError
 from forcedist.exported import EXPORTS
-from forcedist.exported.interior_point import RealtimeOptions
+from forcedist.exported.options import RealtimeOptions
 from forcedist.formulations.base import StiffnessOptions
 from forcedist.problem import Request
 from forcedist.solve import make_solver

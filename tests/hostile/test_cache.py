@@ -10,7 +10,7 @@ import pytest
 
 from forcedist.codegen import build
 from forcedist.errors import UsageError
-from forcedist.exported.interior_point import RealtimeOptions
+from forcedist.exported.options import RealtimeOptions
 from forcedist.formulations.base import StiffnessOptions
 
 RACER = textwrap.dedent(
@@ -18,7 +18,7 @@ RACER = textwrap.dedent(
     import sys
     from forcedist import get_model
     from forcedist.codegen.build import CompiledLibrary, compiled_package
-    from forcedist.exported.interior_point import RealtimeOptions
+    from forcedist.exported.options import RealtimeOptions
     from forcedist.formulations.base import StiffnessOptions
     model = get_model("awiwi-index")
     pkg = compiled_package(model, "realtime", StiffnessOptions(), RealtimeOptions())

@@ -12,7 +12,7 @@ import pytest
 from forcedist.errors import UsageError
 from forcedist.exported import realtime
 from forcedist.exported.gradient import GradientOptions
-from forcedist.exported.interior_point import MAX_ITERATIONS, RealtimeOptions
+from forcedist.exported.options import MAX_ITERATIONS, RealtimeOptions
 from forcedist.solve import make_solver
 
 

@@ -14,7 +14,7 @@ from forcedist.cli import main
 from forcedist.codegen import package, timing
 from forcedist.errors import FieldError, UsageError
 from forcedist.exported import build_export
-from forcedist.exported.interior_point import RealtimeOptions
+from forcedist.exported.options import RealtimeOptions
 from forcedist.formulations.base import StiffnessOptions
 
 LIST = "forcedist-files.txt"  # the package's list of its files, by its documented name

@@ -12,7 +12,7 @@ from forcedist.bench.config import load_config
 from forcedist.bench.suites import make_suite
 from forcedist.codegen.timing import adversarial_requests
 from forcedist.exported.closest_torque import ClosestTorque
-from forcedist.exported.interior_point import RealtimeOptions
+from forcedist.exported.options import RealtimeOptions
 from forcedist.exported.request import RequestData
 from forcedist.feasibility import TORQUE_TOL, closest_torque_forces
 from forcedist.models import get_model

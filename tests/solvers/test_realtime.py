@@ -46,8 +46,8 @@ def active_set(model, f, tol=1e-6) -> set[int]:
 
 def test_alias_and_registration():
     model = get_model("awiwi-index")
-    assert make_solver("realtime", model).name == "kernel-interior-point"
-    assert make_solver("active-set", model).name == "kernel-active-set"
+    assert make_solver("kernel-interior-point", model).name == "realtime"
+    assert make_solver("kernel-active-set", model).name == "active-set"
     for name in METHODS:
         with pytest.raises(UsageError, match="norm=fro"):
             make_solver(name, model, options={"norm": "max"})
@@ -137,7 +137,7 @@ def test_joining_starts_change_no_answer(solvers):
         np.testing.assert_allclose(ours.f, ref.f, atol=1e-3)
         counts.append((ours.iterations, ref.iterations))
     assert all(a <= b for a, b in counts) and sum(a for a, _ in counts) < sum(b for _, b in counts)
-    if rt.name == "kernel-interior-point":
+    if rt.name == "realtime":
         assert all(a < b for a, b in counts)
 
 
@@ -200,7 +200,7 @@ def test_warm_start_same_answer_fewer_iterations(solvers, multistart):
         assert warm.metrics.bound_violation == 0.0
         cold_total += cold.iterations
         warm_total += warm.iterations
-    multi = 0.97 if solvers[1].name == "kernel-interior-point" else 0.99
+    multi = 0.97 if solvers[1].name == "realtime" else 0.99
     assert warm_total < (multi if multistart else 0.8) * cold_total
 
 
