@@ -76,22 +76,31 @@ def _coerce(key: str, value: Any, owner: type) -> Any:
             raise UsageError(f"{field} must be true or false, got {_show(value)}")
         return value
     if kind in (int, float):
-        if not is_real(value):
-            raise UsageError(f"{field} must be a {kind.__name__}, got {_show(value)}")
-        x = real(value, field)
-        if kind is int:
-            if not x.is_integer():
-                raise UsageError(f"{field} must be a int, got {_show(value)}")
-            return int(x)
-        return x
+        return _number(value, kind, field)
     if kind is str:
         if not isinstance(value, str) or not re.fullmatch(r"[A-Za-z0-9_.-]{1,64}", value):
             raise UsageError(f"{field} must be a name (letters, digits, _ . -)")
         return value
     if value is None:
         return None
-    # a matrix option such as the weight W: its shape is checked against the model by
-    # make_solver (StiffnessOptions.weight_matrix)
+    return _matrix(value, field)
+
+
+def _number(value: Any, kind: type, field: str) -> int | float:
+    """An int or float option: a real number within the magnitude limit (an int: integral)."""
+    if not is_real(value):
+        raise UsageError(f"{field} must be a {kind.__name__}, got {_show(value)}")
+    x = real(value, field)
+    if kind is int:
+        if not x.is_integer():
+            raise UsageError(f"{field} must be a int, got {_show(value)}")
+        return int(x)
+    return x
+
+
+def _matrix(value: Any, field: str) -> tuple[tuple[float, ...], ...]:
+    """A matrix option such as the weight W: a rectangular list of rows of real numbers (its
+    shape is checked against the model by make_solver, StiffnessOptions.weight_matrix)."""
     if not isinstance(value, list) or not value or not all(isinstance(r, list) for r in value):
         raise UsageError(f"{field} must be a matrix (a JSON list of rows)")
     rows = real_array(value, (len(value), len(value[0])), field)

@@ -31,12 +31,13 @@ from collections import Counter
 
 import numpy as np
 
-from forcedist.bench.config import REFERENCE_DIR, load_config, resolve_model
+from forcedist.bench.config import REFERENCE_DIR, BenchConfig, load_config, resolve_model
 from forcedist.bench.metrics import suboptimality
 from forcedist.bench.reference import cache_path, load_cache
-from forcedist.bench.suites import make_suite
+from forcedist.bench.suites import Case, make_suite
+from forcedist.model import HandModel
 from forcedist.models import get_model
-from forcedist.problem import Status
+from forcedist.problem import Result, Status
 from forcedist.solve import make_solver
 
 
@@ -54,6 +55,72 @@ def _option(text: str) -> tuple[str, object]:
 _COMPUTED: dict[tuple[str, str, str], dict | None] = {}
 
 
+class _Reference:
+    """The certified optima of one suite's feasible requests: the cached ones (made for this
+    request, certified) and, with ``sample`` > 0, of every ``sample``-th request without one,
+    computed here (``global``, serial; once for all solvers of this run)."""
+
+    def __init__(self, model: HandModel, suite: str, sample: int) -> None:
+        self.model, self.suite, self.sample = model, suite, sample
+        self.cache = load_cache(cache_path(REFERENCE_DIR, model, suite))
+        self.best = make_solver("global", model) if sample else None
+        self.missing = 0
+
+    def optimum(self, case: Case) -> dict | None:
+        """``{"objective": J*, ...}`` of ``case``, or None when it has no certified optimum."""
+        entry = self.cache.get(case.request.id)
+        if entry is not None and entry["hash"] == case.fingerprint and entry["certified"]:
+            return entry
+        self.missing += 1
+        if self.best is None or (self.missing - 1) % self.sample != 0:
+            return None
+        key = (self.model.name, self.suite, case.request.id)
+        if key not in _COMPUTED:
+            ref = self.best.run(case.request)
+            J = ref.metrics.objective if ref.metrics is not None else None
+            ok = ref.success and J is not None and ref.info["certified"]
+            _COMPUTED[key] = {"objective": J} if ok else None
+        return _COMPUTED[key]
+
+
+def _row(result: Result, optimum: float, cfg: BenchConfig) -> dict:
+    """One answer against its certified optimum: at the optimum (the bench's success and
+    suboptimality bar), suboptimality, status, iterations, torque error, bound violation."""
+    m = result.metrics
+    success = (
+        result.status == Status.SOLVED
+        and m is not None
+        and m.tau_error <= cfg.tau_tol
+        and m.bound_violation <= cfg.bound_tol
+    )
+    sub = suboptimality(m.objective, optimum, cfg.subopt_floor) if m else np.inf
+    return {
+        "at": success and sub <= cfg.subopt_tol,
+        "sub": sub,
+        "status": str(result.status),
+        "iterations": result.iterations,
+        "tau_error": m.tau_error if m else np.inf,
+        "bound": m.bound_violation if m else np.inf,
+    }
+
+
+def _measures(rows: list[dict]) -> dict:
+    """The measures of the certified rows of one solver on one suite (after their count)."""
+    at = np.array([r["at"] for r in rows])
+    its = [r["iterations"] for r in rows]
+    solved = [r for r in rows if r["status"] == "solved"]
+    return {
+        "at_optimum": int(at.sum()),
+        "share": float(at.mean()) if rows else float("nan"),
+        "subopt_max": max((r["sub"] for r in rows), default=float("nan")),
+        "iterations_median": float(np.median(its)) if its else float("nan"),
+        "iterations_max": max(its, default=0),
+        "statuses": dict(Counter(r["status"] for r in rows)),
+        "tau_error_max": max((r["tau_error"] for r in solved), default=0),
+        "bound_max": max((r["bound"] for r in solved), default=0),
+    }
+
+
 def check(
     model_name: str, suite_name: str, solver_name: str, options: dict, sample: int = 0
 ) -> dict:
@@ -63,10 +130,9 @@ def check(
     cfg = load_config()
     model = get_model(resolve_model(model_name))
     suite = make_suite(suite_name, model, dict(cfg.suite(suite_name)), cfg.seed)
-    cache = load_cache(cache_path(REFERENCE_DIR, model, suite_name))
     solver = make_solver(solver_name, model, options=options)
-    best = make_solver("global", model) if sample else None
-    rows, previous, uncertified, missing, steps = [], None, 0, 0, []
+    reference = _Reference(model, suite_name, sample)
+    rows, previous, uncertified, steps = [], None, 0, []
     for case in suite.cases:
         result = solver.run(case.request, previous if suite.chained else None)
         if previous is not None and case.feasible:
@@ -74,55 +140,18 @@ def check(
         previous = result.f if np.all(np.isfinite(result.f)) else previous
         if not case.feasible:
             continue
-        entry = cache.get(case.request.id)
-        if entry is None or entry["hash"] != case.fingerprint or not entry["certified"]:
-            missing += 1
-            entry = None
-            if best is not None and (missing - 1) % sample == 0:
-                key = (model.name, suite_name, case.request.id)
-                if key not in _COMPUTED:  # once for all solvers of this run
-                    ref = best.run(case.request)
-                    J = ref.metrics.objective if ref.metrics is not None else None
-                    ok = ref.success and J is not None and ref.info["certified"]
-                    _COMPUTED[key] = {"objective": J} if ok else None
-                entry = _COMPUTED[key]
+        entry = reference.optimum(case)
         if entry is None:
             uncertified += 1
             continue
-        m = result.metrics
-        success = (
-            result.status == Status.SOLVED
-            and m is not None
-            and m.tau_error <= cfg.tau_tol
-            and m.bound_violation <= cfg.bound_tol
-        )
-        sub = suboptimality(m.objective, entry["objective"], cfg.subopt_floor) if m else np.inf
-        rows.append(
-            {
-                "at": success and sub <= cfg.subopt_tol,
-                "sub": sub,
-                "status": str(result.status),
-                "iterations": result.iterations,
-                "tau_error": m.tau_error if m else np.inf,
-                "bound": m.bound_violation if m else np.inf,
-            }
-        )
-    at = np.array([r["at"] for r in rows])
-    its = [r["iterations"] for r in rows]
+        rows.append(_row(result, entry["objective"], cfg))
     return {
         "model": model.name,
         "suite": suite_name,
         "solver": solver_name,
         "certified": len(rows),
         "uncertified": uncertified,
-        "at_optimum": int(at.sum()),
-        "share": float(at.mean()) if rows else float("nan"),
-        "subopt_max": max((r["sub"] for r in rows), default=float("nan")),
-        "iterations_median": float(np.median(its)) if its else float("nan"),
-        "iterations_max": max(its, default=0),
-        "statuses": dict(Counter(r["status"] for r in rows)),
-        "tau_error_max": max((r["tau_error"] for r in rows if r["status"] == "solved"), default=0),
-        "bound_max": max((r["bound"] for r in rows if r["status"] == "solved"), default=0),
+        **_measures(rows),
         "max_force_step": max(steps, default=0.0) if suite.chained else None,
     }
 

@@ -24,6 +24,7 @@ no torque-free pretension, a joint that cannot carry torque alone); the command 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -157,72 +158,19 @@ def _law_curves(model: HandModel, points: int = 400) -> tuple[np.ndarray, np.nda
 def check_model(model: HandModel, png: Path | None = None) -> CheckReport:
     """The checks of the module docstring; ``png``: where to draw the k_t(f) curves."""
     n, m = model.n, model.m
-    warnings, fatal = [], []
+    warnings: list[str] = []
+    fatal: list[str] = []
     qs = sample_positions(model)
     ranks, conds = zip(*(_rank_and_cond(model.P(q)) for q in qs), strict=True)
-    worst = int(np.argmin(ranks))
-    if ranks[worst] < n:
-        where = "q_nominal" if worst == 0 else f"q = {np.round(qs[worst], 4).tolist()}"
-        fatal.append(
-            f"P has rank {ranks[worst]} < {n} joints at {where}: some joint torque cannot be "
-            "produced there"
-        )
-    cond_max = float(np.max(conds))
-    if ranks[worst] == n and cond_max > COND_WARN:
-        at = np.round(qs[int(np.argmax(conds))], 4).tolist()
-        warnings.append(
-            f"P is nearly rank-deficient (condition number {cond_max:.3g} at q = {at}): "
-            "large forces for small torques, slow convergence"
-        )
+    worst, cond_max = _check_rank(model, qs, ranks, conds, warnings, fatal)
     kernel = m - ranks[0]
     if kernel == 0:
         fatal.append(NO_INTERNAL_FORCES)
-    f_pre, margin = pretension(model, model.q_nominal)
-    if f_pre is None:
-        fatal.append(
-            "no torque-free pretension inside the force limits (max margin "
-            f"{margin:.4g} N): the hand cannot hold zero torque, let alone be stiffened"
-        )
-    elif margin < ROOM_WARN * 0.5 * float(np.min(model.f_max - model.f_min)):
-        warnings.append(
-            f"the force limits leave little room: the best torque-free pretension is only "
-            f"{margin:.4g} N from a limit"
-        )
-    box: list[tuple[float, float]] = []
-    for j in range(n):
-        try:
-            box.append(torque_extent(model, j))
-        except FieldError:
-            box.append((np.nan, np.nan))
-            fatal.append(f"joint {model.joints[j]} cannot carry torque alone")
-    ranges = None
-    too_many = too_many_vertices(m, n)
-    if too_many is not None:
-        warnings.append(f"no stiffness ranges at zero torque: {too_many}")
-    elif not fatal:
-        ranges = [(r.low, r.high) for r in stiffness_ranges(model, np.zeros(n))]
-        for j, (lo, hi) in enumerate(ranges):
-            if hi - lo <= 1e-6 * max(abs(hi), 1e-12):
-                warnings.append(
-                    f"the stiffness of {model.joints[j]} cannot be changed at zero torque"
-                )
+    f_pre, margin = _check_pretension(model, warnings, fatal)
+    box = _torque_box(model, fatal)
+    ranges = _stiffness_ranges(model, warnings, fatal)
     F, K, dK = _law_curves(model)
-    inside = (model.f_min[:, None] <= F) & (model.f_max[:, None] >= F)
-    for i, law in enumerate(model.springs):
-        name = model.tendons[i]
-        if np.any(dK[i][inside[i]] < -1e-9 * np.abs(K[i]).max()):
-            warnings.append(
-                f"the stiffness law of {name} falls somewhere in [f_min, f_max] (non-monotone "
-                "k_t): the stiffness objective is not convex in the forces"
-            )
-        if isinstance(law, PiecewiseSpring) and (
-            law.breaks[0] > model.f_min[i] or law.breaks[-1] < model.f_max[i]
-        ):
-            warnings.append(
-                f"the spring law of {name} is calibrated on [{law.breaks[0]:.4g}, "
-                f"{law.breaks[-1]:.4g}] N, not all of [{model.f_min[i]:.4g}, "
-                f"{model.f_max[i]:.4g}] N: the continuation is used outside"
-            )
+    _check_laws(model, F, K, dK, warnings)
     if png is not None:
         _plot(model, F, K, png)
     return CheckReport(
@@ -242,6 +190,105 @@ def check_model(model: HandModel, png: Path | None = None) -> CheckReport:
         warnings=warnings,
         fatal=fatal,
     )
+
+
+def _check_rank(
+    model: HandModel,
+    qs: np.ndarray,
+    ranks: Sequence[int],
+    conds: Sequence[float],
+    warnings: list[str],
+    fatal: list[str],
+) -> tuple[int, float]:
+    """Rank of P over the sampled positions, and its condition number where it has full rank;
+    the index of the position of least rank and the largest condition number."""
+    n = model.n
+    worst = int(np.argmin(ranks))
+    if ranks[worst] < n:
+        where = "q_nominal" if worst == 0 else f"q = {np.round(qs[worst], 4).tolist()}"
+        fatal.append(
+            f"P has rank {ranks[worst]} < {n} joints at {where}: some joint torque cannot be "
+            "produced there"
+        )
+    cond_max = float(np.max(conds))
+    if ranks[worst] == n and cond_max > COND_WARN:
+        at = np.round(qs[int(np.argmax(conds))], 4).tolist()
+        warnings.append(
+            f"P is nearly rank-deficient (condition number {cond_max:.3g} at q = {at}): "
+            "large forces for small torques, slow convergence"
+        )
+    return worst, cond_max
+
+
+def _check_pretension(
+    model: HandModel, warnings: list[str], fatal: list[str]
+) -> tuple[np.ndarray | None, float]:
+    """The best torque-free pretension at q_nominal and its margin to the limits."""
+    f_pre, margin = pretension(model, model.q_nominal)
+    if f_pre is None:
+        fatal.append(
+            "no torque-free pretension inside the force limits (max margin "
+            f"{margin:.4g} N): the hand cannot hold zero torque, let alone be stiffened"
+        )
+    elif margin < ROOM_WARN * 0.5 * float(np.min(model.f_max - model.f_min)):
+        warnings.append(
+            f"the force limits leave little room: the best torque-free pretension is only "
+            f"{margin:.4g} N from a limit"
+        )
+    return f_pre, margin
+
+
+def _torque_box(model: HandModel, fatal: list[str]) -> list[tuple[float, float]]:
+    """The torque range of each joint alone (NaN where it cannot carry torque alone)."""
+    box: list[tuple[float, float]] = []
+    for j in range(model.n):
+        try:
+            box.append(torque_extent(model, j))
+        except FieldError:
+            box.append((np.nan, np.nan))
+            fatal.append(f"joint {model.joints[j]} cannot carry torque alone")
+    return box
+
+
+def _stiffness_ranges(
+    model: HandModel, warnings: list[str], fatal: list[str]
+) -> list[tuple[float, float]] | None:
+    """The range of each diagonal stiffness at zero torque (None when it is not computed: a
+    fatal finding, or too many vertices)."""
+    too_many = too_many_vertices(model.m, model.n)
+    if too_many is not None:
+        warnings.append(f"no stiffness ranges at zero torque: {too_many}")
+        return None
+    if fatal:
+        return None
+    ranges = [(r.low, r.high) for r in stiffness_ranges(model, np.zeros(model.n))]
+    for j, (lo, hi) in enumerate(ranges):
+        if hi - lo <= 1e-6 * max(abs(hi), 1e-12):
+            warnings.append(f"the stiffness of {model.joints[j]} cannot be changed at zero torque")
+    return ranges
+
+
+def _check_laws(
+    model: HandModel, F: np.ndarray, K: np.ndarray, dK: np.ndarray, warnings: list[str]
+) -> None:
+    """Each spring law: k_t(f) monotone in [f_min, f_max], and a calibration table that
+    covers it."""
+    inside = (model.f_min[:, None] <= F) & (model.f_max[:, None] >= F)
+    for i, law in enumerate(model.springs):
+        name = model.tendons[i]
+        if np.any(dK[i][inside[i]] < -1e-9 * np.abs(K[i]).max()):
+            warnings.append(
+                f"the stiffness law of {name} falls somewhere in [f_min, f_max] (non-monotone "
+                "k_t): the stiffness objective is not convex in the forces"
+            )
+        if isinstance(law, PiecewiseSpring) and (
+            law.breaks[0] > model.f_min[i] or law.breaks[-1] < model.f_max[i]
+        ):
+            warnings.append(
+                f"the spring law of {name} is calibrated on [{law.breaks[0]:.4g}, "
+                f"{law.breaks[-1]:.4g}] N, not all of [{model.f_min[i]:.4g}, "
+                f"{model.f_max[i]:.4g}] N: the continuation is used outside"
+            )
 
 
 def _plot(model: HandModel, F: np.ndarray, K: np.ndarray, png: Path) -> None:

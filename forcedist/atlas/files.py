@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -11,6 +11,7 @@ import numpy as np
 
 from forcedist.atlas.ranges import (
     Entry,
+    EntryRange,
     achievable_samples,
     checked_torque,
     torque_grid,
@@ -39,7 +40,6 @@ def write_atlas(
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     q = model.q_nominal if q is None else real_array(q, (model.n,), "q")
     tau = default_torque(model, q) if tau is None else np.asarray(tau, float)
@@ -49,8 +49,32 @@ def write_atlas(
         pairs = [((j, j), (j + 1, j + 1)) for j in range(model.n - 1)]
     grid = torque_grid(model, joints, points, q)
     out.mkdir(parents=True, exist_ok=True)
-    names = list(model.joints)
+    paths = [_ranges_figure(model, ranges, tau, out / "ranges.png")]
+    _, KS = achievable_samples(model, tau, q, samples)
+    paths.append(_pairs_figure(model, t.entry_range, KS, pairs, out / "pairs.png"))
+    paths.append(_grid_figure(model, grid, joints, points, out / "grid.png"))
+    data = {
+        "model": model.name,
+        "q": q.tolist(),
+        "tau": tau.tolist(),
+        "joints": list(model.joints),
+        "ranges": [_range_json(r) for r in ranges],
+        "uniform": to_json(t.uniform().__dict__),
+        "grid_joints": [model.joints[j] for j in joints],
+        "grid": grid,
+    }
+    paths.append(out / "atlas.json")
+    paths[-1].write_text(json.dumps(to_json(data), indent=1, allow_nan=False) + "\n")
+    paths.append(out / "atlas.md")
+    paths[-1].write_text(_markdown(data))
+    return paths
 
+
+def _ranges_figure(model: HandModel, ranges: list[EntryRange], tau: np.ndarray, path: Path) -> Path:
+    """ranges.png: the range of each diagonal stiffness at the torque ``tau``."""
+    import matplotlib.pyplot as plt
+
+    names = list(model.joints)
     fig, ax = plt.subplots(figsize=(6, 3.5))
     x = np.arange(model.n)
     lows, highs = np.array([r.low for r in ranges]), np.array([r.high for r in ranges])
@@ -61,26 +85,46 @@ def write_atlas(
     torque = ", ".join(f"{v + 0.0:.3g}" for v in np.round(tau, 3))  # + 0.0: no "-0"
     ax.set_title(f"{model.name}: diagonal stiffness ranges\nat tau = ({torque}) Nm", fontsize=10)
     fig.tight_layout()
-    paths = [out / "ranges.png"]
-    fig.savefig(paths[-1], dpi=120, metadata={"Software": None})
-    plt.close(fig)
+    return _save(fig, path)
 
-    _, KS = achievable_samples(model, tau, q, samples)
+
+def _pairs_figure(
+    model: HandModel,
+    entry_range: Callable[[Entry], EntryRange],
+    KS: np.ndarray,
+    pairs: Sequence[tuple[Entry, Entry]],
+    path: Path,
+) -> Path:
+    """pairs.png: the sampled achievable stiffness on pairs of entries, with their exact
+    ranges dashed."""
+    import matplotlib.pyplot as plt
+
     fig, axes = plt.subplots(1, len(pairs), figsize=(4 * len(pairs), 3.8), squeeze=False)
     for ax, (e1, e2) in zip(axes[0], pairs, strict=True):
         ax.scatter(KS[:, e1[0], e1[1]], KS[:, e2[0], e2[1]], s=3, alpha=0.4)
         for e, line in ((e1, ax.axvline), (e2, ax.axhline)):
-            r = t.entry_range(e)
+            r = entry_range(e)
             for v in (r.low, r.high):
                 line(v, color="k", lw=0.8, ls="--")
         ax.set_xlabel(f"K[{e1[0] + 1},{e1[1] + 1}] (Nm/rad)")
         ax.set_ylabel(f"K[{e2[0] + 1},{e2[1] + 1}] (Nm/rad)")
     fig.suptitle(f"{model.name}: achievable stiffness (samples; dashed: exact ranges)")
     fig.tight_layout()
-    paths.append(out / "pairs.png")
-    fig.savefig(paths[-1], dpi=120, metadata={"Software": None})
-    plt.close(fig)
+    return _save(fig, path)
 
+
+def _grid_figure(
+    model: HandModel,
+    grid: list[dict[str, Any]],
+    joints: tuple[int, int],
+    points: int,
+    path: Path,
+) -> Path:
+    """grid.png: over the torque grid of two joints, the maximum uniform stiffness and the
+    smallest stiffness range."""
+    import matplotlib.pyplot as plt
+
+    names = list(model.joints)
     ta = np.array([r["tau"][joints[0]] for r in grid]).reshape(points, points)
     tb = np.array([r["tau"][joints[1]] for r in grid]).reshape(points, points)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
@@ -96,36 +140,27 @@ def write_atlas(
         ax.set_title(title)
     fig.suptitle(f"{model.name}: torque grid (other torques 0; blank = infeasible)")
     fig.tight_layout()
-    paths.append(out / "grid.png")
-    fig.savefig(paths[-1], dpi=120, metadata={"Software": None})
-    plt.close(fig)
+    return _save(fig, path)
 
-    data = {
-        "model": model.name,
-        "q": q.tolist(),
-        "tau": tau.tolist(),
-        "joints": names,
-        "ranges": [
-            {
-                "entry": list(r.entry),
-                "low": r.low,
-                "high": r.high,
-                "method_low": r.method_low,
-                "method_high": r.method_high,
-                "f_low": r.f_low.tolist(),
-                "f_high": r.f_high.tolist(),
-            }
-            for r in ranges
-        ],
-        "uniform": to_json(t.uniform().__dict__),
-        "grid_joints": [names[j] for j in joints],
-        "grid": grid,
+
+def _save(fig: Any, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=120, metadata={"Software": None})
+    plt.close(fig)
+    return path
+
+
+def _range_json(r: EntryRange) -> dict[str, Any]:
+    return {
+        "entry": list(r.entry),
+        "low": r.low,
+        "high": r.high,
+        "method_low": r.method_low,
+        "method_high": r.method_high,
+        "f_low": r.f_low.tolist(),
+        "f_high": r.f_high.tolist(),
     }
-    paths.append(out / "atlas.json")
-    paths[-1].write_text(json.dumps(to_json(data), indent=1, allow_nan=False) + "\n")
-    paths.append(out / "atlas.md")
-    paths[-1].write_text(_markdown(data))
-    return paths
 
 
 def _markdown(d: dict[str, Any]) -> str:

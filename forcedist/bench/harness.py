@@ -38,27 +38,9 @@ def profiles(
     """The configurations to run, filtered by solver names (or labels, or aliases) and
     formulations; and one note per solver left out, with the reason."""
     notes: list[str] = []
-    found: list[Profile] = []
-    for name, spec in REGISTRY.items():
-        if not spec.installed:
-            notes.append(f"`{name}` not installed ({spec.install_hint})")
-            continue
-        found += [Profile(name, name, form) for form in spec.formulations]
-    for name in cfg.extra_solvers:
-        # a compiled "c:<name>" solves what <name> solves; make_solver builds it (or says why
-        # it cannot, noted when it is built)
-        try:
-            spec = get_solver(name.removeprefix("c:"))
-        except UnknownNameError:
-            notes.append(f"`{name}` is not available in this build (no such solver yet)")
-            continue
-        if not any(p.label == name for p in found):
-            found += [Profile(name, name, form) for form in spec.formulations]
-    for p in cfg.profiles:
-        if any(_canonical(q.solver) == _canonical(p.solver) for q in found):
-            found.append(p)
-        else:
-            notes.append(f"profile `{p.label}`: solver `{p.solver}` is not available")
+    found = _registered(notes)
+    found += _extra(cfg, found, notes)
+    found += _configured(cfg, found, notes)
     found = [p for p in found if p.label not in cfg.exclude and p.key not in cfg.exclude]
     if solvers is not None:
         wanted = {_canonical(s) for s in solvers}
@@ -69,6 +51,44 @@ def profiles(
     if not found:
         raise UsageError("no solver configuration left to run (see --solvers, --formulations)")
     return found, notes
+
+
+def _registered(notes: list[str]) -> list[Profile]:
+    """Every installed registered solver on every formulation it declares."""
+    found: list[Profile] = []
+    for name, spec in REGISTRY.items():
+        if not spec.installed:
+            notes.append(f"`{name}` not installed ({spec.install_hint})")
+            continue
+        found += [Profile(name, name, form) for form in spec.formulations]
+    return found
+
+
+def _extra(cfg: BenchConfig, found: list[Profile], notes: list[str]) -> list[Profile]:
+    """The configuration's ``extra`` solvers not already among ``found``."""
+    extra: list[Profile] = []
+    for name in cfg.extra_solvers:
+        # a compiled "c:<name>" solves what <name> solves; make_solver builds it (or says why
+        # it cannot, noted when it is built)
+        try:
+            spec = get_solver(name.removeprefix("c:"))
+        except UnknownNameError:
+            notes.append(f"`{name}` is not available in this build (no such solver yet)")
+            continue
+        if not any(p.label == name for p in [*found, *extra]):
+            extra += [Profile(name, name, form) for form in spec.formulations]
+    return extra
+
+
+def _configured(cfg: BenchConfig, found: list[Profile], notes: list[str]) -> list[Profile]:
+    """The configuration's profiles of the solvers among ``found`` (by any of their names)."""
+    kept: list[Profile] = []
+    for p in cfg.profiles:
+        if any(_canonical(q.solver) == _canonical(p.solver) for q in [*found, *kept]):
+            kept.append(p)
+        else:
+            notes.append(f"profile `{p.label}`: solver `{p.solver}` is not available")
+    return kept
 
 
 def _canonical(name: str) -> str:

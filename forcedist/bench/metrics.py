@@ -147,23 +147,42 @@ def summarise(
         ),
         **_latency(group, feas, cfg),
         **_accuracy(group, feas, cfg),
+        **{
+            f"within_{name}": _rate(t <= budget for t in times)
+            for name, budget in cfg.budgets_us.items()
+        },
+        "by_kind": _by_kind(feas),
+        **_achievable(feas),
     }
-    for name, budget in cfg.budgets_us.items():
-        s[f"within_{name}"] = _rate(t <= budget for t in times)
-    s["by_kind"] = {
+    if chained:
+        s.update(_trajectory(group, feas, cfg))
+    return s
+
+
+def _by_kind(feas: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """Success rate and median suboptimality per request kind."""
+    return {
         kind: {
             "success_rate": _rate(r["success"] for r in feas if r["kind"] == kind),
             "subopt_median": _q([r["suboptimality"] for r in feas if r["kind"] == kind], 50),
         }
         for kind in sorted({r["kind"] for r in feas})
     }
-    s.update(_achievable(feas))
-    if chained:
-        for name, budget in cfg.budgets_us.items():
-            s[f"every_tick_{name}"] = all(t <= budget for t in times)
-        s["all_ticks_success"] = all(r["success"] for r in feas)
-        s["max_force_step"] = max_step([r["f"] for r in group])
-    return s
+
+
+def _trajectory(
+    group: list[dict[str, Any]], feas: list[dict[str, Any]], cfg: BenchConfig
+) -> dict[str, Any]:
+    """Along a trajectory: every tick within each budget, every tick solved, and the largest
+    force step between ticks."""
+    times = [r["solve_time_us"] for r in group]
+    out: dict[str, Any] = {
+        f"every_tick_{name}": all(t <= budget for t in times)
+        for name, budget in cfg.budgets_us.items()
+    }
+    out["all_ticks_success"] = all(r["success"] for r in feas)
+    out["max_force_step"] = max_step([r["f"] for r in group])
+    return out
 
 
 def _latency(

@@ -13,10 +13,11 @@ import math
 import time
 from pathlib import Path
 
-from forcedist.bench.config import DEFAULT_CONFIG, REFERENCE_DIR, load_config
+from forcedist.bench.config import DEFAULT_CONFIG, REFERENCE_DIR, BenchConfig, load_config
 from forcedist.bench.plan import describe, load_timings, planned_run, record_timing
 from forcedist.bench.runner import SuiteRun, make_reference, run_bench
 from forcedist.errors import UsageError
+from forcedist.model import HandModel
 from forcedist.models import get_model
 
 #: the model of a run with --suite and no --model
@@ -107,65 +108,35 @@ def run(args: argparse.Namespace) -> int:
         _list(args.solvers, "--solvers"),
         _list(args.formulations, "--formulations"),
     )
-    if args.scheduler and not args.make_reference:
-        raise UsageError(
-            "--scheduler ADDRESS goes with --make-reference (latency rows are measured here)"
-        )
+    _check_flags(args)
     if args.quick:
-        if args.make_reference:
-            raise UsageError("--make-reference stores the full reference; drop --quick")
         cfg = cfg.quick_run()
-    if args.model is None and args.suite is None:
-        plan = [(model, list(suites)) for model, suites in cfg.default_runs]
-    else:
-        suites = names or list(cfg.default_runs[0][1])
-        plan = [(args.model or DEFAULT_MODEL, list(cfg.suites) if suites == ["all"] else suites)]
-    for _, suites in plan:
-        if args.recommend and cfg.recommend_suite not in suites:
-            suites.append(cfg.recommend_suite)
-        for s in suites:
-            cfg.suite(s)
-    command = "forcedist bench" + (" --quick" if args.quick else "")
-    if args.suite:
-        command += f" --suite {args.suite}"
-    if args.model:
-        command += f" --model {args.model}"
+    plan = _plan(args, cfg, names)
     models = {name: get_model(name) for name, _ in plan}
     out = Path(args.out)
-    sizes = {}
-    if not args.make_reference:
-        sizes = {
-            (name, suite): planned_run(
-                models[name],
-                suite,
-                cfg,
-                solvers=solvers,
-                formulations=formulations,
-                n=args.n,
-                quick=args.quick,
-            )
-            for name, suites in plan
-            for suite in suites
-        }
-        print("\n".join(describe(list(sizes.values()), load_timings(out))), flush=True)
-        if args.plan:
-            return 0
+    if args.make_reference:
+        for name, suites in plan:
+            _make_references(args, cfg, models[name], suites)
+        return 0
+    sizes = {
+        (name, suite): planned_run(
+            models[name],
+            suite,
+            cfg,
+            solvers=solvers,
+            formulations=formulations,
+            n=args.n,
+            quick=args.quick,
+        )
+        for name, suites in plan
+        for suite in suites
+    }
+    print("\n".join(describe(list(sizes.values()), load_timings(out))), flush=True)
+    if args.plan:
+        return 0
     started: set[str] = set()  # --fresh restarts a suite's CSV once, not for every model
     for name, suites in plan:
         model = models[name]
-        if args.make_reference:
-            for path in make_reference(
-                model,
-                suites,
-                cfg,
-                n=args.n,
-                seed=args.seed,
-                directory=REFERENCE_DIR,
-                scheduler=args.scheduler,
-                progress=not args.no_progress,
-            ):
-                print(f"wrote {path}")
-            continue
         for suite in suites:
             t0 = time.monotonic()
             (r,) = run_bench(
@@ -173,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
                 [suite],
                 cfg,
                 out=out,
-                command=command,
+                command=_command(args),
                 solvers=solvers,
                 formulations=formulations,
                 n=args.n,
@@ -188,6 +159,60 @@ def run(args: argparse.Namespace) -> int:
             if args.recommend and suite == cfg.recommend_suite:
                 _print_recommendation(r, model.name, cfg.recommend_budget, args.out)
     return 0
+
+
+def _check_flags(args: argparse.Namespace) -> None:
+    """The flags that do not go together, refused before anything is read."""
+    if args.scheduler and not args.make_reference:
+        raise UsageError(
+            "--scheduler ADDRESS goes with --make-reference (latency rows are measured here)"
+        )
+    if args.quick and args.make_reference:
+        raise UsageError("--make-reference stores the full reference; drop --quick")
+
+
+def _plan(
+    args: argparse.Namespace, cfg: BenchConfig, names: list[str] | None
+) -> list[tuple[str, list[str]]]:
+    """(model, suites) to run: the configuration's default runs without --model and --suite;
+    with --recommend, the recommendation's suite too; every suite checked to exist."""
+    if args.model is None and args.suite is None:
+        plan = [(model, list(suites)) for model, suites in cfg.default_runs]
+    else:
+        suites = names or list(cfg.default_runs[0][1])
+        plan = [(args.model or DEFAULT_MODEL, list(cfg.suites) if suites == ["all"] else suites)]
+    for _, suites in plan:
+        if args.recommend and cfg.recommend_suite not in suites:
+            suites.append(cfg.recommend_suite)
+        for s in suites:
+            cfg.suite(s)
+    return plan
+
+
+def _command(args: argparse.Namespace) -> str:
+    """The command line a report says it was written by."""
+    command = "forcedist bench" + (" --quick" if args.quick else "")
+    if args.suite:
+        command += f" --suite {args.suite}"
+    if args.model:
+        command += f" --model {args.model}"
+    return command
+
+
+def _make_references(
+    args: argparse.Namespace, cfg: BenchConfig, model: HandModel, suites: list[str]
+) -> None:
+    for path in make_reference(
+        model,
+        suites,
+        cfg,
+        n=args.n,
+        seed=args.seed,
+        directory=REFERENCE_DIR,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+    ):
+        print(f"wrote {path}")
 
 
 def _pct(x: float) -> str:

@@ -77,29 +77,37 @@ class ClosestTorque:
         prefix: str,
     ) -> None:
         m = model.m
-        self.model = model
-        lo, hi = ca.DM(model.f_min), ca.DM(model.f_max)
-        f_mid = 0.5 * (lo + hi)
-        P = model.coupling_matrix(CASADI, params.q)
-        scale = 1.0 / vmax(ca.vec(ca.fabs(P)))
-        A, b = scale * P.T, scale * params.tau_des
-        W, f0 = params.basis, params.f0
+        self.model, self.params = model, params
+        self.lo, self.hi = ca.DM(model.f_min), ca.DM(model.f_max)
+        self.f_mid = 0.5 * (self.lo + self.hi)
+        self.P = model.coupling_matrix(CASADI, params.q)
+        scale = 1.0 / vmax(ca.vec(ca.fabs(self.P)))
+        self.A, self.b = scale * self.P.T, scale * params.tau_des
+        aug = ca.SX.sym("aug", 3 * m + 1)  # [f, z_l, z_u, done]
+        self.step = self._step(aug, data, prefix)
+        self.start = self._start(data, prefix)
+        self.post = self._post(aug, data, prefix)
+        self.size, self.max_iter = 3 * m + 1, options.fallback_iter
 
-        def project(f: ca.SX | ca.DM) -> ca.SX:
-            """The torque-exact forces nearest f: f_0 + W W^T (f - f_0) (7.7)."""
-            return f0 + W @ (W.T @ (f - f0))
+    def _project(self, f: ca.SX | ca.DM) -> ca.SX:
+        """The torque-exact forces nearest f: f_0 + W W^T (f - f_0) (7.7)."""
+        W, f0 = self.params.basis, self.params.f0
+        return f0 + W @ (W.T @ (f - f0))
 
-        def done(f: ca.SX | ca.DM) -> ca.SX:
-            """1 when the iteration may stop at f (the two tests of the module docstring)."""
-            r = A @ f - b
-            c = A.T @ r
-            gap = ca.sum1(maximum(c * (f - lo), c * (f - hi)))
-            return (
-                in_box(project(f), lo, hi, PRIMAL_TOL) + (gap <= GAP_TOL * 0.5 * ca.dot(r, r)) > 0
-            )
+    def _done(self, f: ca.SX | ca.DM) -> ca.SX:
+        """1 when the iteration may stop at f (the two tests of the module docstring)."""
+        A, b, lo, hi = self.A, self.b, self.lo, self.hi
+        r = A @ f - b
+        c = A.T @ r
+        gap = ca.sum1(maximum(c * (f - lo), c * (f - hi)))
+        return (
+            in_box(self._project(f), lo, hi, PRIMAL_TOL) + (gap <= GAP_TOL * 0.5 * ca.dot(r, r)) > 0
+        )
 
-        # one iteration on aug = [f, z_l, z_u, done]; a done aug is returned as it is
-        aug = ca.SX.sym("aug", 3 * m + 1)
+    def _step(self, aug: ca.SX, data: ca.SX, prefix: str) -> ca.Function:
+        """One predictor-corrector iteration on aug = [f, z_l, z_u, done]; a done aug is
+        returned as it is."""
+        m, A, b, lo, hi = self.model.m, self.A, self.b, self.lo, self.hi
         f, zl, zu = aug[:m], aug[m : 2 * m], aug[2 * m : 3 * m]
         sl, su = f - lo, hi - f
         s, z = ca.vertcat(sl, su), ca.vertcat(zl, zu)
@@ -126,59 +134,61 @@ class ClosestTorque:
         nxt = ca.vertcat(f + t * df, z + t * dz)
         # a step that is not finite ends the iteration at the last finite iterate
         ok = finite(nxt) * (1 - aug[-1])
-        step = function(
+        return function(
             f"{prefix}_fallback_step",
             [aug, data],
-            [ca.if_else(ok, ca.vertcat(nxt, done(nxt[:m])), ca.vertcat(aug[:-1], 1))],
+            [ca.if_else(ok, ca.vertcat(nxt, self._done(nxt[:m])), ca.vertcat(aug[:-1], 1))],
             ["aug", "data"],
             ["next"],
         )
 
-        # the start: mid-range forces, the duals on the bounds that the gradient there pushes
-        # against carry it (zero dual residual), plus a centring part scaled like it
+    def _start(self, data: ca.SX, prefix: str) -> ca.Function:
+        """Mid-range forces, the duals on the bounds that the gradient there pushes against
+        carry it (zero dual residual), plus a centring part scaled like it."""
+        A, b, lo, hi, f_mid = self.A, self.b, self.lo, self.hi, self.f_mid
         c_mid = A.T @ (A @ f_mid - b)
         mu0 = START_MU * (1 + vmax(ca.fabs(c_mid)))
         s_mid = ca.vertcat(f_mid - lo, hi - f_mid)
         z0 = ca.vertcat(maximum(c_mid, 0), maximum(-c_mid, 0)) + mu0 / s_mid
-        start = function(
+        return function(
             f"{prefix}_fallback_start",
             [data],
-            [ca.vertcat(f_mid, z0, done(f_mid))],
+            [ca.vertcat(f_mid, z0, self._done(f_mid))],
             ["data"],
             ["aug"],
         )
 
-        # the answer: the projection onto the torque when it is in the box; else the forces
-        # within SNAP of a bound put on it and the others moved (least norm) to the torque,
-        # clipped, when that is torque-exact (a torque that only a corner or an edge of the box
-        # reaches, which the interior iterates approach only in the limit); else the last
-        # iterate, clipped
+    def _post(self, aug: ca.SX, data: ca.SX, prefix: str) -> ca.Function:
+        """The answer: the projection onto the torque when it is in the box; else the forces
+        within SNAP of a bound put on it and the others moved (least norm) to the torque,
+        clipped, when that is torque-exact (a torque that only a corner or an edge of the box
+        reaches, which the interior iterates approach only in the limit); else the last
+        iterate, clipped."""
+        m, A, b, lo, hi, P = self.model.m, self.A, self.b, self.lo, self.hi, self.P
+        tau_des = self.params.tau_des
         f_ls = aug[:m]
-        f_proj = project(f_ls)
+        f_proj = self._project(f_ls)
         free = (f_ls - lo >= SNAP) * (hi - f_ls >= SNAP)
         f_snap = ca.if_else(f_ls - lo < SNAP, lo, ca.if_else(hi - f_ls < SNAP, hi, f_ls))
         A_free = A @ ca.diag(free)
-        L_free = cholesky(A_free @ A.T + 1e-12 * ca.DM.eye(model.n))
+        L_free = cholesky(A_free @ A.T + 1e-12 * ca.DM.eye(self.model.n))
         f_pol = clip(f_snap + A_free.T @ cholesky_solve(L_free, b - A @ f_snap), lo, hi)
-        polished = vmax(ca.fabs(P.T @ f_pol - params.tau_des)) <= TORQUE_TOL
+        polished = vmax(ca.fabs(P.T @ f_pol - tau_des)) <= TORQUE_TOL
         f_fb = ca.if_else(
             in_box(f_proj, lo, hi, PRIMAL_TOL),
             clip(f_proj, lo, hi),
             ca.if_else(polished, f_pol, clip(f_ls, lo, hi)),
         )
         failed = 1 - finite(f_fb)
-        f_fb = ca.if_else(failed, f_mid, f_fb)
-        infeasible = vmax(ca.fabs(P.T @ f_fb - params.tau_des)) > TORQUE_TOL
-        post = function(
+        f_fb = ca.if_else(failed, self.f_mid, f_fb)
+        infeasible = vmax(ca.fabs(P.T @ f_fb - tau_des)) > TORQUE_TOL
+        return function(
             f"{prefix}_fallback_post",
             [aug, data],
             [f_fb, infeasible, failed],
             ["aug", "data"],
             ["f", "infeasible", "failed"],
         )
-
-        self.start, self.step, self.post = start, step, post
-        self.size, self.max_iter = 3 * m + 1, options.fallback_iter
 
     def functions(self) -> list[ca.Function]:
         return [self.start, self.step, self.post]
