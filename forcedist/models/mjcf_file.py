@@ -34,9 +34,11 @@ def load_mjcf_file(path: Path) -> HandModel:
     sidecar = path.with_suffix(".toml")
     if not sidecar.exists():
         record_absent(sidecar)  # a sidecar written later is read
+        law = DEFAULTS["springs"]["default"]
         note = (
-            f"MJCF model from {path}, default force limits [5, 120] N and quadratic springs "
-            f"k0 = 1000 N/m, c = 4e6 N/m^2 (no {sidecar.name} beside it)"
+            f"MJCF model from {path}, default force limits [{DEFAULTS['f_min']:g}, "
+            f"{DEFAULTS['f_max']:g}] N and {law['law']} springs k0 = {law['k0']:g} N/m, "
+            f"c = {law['c']:g} N/m^2 (no {sidecar.name} beside it)"
         )
         return model_from_dict(DEFAULTS | {"mjcf": path.name}, str(path), path.parent, note)
     src = str(sidecar)
