@@ -1,7 +1,7 @@
 # %% [markdown]
 # # 03 · Your own hand
 #
-# A new finger defined in TOML (the format of `forcedist.models.toml`): two joints (mcp, pip),
+# A new finger defined in TOML (the format of `forcedist.models.table`): two joints (mcp, pip),
 # three tendons (a common flexor, a common extensor and a pip flexor), and for the pip flexor a
 # spring given by calibration points (elongation h, force f) instead of a formula. Then: solve,
 # benchmark quickly, chart its achievable stiffness, and export and run its C code.
