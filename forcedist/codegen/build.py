@@ -194,6 +194,9 @@ class _Info(ctypes.Structure):
         ("status", ctypes.c_int),
         ("iterations", ctypes.c_int),
         ("used_fallback", ctypes.c_int),
+        ("certified", ctypes.c_int),
+        ("lower_bound", ctypes.c_double),
+        ("gap", ctypes.c_double),
     )
 
 
@@ -258,6 +261,11 @@ class CompiledLibrary:
             code = self._solve(*self._warm)
         info = self._info
         return self._f.copy(), code, info.iterations, info.used_fallback != 0
+
+    def certificate(self) -> tuple[bool, float, float]:
+        """(certified, lower bound, gap) of the last :meth:`solve` (the C info's fields)."""
+        info = self._info
+        return info.certified != 0, info.lower_bound, info.gap
 
     def solve_batch(
         self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, threads: int = 2, chunk: int = 64

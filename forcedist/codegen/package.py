@@ -32,7 +32,7 @@ from forcedist.codegen import firmware, manifest
 from forcedist.codegen.manifest import BUILD_FLAGS, MANIFEST
 from forcedist.errors import FieldError, UsageError
 from forcedist.exported import EXPORTS, build_export, resolve_export
-from forcedist.exported.driver import KEEP_ABS, KEEP_REL, ZERO_ABS, Exported
+from forcedist.exported.driver import KEEP_ABS, KEEP_REL, Exported
 from forcedist.exported.request import INPUT_LIMIT
 from forcedist.model import HandModel
 from forcedist.problem import Request
@@ -330,7 +330,6 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         "start_iter": fns.start_iter,
         "keep_rel": repr(KEEP_REL),
         "keep_abs": repr(KEEP_ABS),
-        "zero_abs": repr(ZERO_ABS),
         "join_tol": repr(fns.join_tol),
         "join_size": fns.join_size,
         "data_size": fns.data_size,
@@ -379,19 +378,20 @@ def write_vectors(
     path: Path, fns: Exported, pairs: list[tuple[Request, np.ndarray | None]], expected=True
 ) -> None:
     """The vector file the C programs read (format in ``vectors.h``); with ``expected`` the
-    answers of the Python driver ``fns.run``, else status -1 and zeros."""
+    answers of the Python driver ``fns.run`` (forces, status and certified), else status -1,
+    zeros and certified -1."""
     model = fns.model
     lines = []
     for req, prev in pairs:
         q = model.q_nominal if req.q is None else req.q
         K = np.asarray(req.K_des, float)
         if expected:
-            f, code, _ = fns.run(np.asarray(req.tau_des, float), K, q, prev)
+            f, code, _, _, _, certified = fns.run(np.asarray(req.tau_des, float), K, q, prev)
         else:
-            f, code = np.zeros(model.m), -1
+            f, code, certified = np.zeros(model.m), -1, -1
         prev_row = np.zeros(model.m) if prev is None else prev
         row = [*req.tau_des, *K.ravel(order="F"), *q, float(prev is not None), *prev_row]
-        lines.append(" ".join(f"{v:.17g}" for v in [*row, code, *f]))
+        lines.append(" ".join(f"{v:.17g}" for v in [*row, code, *f, int(certified)]))
     _put(path, "\n".join(lines) + "\n")
 
 

@@ -5,7 +5,7 @@ function (:func:`stepper`, for fixed-count folds), and the batch inputs (:func:`
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -13,6 +13,7 @@ import numpy as np
 from forcedist.exported.closest_torque import ClosestTorque
 from forcedist.exported.sx import function
 from forcedist.formulations.base import StiffnessOptions
+from forcedist.kernel.certificate import ABS_GAP, REL_GAP
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 
@@ -33,11 +34,6 @@ SOLVED, INFEASIBLE, ITERATION_LIMIT, NUMERICAL_FAILURE, INVALID_INPUT = range(5)
 #: achievable (J* = 0 at several points): 1e-9 let the sheath hand's trajectory jump 73 N
 #: between two such points, 4 times in 2000 ticks; 1e-8 none
 KEEP_REL, KEEP_ABS = 1.0e-4, 1.0e-8
-#: a further start is run only while the best score (:func:`keep_score` of the first start, or
-#: a later start's objective) is above this: the objective is a sum of
-#: squares (>= 0), so no start can then be lower by more than ZERO_ABS (Nm/rad)^2, the bench's
-#: absolute optimality tolerance (subopt_floor x subopt_tol = 1e-9) with a margin
-ZERO_ABS = 1.0e-10
 #: a further start stops (joins) once its kernel coordinates are within JOIN_FRAC of the smallest
 #: force range (2-norm; W is orthonormal, so it is the forces' distance: 1.15 N on the Awiwi
 #: fingers) of a converged start's answer: it is converging there, and ends no lower. The nearest
@@ -50,6 +46,36 @@ def keep_score(objective: float, have_prev: float) -> float:
     """The first start's objective as the further starts must beat it (see :data:`KEEP_REL`);
     the C driver computes the same."""
     return objective - have_prev * (KEEP_REL * abs(objective) + KEEP_ABS)
+
+
+def certify_function(prefix: str) -> ca.Function:
+    """``certify(objective, bound) -> (lower_bound, gap, certified)``: the certificate of
+    an answer of that objective from the best lower bound on the (7.6) optimum the starts
+    reached (the bound clipped to at most the objective), certified when the gap is within
+    the global solver's tolerance max(REL_GAP |J|, ABS_GAP) (:mod:`forcedist.kernel.certificate`).
+    The rule of the drivers (Python, batch, C): no further start once the answer is certified."""
+    objective, lower = ca.SX.sym("objective"), ca.SX.sym("bound")
+    low = ca.fmin(lower, objective)
+    gap = objective - low
+    ok = gap <= ca.fmax(REL_GAP * ca.fabs(objective), ABS_GAP)
+    return function(
+        f"{prefix}_certify",
+        [objective, lower],
+        [low, gap, ok],
+        ["objective", "bound"],
+        ["lower_bound", "gap", "certified"],
+    )
+
+
+class Answer(NamedTuple):
+    """What :meth:`Exported.run` returns."""
+
+    f: np.ndarray
+    code: int  #: the status code (:data:`STATUS_CODES`)
+    iterations: int  #: over all starts
+    lower_bound: float  #: on the (7.6) optimum (-inf: none)
+    gap: float  #: objective - lower_bound (inf: no answer to certify)
+    certified: bool  #: gap within the global solver's tolerance: the answer is optimal
 
 
 def joins(x: ca.SX, known: ca.SX, r: int, tol: float) -> ca.SX:
@@ -98,19 +124,22 @@ class Exported:
     answer, 3 converged: ``next`` is the answer, 2 stop (``next`` not finite, or the method
     cannot go on, e.g. the active set's stall): ``state`` is judged as
     at the cap),
-    ``finish(state, data) -> (f, need_fallback, solved, objective)``
-    (``solved``: the solver's own final test, for solvers without an early convergence test)
-    and ``fallback``, the closest-torque forces (a :class:`.ClosestTorque`: its functions
-    ``start``, ``step``, ``post`` and the loop :meth:`.ClosestTorque.run` around them, which the
-    C driver repeats).
+    ``finish(state, data) -> (f, need_fallback, solved, objective, lower_bound)``
+    (``solved``: the solver's own final test, for solvers without an early convergence test;
+    ``lower_bound``: a lower bound on the (7.6) optimum from this start's answer, -inf without
+    one), ``certify`` (:func:`certify_function`) and ``fallback``, the closest-torque forces
+    (a :class:`.ClosestTorque`: its functions ``start``, ``step``, ``post`` and the loop
+    :meth:`.ClosestTorque.run` around them, which the C driver repeats).
 
     The starts run one after the other, each to convergence or to its cap; the first start's
     answer is kept unless a later start converged to in-bounds forces of a lower objective
     (:func:`keep_score`). When the first start ends not primal feasible (an infeasible torque:
     then no start can be), the further starts are skipped and the fallback runs. They are
-    skipped too once the best objective is at most :data:`ZERO_ABS` (none can be lower), and a
-    further start stops when its iterate comes within ``join_tol`` of a converged start's
-    answer (:data:`JOIN_FRAC`: it is heading there)."""
+    skipped too once the chosen answer is certified by the best lower bound of the starts so
+    far (``certify``: no start can be lower by more than the gap tolerance), and a further
+    start stops when its iterate comes within ``join_tol`` of a converged start's answer
+    (:data:`JOIN_FRAC`: it is heading there). Certified is reported only for a solved answer
+    that needed no fallback."""
 
     model: HandModel
     options: Any  #: the solver's options dataclass
@@ -126,11 +155,19 @@ class Exported:
     start: ca.Function
     step: ca.Function
     finish: ca.Function
+    certify: ca.Function
     fallback: ClosestTorque
 
     def functions(self) -> list[ca.Function]:
         """The functions the C driver calls."""
-        return [self.setup, self.start, self.step, self.finish, *self.fallback.functions()]
+        return [
+            self.setup,
+            self.start,
+            self.step,
+            self.finish,
+            self.certify,
+            *self.fallback.functions(),
+        ]
 
     def cap(self, j: int) -> int:
         """The total iteration count at which start ``j`` stops: the budget of the starts up
@@ -139,18 +176,19 @@ class Exported:
 
     def run(
         self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, f_prev: np.ndarray | None
-    ) -> tuple[np.ndarray, int, int]:
-        """One solve: (forces, status code, iterations over all starts)."""
+    ) -> Answer:
+        """One solve: the forces, status code, iterations over all starts and certificate."""
         have = 0.0 if f_prev is None else 1.0
         f_prev = np.zeros(self.model.m) if f_prev is None else f_prev
         data, valid, f_safe = self.setup(tau, np.ravel(K_des, order="F"), q, f_prev, have)
         if not valid:
-            return np.asarray(f_safe).ravel(), INVALID_INPUT, 0
-        k, score, best = 0, math.inf, None
+            return Answer(np.asarray(f_safe).ravel(), INVALID_INPUT, 0, -math.inf, math.inf, False)
+        k, score, best, lower = 0, math.inf, None, -math.inf
+        low, gap, certified = -math.inf, math.inf, False
         known: list[np.ndarray] = []  # the kernel coordinates of the converged starts
         r, tol2 = self.join_size, self.join_tol**2
         for j in range(self.starts):
-            if j > 0 and score <= ZERO_ABS:
+            if j > 0 and certified:
                 break
             state = np.asarray(self.start(data, f_prev, have, j)).ravel()
             code = ITERATION_LIMIT
@@ -175,10 +213,11 @@ class Exported:
                 continue
             if code == SOLVED:
                 known.append(state[:r])
-            f, need_fallback, solved, objective = self.finish(state, data)
+            f, need_fallback, solved, objective, bound = self.finish(state, data)
             if solved and code == ITERATION_LIMIT:
                 code = SOLVED
-            candidate = (np.asarray(f).ravel(), code, bool(need_fallback))
+            candidate = (np.asarray(f).ravel(), code, bool(need_fallback), float(objective))
+            lower = max(lower, float(bound))
             if j == 0:
                 best = candidate
                 if need_fallback:  # infeasible torque (or no feasible iterate): every start is
@@ -186,9 +225,14 @@ class Exported:
                 score = keep_score(float(objective), have)
             elif code == SOLVED and not need_fallback and float(objective) < score:
                 best, score = candidate, float(objective)
+            assert best is not None
+            low, gap, ok = (float(x) for x in self.certify(best[3], lower))
+            certified = bool(ok) and best[1] == SOLVED and not best[2]
         assert best is not None
-        f, code = self._conclude(data, *best, np.asarray(f_safe).ravel())
-        return f, code, k
+        f, code = self._conclude(data, *best[:3], np.asarray(f_safe).ravel())
+        if best[2] or code not in (SOLVED, ITERATION_LIMIT):  # not the start's answer
+            low, gap, certified = -math.inf, math.inf, False
+        return Answer(f, code, k, low, gap, certified and code == SOLVED)
 
     def _conclude(
         self,
@@ -240,9 +284,10 @@ __all__ = [
     "NUMERICAL_FAILURE",
     "SOLVED",
     "STATUS_CODES",
-    "ZERO_ABS",
+    "Answer",
     "Exported",
     "batch_arrays",
+    "certify_function",
     "joins",
     "keep_score",
     "stepper",

@@ -27,7 +27,7 @@ from typing import Any, Literal, NamedTuple
 import casadi as ca
 
 from forcedist.backend import CASADI
-from forcedist.exported.driver import Exported
+from forcedist.exported.driver import Exported, certify_function
 from forcedist.exported.interior_point import PRIMAL_TOL, RealtimeOptions, check_iterations
 from forcedist.exported.request import RequestData
 from forcedist.exported.sx import clip, finite, function, in_box
@@ -138,10 +138,17 @@ class GradientFunctions(Exported):
         self.finish = function(
             f"{prefix}_finish",
             [state, d],
-            [clip(f_raw, rd.lo, rd.hi), 1 - in_box(f_raw, rd.lo, rd.hi, PRIMAL_TOL), solved, c],
+            [
+                clip(f_raw, rd.lo, rd.hi),
+                1 - in_box(f_raw, rd.lo, rd.hi, PRIMAL_TOL),
+                solved,
+                c,
+                -ca.inf,  # no lower bound on the optimum: never certified
+            ],
             ["state", "data"],
-            ["f", "need_fallback", "solved", "objective"],
+            ["f", "need_fallback", "solved", "objective", "lower_bound"],
         )
+        self.certify = certify_function(prefix)
         self.fallback = rd.fallback(fallback or RealtimeOptions())
 
 

@@ -98,8 +98,8 @@ from forcedist.exported.driver import (
     ITERATION_LIMIT,
     JOIN_FRAC,
     SOLVED,
-    ZERO_ABS,
     Exported,
+    certify_function,
     stepper,
 )
 from forcedist.exported.interior_point import (
@@ -110,9 +110,25 @@ from forcedist.exported.interior_point import (
     RealtimeOptions,
 )
 from forcedist.exported.request import RequestData
-from forcedist.exported.sx import clip, function, in_box, maximum, vmin
+from forcedist.exported.sx import (
+    cholesky,
+    cholesky_solve,
+    clip,
+    function,
+    in_box,
+    maximum,
+    vmin,
+)
 from forcedist.formulations.base import Formulation, Params, StiffnessOptions
+from forcedist.kernel.certificate import (
+    ACTIVE_TOL,
+    MAX_PIECES,
+    RIDGE,
+    law_minimum,
+    piece_count,
+)
 from forcedist.model import HandModel
+from forcedist.spring_bounds import law_bounds
 from forcedist.springs import Jet
 
 #: the local methods, by the ``method`` of :class:`RealtimeFunctions`: each offers ``size``,
@@ -197,13 +213,15 @@ class RealtimeFunctions(Exported):
         f_raw = rd.forces(self.iteration.split(state)[0])
         f_out = clip(f_raw, lo, hi)
         r_out = residual(f_out)
+        bound = dual_bound(model, formulation, fopts, params, f_out)
         self.finish = function(
             f"{prefix}_finish",
             [state, d],
-            [f_out, 1 - in_box(f_raw, lo, hi, PRIMAL_TOL), 0, 0.5 * ca.dot(r_out, r_out)],
+            [f_out, 1 - in_box(f_raw, lo, hi, PRIMAL_TOL), 0, 0.5 * ca.dot(r_out, r_out), bound],
             ["state", "data"],
-            ["f", "need_fallback", "solved", "objective"],
+            ["f", "need_fallback", "solved", "objective", "lower_bound"],
         )
+        self.certify = certify_function(prefix)
         self.fallback = rd.fallback(options)
         self.iterate = stepper(
             self.step, self.max_iter, self.state_size, r, self.starts, self.join_tol
@@ -231,19 +249,21 @@ class RealtimeFunctions(Exported):
 
     def run_batch(
         self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, threads: int = 2
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Cold solves of B requests (tau, q: B x n; K_des: B x n x n) by mapped calls (CasADi
         ``map`` over ``threads`` threads): per start j, ``cap(j) + 1`` applications of
         :attr:`iterate` (its count offset so that it stops at the total :meth:`cap`), then the
-        choice of :meth:`Exported.run`: (F (B x m), codes, iterations), equal to :meth:`run`
-        request by request."""
+        choice and the certificate of :meth:`Exported.run`: (F (B x m), codes, iterations,
+        lower bounds, gaps, certified), equal to :meth:`run` request by request."""
         B, m, size, r = tau.shape[0], self.model.m, self.state_size, self.join_size
         K_cols = np.transpose(K_des, (0, 2, 1)).reshape(B, -1).T  # column-major per request
         zeros, no = np.zeros((m, B)), np.zeros((1, B))
         data, valid, f_safe = self.setup.map(B, "thread", threads)(tau.T, K_cols, q.T, zeros, no)
         finish = self.finish.map(B, "thread", threads)
+        certify = self.certify.map(B)
         ks = np.zeros(B)
-        score = np.full(B, np.inf)
+        score, lower, best_J = np.full(B, np.inf), np.full(B, -np.inf), np.zeros(B)
+        low, gap, certified = np.full(B, -np.inf), np.full(B, np.inf), np.zeros(B, bool)
         F, codes, need = np.zeros((B, m)), np.full(B, ITERATION_LIMIT), np.zeros(B, bool)
         known = np.zeros((self.starts, r + 1, B))  # per start: [kernel coordinates; converged]
         for j in range(self.starts):
@@ -251,19 +271,30 @@ class RealtimeFunctions(Exported):
             offset = self.max_iter - self.cap(j)  # the stepper stops at max_iter
             fold = self._fold(self.cap(j) + 1).map(B, "thread", threads)
             # flag 4 (stopped) where the further starts are skipped: the first start ended
-            # infeasible, or no start can be lower (:data:`.ZERO_ABS`)
-            flag0 = np.where(need | (j > 0) & (score <= ZERO_ABS), 4.0, 0.0)[None]
+            # infeasible, or the answer is certified
+            skip = need | (j > 0) & certified
+            flag0 = np.where(skip, 4.0, 0.0)[None]
             state = ca.vertcat(state, flag0, (ks + offset)[None])
             aug = np.asarray(fold(state, data, known.reshape(-1, B)))
             ks = aug[size + 1] - offset
             # flag 2 (a step not finite) stopped at the last finite iterate, judged like the cap
             code = np.where(aug[size] == 1, SOLVED, ITERATION_LIMIT)
             known[j, :r], known[j, r] = aug[:r], code == SOLVED
-            f, nf, _, objective = (np.asarray(a) for a in finish(aug[:size], data))
+            f, nf, _, objective, bound = (np.asarray(a) for a in finish(aug[:size], data))
             nf, objective = nf.ravel() != 0, objective.ravel()
-            take = np.ones(B, bool) if j == 0 else (code == SOLVED) & ~nf & (objective < score)
+            # the starts that ran and were judged (not skipped, not joined: flag 5)
+            ran = ~skip & (aug[size] != 5) if j > 0 else np.ones(B, bool)
+            lower = np.where(ran, np.maximum(lower, bound.ravel()), lower)
+            take = (
+                np.ones(B, bool) if j == 0 else ran & (code == SOLVED) & ~nf & (objective < score)
+            )
             F[take], codes[take], need[take] = f.T[take], code[take], nf[take]
+            best_J[take] = objective[take]
             score[take] = np.where(nf[take], np.inf, objective[take])  # cold: no keep margin
+            now = ran & ~need
+            c_low, c_gap, c_ok = (np.asarray(a).ravel() for a in certify(best_J[None], lower[None]))
+            low[now], gap[now] = c_low[now], c_gap[now]
+            certified[now] = (c_ok[now] != 0) & (codes[now] == SOLVED)
         ks = ks.astype(int)
         data_np, safe = np.asarray(data), np.asarray(f_safe).T
         inside = np.all((self.model.f_min <= F) & (self.model.f_max >= F), axis=1)
@@ -271,7 +302,10 @@ class RealtimeFunctions(Exported):
             F[i], codes[i] = self._conclude(data_np[:, i], F[i], codes[i], bool(need[i]), safe[i])
         bad = np.flatnonzero(np.asarray(valid).ravel() == 0)
         F[bad], codes[bad], ks[bad] = safe[bad], INVALID_INPUT, 0
-        return F, codes, ks
+        lost = need | ~np.isin(codes, (SOLVED, ITERATION_LIMIT))
+        low[lost], gap[lost], certified[lost] = -np.inf, np.inf, False
+        certified &= codes == SOLVED
+        return F, codes, ks, low, gap, certified
 
 
 def ray_length(g: ca.SX, v: ca.SX, lo: ca.DM, hi: ca.DM) -> ca.SX:
@@ -302,6 +336,60 @@ class _TaylorSpring:
         return self.stiffness(ops, f), self.dk + self.d2k * e, self.d2k
 
 
+def _evaluate(
+    model: HandModel, formulation: Formulation, fopts: StiffnessOptions, params: Params
+) -> Callable[[HandModel, ca.SX], ca.SX]:
+    """``evaluate(hand, f)``: r(f) of :func:`stiffness_residual` for ``hand`` (the model with
+    its springs, or with stand-ins for them)."""
+    weight = fopts.weight_matrix(model.n)
+    symmetric = np.allclose(weight, weight.T)
+    rows, cols = np.triu_indices(model.n) if symmetric else np.indices((model.n,) * 2)
+    pairs = list(zip(rows.ravel().tolist(), cols.ravel().tolist(), strict=True))
+    factor = ca.DM([np.sqrt(2.0) if symmetric and i != j else 1.0 for i, j in pairs])
+
+    def evaluate(hand: HandModel, f: ca.SX) -> ca.SX:
+        E = formulation.terms(CASADI, hand, f, params, fopts).stiffness
+        return factor * ca.vertcat(*[E[i, j] for i, j in pairs])
+
+    return evaluate
+
+
+def dual_bound(
+    model: HandModel, formulation: Formulation, fopts: StiffnessOptions, params: Params, f: ca.SX
+) -> ca.SX:
+    """The lower bound on the (7.6) optimum of :func:`forcedist.kernel.certificate.dual_bound`
+    at the in-bounds forces f with the multipliers of
+    :func:`forcedist.kernel.certificate.multipliers`, as a CasADi expression (at least 0; the
+    residual is affine in (k_t, f), A and B are its two Jacobians)."""
+    m = model.m
+    evaluate = _evaluate(model, formulation, fopts, params)
+    k_sym, f_sym = ca.SX.sym("k", m), ca.SX.sym("f", m)
+    zero = ca.SX(0)
+    constant = tuple(_TaylorSpring(zero, k_sym[i], zero, zero) for i in range(m))
+    r_kf = evaluate(dataclasses.replace(model, springs=constant), f_sym)
+    k, k1, _ = model.tendon_stiffness_jet(CASADI, f)
+    A, B, nu = ca.substitute(
+        [ca.jacobian(r_kf, k_sym), ca.jacobian(r_kf, f_sym), r_kf], [k_sym, f_sym], [k, f]
+    )
+    rho = A.T @ nu
+    W = params.basis
+    grad = rho * k1 + B.T @ nu  # grad_f J
+    active = (f <= model.f_min + ACTIVE_TOL) + (f >= model.f_max - ACTIVE_TOL)
+    DW = ca.diag(active) @ W
+    L = cholesky(DW @ DW.T + RIDGE * ca.SX.eye(m))
+    lam = cholesky_solve(L, -DW @ (W.T @ grad))
+    v = grad + lam
+    pi = W @ (W.T @ v) - v
+    b = B.T @ nu + pi
+    laws = [law_bounds(s) for s in model.springs]
+    exact = piece_count(laws, model.f_min, model.f_max) <= MAX_PIECES
+    slack = ca.SX(0)
+    for i, law in enumerate(laws):
+        low = law_minimum(law, float(model.f_min[i]), float(model.f_max[i]), rho[i], b[i], exact)
+        slack += rho[i] * k[i] + b[i] * f[i] - low
+    return ca.fmax(0.5 * ca.dot(nu, nu) - slack + ca.dot(pi, f - params.f0), 0.0)
+
+
 def stiffness_residual(
     model: HandModel, formulation: Formulation, fopts: StiffnessOptions, params: Params
 ) -> tuple[Callable[[ca.SX], ca.SX], LocalResidual]:
@@ -313,15 +401,7 @@ def stiffness_residual(
     values at the forces g, from one evaluation of each law there
     (:meth:`.HandModel.tendon_stiffness_jet`): differentiating the model differentiates no
     law, so the generated step evaluates each law's segment lookup once at g."""
-    weight = fopts.weight_matrix(model.n)
-    symmetric = np.allclose(weight, weight.T)
-    rows, cols = np.triu_indices(model.n) if symmetric else np.indices((model.n,) * 2)
-    pairs = list(zip(rows.ravel().tolist(), cols.ravel().tolist(), strict=True))
-    factor = ca.DM([np.sqrt(2.0) if symmetric and i != j else 1.0 for i, j in pairs])
-
-    def evaluate(hand: HandModel, f: ca.SX) -> ca.SX:
-        E = formulation.terms(CASADI, hand, f, params, fopts).stiffness
-        return factor * ca.vertcat(*[E[i, j] for i, j in pairs])
+    evaluate = _evaluate(model, formulation, fopts, params)
 
     def local(f: ca.SX, g: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
         at, k, dk, d2k = (ca.SX.sym(name, model.m) for name in ("at", "k", "dk", "d2k"))

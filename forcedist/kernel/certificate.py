@@ -29,15 +29,21 @@ Certified: J(f^) - bound <= :func:`gap_tolerance` (the global solver's rule).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
-from scipy.optimize import nnls
 
 from forcedist.kernel.problem import Problem
+from forcedist.spring_bounds import SAFETY, LawBounds, Piece, SymbolicLaw
 
 #: certified when UB - LB <= max(REL_GAP |UB|, ABS_GAP) (the global solver's defaults)
 REL_GAP, ABS_GAP = 1.0e-6, 1.0e-9
+#: (N) a tendon this close to a bound is active (:func:`multipliers`)
+ACTIVE_TOL = 1.0e-6
+#: ridge of the multipliers' least squares (W has orthonormal columns: rows of norm <= 1)
+RIDGE = 1.0e-10
 
 
 def gap_tolerance(upper: float, rel_gap: float = REL_GAP, abs_gap: float = ABS_GAP) -> float:
@@ -45,15 +51,18 @@ def gap_tolerance(upper: float, rel_gap: float = REL_GAP, abs_gap: float = ABS_G
     return max(rel_gap * abs(upper), abs_gap)
 
 
-def multipliers(prob: Problem, alpha: np.ndarray) -> np.ndarray:
-    """Signed multipliers of the force rows (+ upper, - lower) at alpha, for an answer that
-    comes without its duals: NNLS on the active rows, as :func:`.problem.stationarity`."""
-    g = prob.derivatives(alpha)[1]
-    active = prob.h - prob.C @ alpha <= 1e-7 * (1 + np.abs(prob.h))
-    both = np.zeros(2 * prob.m)
-    if active.any():
-        both[active] = nnls(prob.C[active].T, -g)[0]
-    return both[: prob.m] - both[prob.m :]
+def multipliers(prob: Problem, f: np.ndarray) -> np.ndarray:
+    """Signed multipliers of the force rows (+ upper bound, - lower) at the forces f, from f
+    alone (what any local method's answer gives; generated code computes the same,
+    :func:`forcedist.exported.realtime.dual_bound`): on the tendons within ``ACTIVE_TOL`` of a
+    bound, the least-squares solution (ridge ``RIDGE``) of W^T (grad_f J + lam) = 0, elsewhere 0.
+    Any multipliers give a valid bound; these make it tight at a KKT point."""
+    k, k1, _ = prob.stiffness(f)
+    nu = prob.Aw @ k + prob.Bw @ f - prob.w * prob.kd
+    grad = (prob.Aw * k1 + prob.Bw).T @ nu
+    D = np.diag(((f <= prob.f_min + ACTIVE_TOL) | (f >= prob.f_max - ACTIVE_TOL)).astype(float))
+    DW = D @ prob.W
+    return np.linalg.solve(DW @ DW.T + RIDGE * np.eye(prob.m), -DW @ (prob.W.T @ grad))
 
 
 def dual_bound(prob: Problem, f: np.ndarray, lam: np.ndarray) -> float:
@@ -88,23 +97,107 @@ class Certificate:
 def certify(
     prob: Problem, f: np.ndarray, objective: float, lam: np.ndarray | None = None
 ) -> Certificate:
-    """The certificate of the local answer ``f`` of objective ``objective`` (J at f, as the
-    judge computes it); ``lam``: its force rows' signed multipliers (e.g. the interior
-    point's z_u - z_l), estimated by :func:`multipliers` when None."""
-    alpha = prob.W.T @ (f - prob.f0)
-    if lam is None:
-        lam = multipliers(prob, alpha)
-    lower = min(max(dual_bound(prob, prob.forces(alpha), lam), 0.0), objective)
+    """The certificate of the local answer ``f`` (in bounds) of objective ``objective`` (J at
+    f, as the judge computes it); ``lam``: its force rows' signed multipliers, by default
+    :func:`multipliers`."""
+    lam = multipliers(prob, f) if lam is None else lam
+    lower = min(max(dual_bound(prob, f, lam), 0.0), objective)
     gap = objective - lower
     return Certificate(lower, gap, gap <= gap_tolerance(objective))
 
 
+#: generated code evaluates the exact minima (:func:`law_minimum`, a few candidates per piece)
+#: when the laws have at most this many pieces on their force ranges in all (the 3-tendon
+#: finger: 128; the sheath hand: 24), else the cheap range bound (a calibrated hand: 630)
+MAX_PIECES = 160
+
+
+def piece_count(laws: list[LawBounds | SymbolicLaw], lo: np.ndarray, hi: np.ndarray) -> int:
+    """The pieces of the laws on their force ranges [lo_i, hi_i], in all."""
+    return sum(
+        len(law._covering(float(a), float(b))) if isinstance(law, LawBounds) else 0
+        for law, a, b in zip(laws, lo, hi, strict=True)
+    )
+
+
+def _piece_value(pc: Piece, x: ca.SX) -> ca.SX:
+    """k(x) on one piece (:meth:`Piece.at`) as a CasADi expression."""
+    p = pc.p
+    if pc.kind == "sqrt":
+        return ca.sqrt(ca.fmax(p[0] + p[1] * x, 0.0))
+    if pc.kind == "exp":
+        return p[0] * ca.exp(p[1] * (x - p[2]))
+    if pc.kind == "cubic":
+        d = x - p[4]
+        return ((p[0] * d + p[1]) * d + p[2]) * d + p[3]
+    return p[0] + p[1] * (x - p[2])
+
+
+def _stationary(pc: Piece, a: ca.SX, b: ca.SX) -> list[tuple[ca.SX, ca.SX]]:
+    """The points x where a k'(x) + b = 0 on the piece's formula, each with whether it
+    exists (before the test that it lies inside the piece)."""
+    p = pc.p
+
+    def safe(v: ca.SX) -> ca.SX:
+        return ca.if_else(v == 0, 1.0, v)
+
+    if pc.kind == "sqrt":  # 0.5 a p1 / k = -b: k = -0.5 a p1 / b > 0
+        k = -0.5 * a * p[1] / safe(b)
+        return [((k * k - p[0]) / p[1], (b != 0) * (k > 0))]
+    if pc.kind == "exp":  # a p1 k = -b: k = -b / (a p1) > 0
+        k = -b / safe(a * p[1])
+        return [(p[2] + ca.log(ca.fmax(k / p[0], 1e-300)) / p[1], (a != 0) * (k > 0))]
+    if pc.kind == "cubic":  # a (3 p0 d^2 + 2 p1 d + p2) + b = 0
+        A, B, C = 3 * a * p[0], 2 * a * p[1], a * p[2] + b
+        disc = B * B - 4 * A * C
+        sq = ca.sqrt(ca.fmax(disc, 0.0))
+        q = -0.5 * (B + ca.if_else(B >= 0, sq, -sq))
+        roots = [(q / safe(A), (A != 0) * (disc >= 0)), (C / safe(q), (q != 0) * (disc >= 0))]
+        linear = (-C / safe(B), (A == 0) * (B != 0))
+        return [(p[4] + d, ok) for d, ok in (*roots, linear)]
+    return []
+
+
+def law_minimum(
+    law: LawBounds | SymbolicLaw, lo: float, hi: float, a: ca.SX, b: ca.SX, exact: bool = True
+) -> ca.SX:
+    """A lower bound of min over [lo, hi] of a k(x) + b x (the bound's terms h_i) as a CasADi
+    expression: with ``exact`` the minimum (the ends and stationary points of every piece,
+    widened by ``SAFETY`` as :meth:`LawBounds.band`); else min over the ends of a times k's
+    range plus min over the ends of b x. -inf for a law without interval bounds."""
+    if not isinstance(law, LawBounds):
+        return ca.SX(-math.inf)
+    covering = law._covering(lo, hi)
+    k_lo, k_hi = law.derivative_ranges(lo, hi)[0]
+    scale = ca.fabs(a) * max(abs(k_lo), abs(k_hi)) + ca.fabs(b) * max(abs(lo), abs(hi))
+    if not exact:
+        return ca.fmin(a * k_lo, a * k_hi) + ca.fmin(b * lo, b * hi) - SAFETY * scale
+    values = []
+    for pc, pa, pb in covering:
+        for x in (pa, pb):
+            values.append(a * pc.at(x)[0] + b * x)
+        first = values[-2]
+        for x, ok in _stationary(pc, a, b):
+            inside = ok * (x > pa) * (x < pb)
+            xs = ca.if_else(inside, x, pa)
+            values.append(ca.if_else(inside, a * _piece_value(pc, xs) + b * xs, first))
+    low = values[0]
+    for v in values[1:]:
+        low = ca.fmin(low, v)
+    return low - SAFETY * scale
+
+
 __all__ = [
     "ABS_GAP",
+    "ACTIVE_TOL",
+    "MAX_PIECES",
     "REL_GAP",
+    "RIDGE",
     "Certificate",
     "certify",
     "dual_bound",
     "gap_tolerance",
+    "law_minimum",
     "multipliers",
+    "piece_count",
 ]

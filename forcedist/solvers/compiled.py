@@ -10,6 +10,7 @@ are always finite and in bounds (see the package README)."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -39,7 +40,13 @@ class _Compiled:
         f, code, iterations, fallback = self.library.solve(
             request.tau_des, request.K_des, q, warm_start
         )
-        return Output(f, STATUS_CODES[code], iterations, {"used_fallback": fallback})
+        info: dict[str, Any] = {"used_fallback": fallback}
+        if self.export != "gradient":
+            certified, lower, gap = self.library.certificate()
+            info["certified"] = certified
+            if math.isfinite(lower):
+                info.update(lower_bound=lower, gap=gap)
+        return Output(f, STATUS_CODES[code], iterations, info)
 
     def solve_batch(self, requests: list[Request]) -> tuple[np.ndarray, list[Status]]:
         """Forces (B x m) and statuses, cold-started, in C on two threads."""
@@ -50,7 +57,7 @@ class _Compiled:
 @register(
     "c:realtime",
     formulations=("7.6",),
-    optimality="local",
+    optimality="certified",
     options=RealtimeOptions,
     requires=("casadi",),
     summary="the exact solver `realtime` as generated C, compiled and cached, called via ctypes",
@@ -62,7 +69,7 @@ class CompiledRealtime(_Compiled):
 @register(
     "c:active-set",
     formulations=("7.6",),
-    optimality="local",
+    optimality="certified",
     options=RealtimeOptions,
     requires=("casadi",),
     summary="the exact solver `active-set` as generated C, compiled and cached, called via ctypes",

@@ -6,9 +6,11 @@ the CasADi functions the code generator also exports (method, guarantees and lim
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from forcedist.exported.driver import STATUS_CODES, batch_arrays
+from forcedist.exported.driver import STATUS_CODES, Answer, batch_arrays
 from forcedist.exported.realtime import RealtimeFunctions, RealtimeOptions
 from forcedist.formulations.base import Formulation, StiffnessOptions
 from forcedist.model import HandModel
@@ -20,10 +22,10 @@ from forcedist.solvers.registry import Output, register
     "kernel-interior-point",
     aliases=("realtime",),
     formulations=("7.6",),
-    optimality="local",
+    optimality="certified",
     options=RealtimeOptions,
     requires=("casadi",),
-    summary="(7.6) exactly: multi-start interior point in the kernel of P^T, fixed budget (C)",
+    summary="(7.6) exactly: certify, else multi-start interior point in the kernel of P^T (C)",
 )
 class KernelInteriorPoint:
     method = "interior-point"
@@ -40,24 +42,33 @@ class KernelInteriorPoint:
 
     def solve(self, request: Request, warm_start: np.ndarray | None) -> Output:
         q = self.model.q_nominal if request.q is None else request.q
-        f, code, iterations = self.functions.run(request.tau_des, request.K_des, q, warm_start)
-        return Output(f=f, status=STATUS_CODES[code], iterations=iterations)
+        a = self.functions.run(request.tau_des, request.K_des, q, warm_start)
+        return Output(a.f, STATUS_CODES[a.code], a.iterations, certificate(a))
 
     def solve_batch(self, requests: list[Request]) -> tuple[np.ndarray, list[Status]]:
         """Forces (B x m) and statuses of validated requests, cold-started, in mapped calls on
         two threads; the same answers as :meth:`solve` one at a time."""
-        F, codes, _ = self.functions.run_batch(*batch_arrays(self.model, requests))
+        F, codes, *_ = self.functions.run_batch(*batch_arrays(self.model, requests))
         return F, [STATUS_CODES[c] for c in codes]
+
+
+def certificate(a: Answer) -> dict:
+    """The answer's certificate as :class:`Output` info (the keys of ``global``'s): the label
+    ``certified`` and, where the starts reached a bound, ``lower_bound`` and ``gap``."""
+    info: dict = {"certified": bool(a.certified)}
+    if math.isfinite(a.lower_bound):
+        info.update(lower_bound=float(a.lower_bound), gap=float(a.gap))
+    return info
 
 
 @register(
     "kernel-active-set",
     aliases=("active-set",),
     formulations=("7.6",),
-    optimality="local",
+    optimality="certified",
     options=RealtimeOptions,
     requires=("casadi",),
-    summary="(7.6) exactly: multi-start primal active set in the kernel of P^T, fixed budget (C)",
+    summary="(7.6) exactly: certify, else multi-start primal active set in the kernel (C)",
 )
 class KernelActiveSet(KernelInteriorPoint):
     """The same solver with the active-set iteration (:mod:`forcedist.exported.active_set`)."""

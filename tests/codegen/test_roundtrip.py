@@ -65,22 +65,29 @@ def suite(model, count, seed):
 )
 def test_realtime_round_trip(compiled, model_name, count, solver):
     """Seeded requests, cold and warm-started from the previous answer, plus an infeasible
-    torque: the C forces equal the Python driver's within 1e-9 N, with the same statuses
-    (either local method of the exact solver)."""
+    torque: the C forces equal the Python driver's within 1e-9 N, with the same statuses and
+    the same certificate (label, lower bound and gap to rounding; either local method of the
+    exact solver). Both labels occur."""
     pkg, lib = compiled(model_name, solver)
     model = pkg.model
     requests = suite(model, count, seed=30)
     requests.append(Request(requests[0].tau_des * 100, requests[0].K_des, requests[0].q))
-    previous = None
+    previous, labels = None, set()
     for req in requests:
         q = model.q_nominal if req.q is None else req.q
         for prev in (None, previous):
-            f_py, code_py, it_py = pkg.functions.run(req.tau_des, req.K_des, q, prev)
+            py = pkg.functions.run(req.tau_des, req.K_des, q, prev)
             f_c, code_c, it_c, _ = lib.solve(req.tau_des, req.K_des, q, prev)
-            np.testing.assert_allclose(f_c, f_py, atol=1e-9, rtol=0)
-            assert (code_c, it_c) == (code_py, it_py)
+            np.testing.assert_allclose(f_c, py.f, atol=1e-9, rtol=0)
+            assert (code_c, it_c) == (py.code, py.iterations)
+            certified, lower, gap = lib.certificate()
+            assert certified == py.certified
+            for c_value, py_value in ((lower, py.lower_bound), (gap, py.gap)):
+                assert c_value == py_value or abs(c_value - py_value) <= 1e-9 * (1 + abs(lower))
+            labels.add(certified)
         previous = f_c
-    assert code_c == 1  # the infeasible torque, last
+    assert code_c == 1 and not certified and lower == -np.inf  # the infeasible torque, last
+    assert labels == {True, False}
 
 
 @pytest.mark.parametrize(
@@ -98,7 +105,7 @@ def test_closest_torque_fallback_in_c(compiled, model_name, solver):
         req = case.request
         q = model.q_nominal if req.q is None else req.q
         f_c, code_c, _, used_fallback = lib.solve(req.tau_des, req.K_des, q, None)
-        f_py, code_py, _ = pkg.functions.run(req.tau_des, req.K_des, q, None)
+        f_py, code_py = pkg.functions.run(req.tau_des, req.K_des, q, None)[:2]
         np.testing.assert_allclose(f_c, f_py, atol=1e-9, rtol=0)
         assert code_c == code_py == 1 and used_fallback
         assert np.all((f_c >= model.f_min) & (f_c <= model.f_max))
@@ -119,7 +126,7 @@ def test_gradient_round_trip(compiled):
     model = pkg.model
     codes = set()
     for req in suite(model, 6, seed=31):
-        f_py, code_py, _ = pkg.functions.run(req.tau_des, req.K_des, model.q_nominal, None)
+        f_py, code_py = pkg.functions.run(req.tau_des, req.K_des, model.q_nominal, None)[:2]
         f_c, code_c, it_c, _ = lib.solve(req.tau_des, req.K_des, model.q_nominal, None)
         np.testing.assert_allclose(f_c, f_py, atol=1e-9, rtol=0)
         assert code_c == code_py and it_c == pkg.functions.max_iter

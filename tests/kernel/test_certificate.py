@@ -135,18 +135,17 @@ def test_an_achievable_stiffness_is_certified_by_the_sum_of_squares():
 
 
 def test_multipliers_meet_the_first_order_conditions():
-    """The NNLS multipliers of an interior-point answer: grad + W^T lam is about 0, each one of
-    the sign of its active bound."""
+    """The least-squares multipliers of an interior-point answer, from its forces alone:
+    grad + W^T lam is about 0, each of the sign of its active bound, 0 off the bounds."""
     model = get_model("awiwi-index")
     solver = make_solver("realtime", model, options={"multistart": False})
     form = kernel_form(model)
     for request in random_requests(model, 6, seed=2):
         res = solver.run(request)
         prob = form.problem(request.validated(model.n))
-        alpha = prob.W.T @ (res.f - prob.f0)
-        lam = multipliers(prob, alpha)
-        g = prob.derivatives(alpha)[1]
+        lam = multipliers(prob, res.f)
+        g = prob.derivatives(prob.W.T @ (res.f - prob.f0))[1]
         assert np.linalg.norm(g + prob.W.T @ lam) <= 1e-5 * (1 + np.linalg.norm(g))
-        f = prob.forces(alpha)
-        assert np.all(lam[lam > 0] >= 0) and np.all((lam <= 0) | (f >= model.f_max - 1e-6))
-        assert np.all((lam >= 0) | (f <= model.f_min + 1e-6))
+        tol = 1e-6 * (1 + np.abs(lam).max())
+        assert np.all((lam <= tol) | (res.f >= model.f_max - 1e-6))
+        assert np.all((lam >= -tol) | (res.f <= model.f_min + 1e-6))

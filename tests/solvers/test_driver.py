@@ -22,9 +22,9 @@ from forcedist.exported.driver import (
     NUMERICAL_FAILURE,
     SOLVED,
     STATUS_CODES,
-    ZERO_ABS,
     Exported,
     batch_arrays,
+    certify_function,
     joins,
     keep_score,
     stepper,
@@ -38,7 +38,8 @@ DATA = np.array([0.25])  #: the request data of the scripted solver, passed to e
 
 class Scripted(Exported):
     """Start j walks the kernel coordinates ``paths[j]`` (one step each; ``flags[j]`` the step
-    flags, 0 when not given) and ends with ``ends[j]`` = (f, need_fallback, solved, objective);
+    flags, 0 when not given) and ends with ``ends[j]`` = (f, need_fallback, solved, objective)
+    and the lower bound ``bounds[j]`` (-inf when not given);
     the fallback answers ``fallback_answer`` = (f, infeasible, failed)."""
 
     def __init__(self, paths, flags=None, ends=None, *, max_iter=100, start_iter=10, valid=True):
@@ -48,6 +49,8 @@ class Scripted(Exported):
         self.starts, self.max_iter, self.start_iter = len(paths), max_iter, start_iter
         self.join_size, self.join_tol = 1, 0.5
         self.valid, self.started, self.finished = valid, [], []
+        self.bounds: dict[int, float] = {}
+        self.certify = certify_function("t")
         self.fallback_answer = (np.array([1.0, 2.0]), [0], [0])
         self.fallback_runs = 0
         self.fallback = SimpleNamespace(run=self._fallback, functions=lambda: ["fb"])
@@ -76,7 +79,7 @@ class Scripted(Exported):
         assert data is DATA
         j = int(state[1])
         self.finished.append((j, float(state[0])))
-        return self.ends.get(j, (np.array([5.0, 5.0]), 0, 0, 1.0))
+        return (*self.ends.get(j, (np.array([5.0, 5.0]), 0, 0, 1.0)), self.bounds.get(j, -np.inf))
 
     def _fallback(self, data):
         assert data is DATA
@@ -84,8 +87,13 @@ class Scripted(Exported):
         return self.fallback_answer
 
 
-def run(solver, f_prev=None):
+def answer(solver, f_prev=None):
     return solver.run(np.zeros(1), np.eye(1), np.zeros(1), f_prev)
+
+
+def run(solver, f_prev=None):
+    """(forces, status code, iterations)."""
+    return answer(solver, f_prev)[:3]
 
 
 def forces(value: float) -> np.ndarray:
@@ -93,7 +101,7 @@ def forces(value: float) -> np.ndarray:
 
 
 def test_the_tuned_constants_and_the_status_codes():
-    assert (KEEP_REL, KEEP_ABS, ZERO_ABS, JOIN_FRAC) == (1e-4, 1e-8, 1e-10, 0.01)
+    assert (KEEP_REL, KEEP_ABS, JOIN_FRAC) == (1e-4, 1e-8, 0.01)
     codes = (SOLVED, INFEASIBLE, ITERATION_LIMIT, NUMERICAL_FAILURE, INVALID_INPUT)
     assert codes == (0, 1, 2, 3, 4)
     assert STATUS_CODES == (
@@ -193,13 +201,64 @@ def test_a_later_start_must_converge_to_feasible_forces():
         np.testing.assert_array_equal(f, forces(1.0))
 
 
-def test_further_starts_are_skipped_once_nothing_can_be_lower():
-    """A first objective at most ZERO_ABS ends the search; one just above it does not."""
-    for J0, started in ((ZERO_ABS, [0]), (2 * ZERO_ABS, [0, 1]), (-1.0, [0])):
-        s, (f, code, k) = two_starts(J0, J0 / 2)
-        assert s.started == started
-        assert code == SOLVED and k == (0 if started == [0] else 1)
-        np.testing.assert_array_equal(f, forces(1.0 if started == [0] else 2.0))
+def test_further_starts_are_skipped_once_the_answer_is_certified():
+    """A first answer whose bound is within the gap tolerance (max(1e-6 J, 1e-9)) ends the
+    search, certified, with its bound and gap; one just outside it does not (the second start
+    runs, and its lower answer is reported with the best bound of the two)."""
+    for J0, bound, started in (
+        (1.0, 1.0 - 0.9e-6, [0]),
+        (1.0, 1.0 - 1.1e-6, [0, 1]),
+        (1e-9, 0.0, [0]),
+        (2e-9, 0.0, [0, 1]),
+    ):
+        s = Scripted(
+            [[0.0, 1.0], [50.0, 51.0]],
+            {0: [1], 1: [1]},
+            {0: (forces(1.0), 0, 0, J0), 1: (forces(2.0), 0, 0, J0 / 2)},
+            max_iter=20,
+            start_iter=2,
+        )
+        s.bounds = {0: bound}
+        a = answer(s)
+        assert s.started == started and a.code == SOLVED
+        if started == [0]:
+            np.testing.assert_array_equal(a.f, forces(1.0))
+            assert a.certified and a.lower_bound == bound and a.gap == J0 - bound
+        else:  # the lower second answer, J0 / 2, is below the first's bound: the bound clips
+            np.testing.assert_array_equal(a.f, forces(2.0))
+            assert a.lower_bound == min(bound, J0 / 2) and a.gap == J0 / 2 - a.lower_bound
+
+
+def test_a_later_start_can_certify_the_kept_answer():
+    """The bound of any start holds for the problem: a second start's bound certifies the
+    first start's answer (kept: not lower), and the third start is skipped."""
+    s = Scripted(
+        [[0.0, 1.0], [50.0, 51.0], [90.0, 91.0]],
+        {0: [1], 1: [1], 2: [1]},
+        {0: (forces(1.0), 0, 0, 1.0), 1: (forces(2.0), 0, 0, 1.5), 2: (forces(3.0), 0, 0, 0.1)},
+        max_iter=20,
+        start_iter=2,
+    )
+    s.bounds = {1: 1.0}
+    a = answer(s)
+    assert s.started == [0, 1] and a.certified and (a.lower_bound, a.gap) == (1.0, 0.0)
+    np.testing.assert_array_equal(a.f, forces(1.0))
+
+
+def test_no_certificate_without_the_starts_answer():
+    """An answer that is not solved (the cap) is not certified, though its bound is reported;
+    the fallback's answer (an infeasible torque) and invalid input carry no bound."""
+    s = Scripted([list(range(50))], ends={0: (forces(4.0), 0, 0, 0.5)}, max_iter=5)
+    s.bounds = {0: 0.5}
+    a = answer(s)
+    assert a.code == ITERATION_LIMIT and not a.certified and (a.lower_bound, a.gap) == (0.5, 0)
+    s = Scripted([[0.0, 1.0]], {0: [1]}, {0: (forces(3.0), 1, 0, 0.1)})
+    s.bounds = {0: 0.1}
+    s.fallback_answer = (np.array([1.0, 2.0]), [1], [0])
+    a = answer(s)
+    assert a.code == INFEASIBLE and not a.certified and a.lower_bound == -np.inf
+    a = answer(Scripted([[0.0]], valid=False))
+    assert a.code == INVALID_INPUT and not a.certified and a.gap == np.inf
 
 
 def test_a_start_that_comes_near_a_converged_one_joins_it():
@@ -302,7 +361,8 @@ def test_the_safe_forces_are_a_copy():
 def test_functions_lists_the_c_drivers_calls():
     s = Scripted([[0.0]])
     s.setup, s.start, s.step, s.finish = "setup", "start", "step", "finish"  # type: ignore
-    assert s.functions() == ["setup", "start", "step", "finish", "fb"]
+    s.certify = "certify"  # type: ignore
+    assert s.functions() == ["setup", "start", "step", "finish", "certify", "fb"]
 
 
 def test_joins():

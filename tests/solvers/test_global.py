@@ -166,7 +166,8 @@ def test_realtime_reaches_the_certified_optimum(solver, hand):
         J_star, tol = ref.metrics.objective, max(1e-6 * ref.metrics.objective, 1e-9)
         single_misses += single.run(req).metrics.objective - J_star > tol
         ours = rt.run(req)
-        assert ours.status == Status.SOLVED and ours.optimality == "local", req.id
+        assert ours.status == Status.SOLVED, req.id
+        assert ours.optimality in ("local", "certified"), req.id
         assert ours.metrics.objective - J_star <= tol, req.id
         assert ours.metrics.tau_error <= 1e-9 and ours.metrics.bound_violation == 0.0
     assert multimodal >= 6 and single_misses >= 2
@@ -256,6 +257,9 @@ def test_optimality_labels(solver, label):
         if label == "certified":
             assert result.lower_bound <= result.metrics.objective + 1e-12
             assert result.gap == pytest.approx(result.info["gap"])
+        elif solver == "realtime":  # local, with the bound its starts reached (issue 22)
+            assert result.lower_bound < result.metrics.objective
+            assert result.gap == pytest.approx(result.metrics.objective - result.lower_bound)
         else:
             assert result.lower_bound is None and result.gap is None
 

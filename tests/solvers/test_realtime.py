@@ -15,7 +15,7 @@ from forcedist.backend import CASADI
 from forcedist.bench.config import load_config
 from forcedist.bench.suites import make_suite
 from forcedist.errors import UsageError
-from forcedist.exported.driver import KEEP_ABS, KEEP_REL, ZERO_ABS
+from forcedist.exported.driver import KEEP_ABS, KEEP_REL
 from forcedist.exported.sx import kernel_basis
 from forcedist.feasibility import closest_torque_forces, midrange_forces
 from forcedist.judging import judge
@@ -104,15 +104,15 @@ def test_no_active_bound_when_the_stiffness_is_achievable(solver):
 
 @pytest.mark.parametrize("solver", ["realtime", "c:realtime", "active-set", "c:active-set"])
 def test_no_further_start_when_the_stiffness_is_achieved(solver):
-    """J = 0 at the first start's answer: no start can be lower (ZERO_ABS), so the further
-    starts are skipped: the multi-start answer and iteration count are the single start's.
-    Where K_des is not achievable (K_des scaled by 3) they run: more iterations."""
+    """J = 0 at the first start's answer: certified (the sum of squares bounds J* >= 0), so
+    the further starts are skipped: the multi-start answer and iteration count are the single
+    start's. Where K_des is not achievable (K_des scaled by 3) they run: more iterations."""
     model = get_model("awiwi-index")
     multi = make_solver(solver, model)
     single = make_solver(solver, model, options={"multistart": False})
     _, tau, K = _interior_request(model)
     a, b = multi.run(Request(tau, K)), single.run(Request(tau, K))
-    assert a.metrics.objective <= ZERO_ABS
+    assert a.metrics.objective <= 1e-9 and a.optimality == "certified"
     assert a.iterations == b.iterations
     np.testing.assert_array_equal(a.f, b.f)
     a, b = multi.run(Request(tau, 3 * K)), single.run(Request(tau, 3 * K))
