@@ -1,13 +1,13 @@
-"""The share of feasible suite requests whose first local answer (``realtime`` with
-``multistart = false``) the cheap certificate of :mod:`forcedist.kernel.certificate` certifies
-(issue 22), against the certified references of benchmarks/reference/ (requests without a
-certified entry are left out and counted): per model and suite, the certified share, the
-share at the optimum of the single start, of the default multi-start and of "certify or
-search" (the single start where certified, else the multi-start), the iterations (step calls)
-of the default and of certify-or-search, and the soundness check (no bound above J*).
+"""Certify or search (issue 22) on the benchmark's suites: per model and suite, the share of
+feasible requests whose ``realtime`` answer is labelled ``certified`` (the single start's
+answer, certified by :mod:`forcedist.kernel.certificate`; no further start ran), the share at
+the certified optimum of the cached references (benchmarks/reference/; requests without a
+certified entry are left out and counted), the iterations (step calls) of the solver and of the
+single start, and the soundness check: no lower bound above J*, no certified answer above J* by
+more than its gap. The trajectory is solved tick by tick, warm-started, as the bench runs it.
 
     .venv/bin/python benchmarks/tools/certified_share.py --model awiwi-index \
-        --suite random trajectory stress
+        --suite random trajectory stress [--solver active-set]
 """
 
 from __future__ import annotations
@@ -20,77 +20,60 @@ from forcedist.bench.config import REFERENCE_DIR, load_config, resolve_model
 from forcedist.bench.metrics import suboptimality
 from forcedist.bench.reference import cache_path, load_cache
 from forcedist.bench.suites import make_suite
-from forcedist.kernel import KernelForm
-from forcedist.kernel.certificate import certify
 from forcedist.models import get_model
-from forcedist.problem import Status
+from forcedist.problem import Optimality, Status
 from forcedist.solve import make_solver
 
 
-def measure(model_name: str, suite_name: str) -> dict:
+def measure(model_name: str, suite_name: str, solver_name: str) -> dict:
     cfg = load_config()
     model = get_model(resolve_model(model_name))
     suite = make_suite(suite_name, model, dict(cfg.suite(suite_name)), cfg.seed)
     cache = load_cache(cache_path(REFERENCE_DIR, model, suite_name))
-    single = make_solver("realtime", model, options={"multistart": False})
-    multi = make_solver("realtime", model)
-    form = KernelForm(model, single.formulation_options)
-    rows, left_out, prev_s, prev_m = [], 0, None, None
+    solver = make_solver(solver_name, model)
+    single = make_solver(solver_name, model, options={"multistart": False})
+    rows, left_out, prev, prev_single = [], 0, None, None
     for case in suite.cases:
-        chained = suite.chained
-        rs = single.run(case.request, prev_s if chained else None)
-        rm = multi.run(case.request, prev_m if chained else None)
-        prev_s, prev_m = rs.f, rm.f
+        res = solver.run(case.request, prev if suite.chained else None)
+        one = single.run(case.request, prev_single if suite.chained else None)
+        prev, prev_single = res.f, one.f
         if not case.feasible:
             continue
         entry = cache.get(case.request.id)
         if entry is None or entry["hash"] != case.fingerprint or not entry["certified"]:
             left_out += 1
             continue
-        J_star = entry["objective"]
-
-        def at(result, J_star: float = J_star) -> bool:
-            m = result.metrics
-            return (
-                result.status == Status.SOLVED
-                and m is not None
-                and suboptimality(m.objective, J_star, cfg.subopt_floor) <= cfg.subopt_tol
-            )
-
-        cert = None
-        if rs.status == Status.SOLVED and rs.metrics is not None:
-            prob = form.problem(case.request.validated(model.n))
-            cert = certify(prob, rs.f, rs.metrics.objective)
-        ok = cert is not None and cert.certified
+        J_star, m = entry["objective"], res.metrics
+        assert m is not None
+        certified = res.optimality == Optimality.CERTIFIED
+        bound = res.lower_bound
         rows.append(
             {
-                "certified": ok,
-                "sound": cert is None or cert.lower_bound <= J_star + 1e-9 * (1 + abs(J_star)),
-                "at_single": at(rs),
-                "at_multi": at(rm),
-                "at_after": at(rs) if ok else at(rm),
-                "it_multi": rm.iterations,
-                "it_after": rs.iterations if ok else rm.iterations,
+                "certified": certified,
+                "unsound": (bound is not None and bound > J_star + 1e-9 * (1 + abs(J_star)))
+                or (certified and m.objective - J_star > (res.gap or 0.0) + 1e-12),
+                "at": res.status == Status.SOLVED
+                and suboptimality(m.objective, J_star, cfg.subopt_floor) <= cfg.subopt_tol,
+                "iterations": res.iterations,
+                "single": one.iterations,
             }
         )
 
     def share(key: str) -> float:
         return float(np.mean([r[key] for r in rows])) if rows else float("nan")
 
+    its = [r["iterations"] for r in rows]
     return {
         "model": model.name,
         "suite": suite_name,
         "requests": len(rows),
         "left_out": left_out,
         "certified": share("certified"),
-        "unsound": sum(not r["sound"] for r in rows),
-        "at_single": share("at_single"),
-        "at_multi": share("at_multi"),
-        "at_after": share("at_after"),
-        "it_multi_median": float(np.median([r["it_multi"] for r in rows])),
-        "it_after_median": float(np.median([r["it_after"] for r in rows])),
-        "it_multi_mean": share("it_multi"),
-        "it_after_mean": share("it_after"),
+        "unsound": sum(r["unsound"] for r in rows),
+        "at_optimum": share("at"),
+        "iterations_median": float(np.median(its)) if its else float("nan"),
+        "iterations_mean": share("iterations"),
+        "single_mean": share("single"),
     }
 
 
@@ -98,18 +81,18 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--model", default="awiwi-index")
     parser.add_argument("--suite", nargs="+", default=["random"])
+    parser.add_argument("--solver", default="realtime")
     args = parser.parse_args()
     bad = 0
     for suite_name in args.suite:
-        r = measure(args.model, suite_name)
+        r = measure(args.model, suite_name, args.solver)
         bad += r["unsound"]
         print(
-            f"{r['model']} {r['suite']}: {r['requests']} requests ({r['left_out']} left out), "
-            f"certified {r['certified']:.1%}, unsound {r['unsound']}; at optimum: single "
-            f"{r['at_single']:.1%}, multi-start {r['at_multi']:.1%}, certify-or-search "
-            f"{r['at_after']:.1%}; iterations median/mean: multi-start {r['it_multi_median']:g}"
-            f"/{r['it_multi_mean']:.1f}, certify-or-search {r['it_after_median']:g}"
-            f"/{r['it_after_mean']:.1f}",
+            f"{r['model']} {r['suite']} {args.solver}: {r['requests']} requests "
+            f"({r['left_out']} left out), certified {r['certified']:.1%}, unsound "
+            f"{r['unsound']}, at optimum {r['at_optimum']:.1%}, iterations median "
+            f"{r['iterations_median']:g} mean {r['iterations_mean']:.1f} (single start mean "
+            f"{r['single_mean']:.1f})",
             flush=True,
         )
     return 1 if bad else 0

@@ -41,11 +41,16 @@ The iteration is written once, as CasADi SX functions built per model:
   else the iteration (flag 0; 3 when the step settled the iteration, ``STEP_TOL``; 2 when
   ``next`` is not finite, and for the active set when its held rows cannot be met: the
   state then is not primal feasible, so the fallback runs).
-- ``finish(state, data) -> (f, need_fallback, solved, objective)``: the forces clipped to
-  [f_min, f_max] (a change of at most ``PRIMAL_TOL``, so the bound violation is exactly 0);
-  ``need_fallback`` when the iterate is not primal feasible (infeasible torque, or the cap
-  reached before feasibility); ``solved`` is always 0 here (the loop's test decides); the (7.6)
-  objective at f, which the driver compares between starts.
+- ``finish(state, data) -> (f, need_fallback, solved, objective, lower_bound)``: the forces
+  clipped to [f_min, f_max] (a change of at most ``PRIMAL_TOL``, so the bound violation is
+  exactly 0); ``need_fallback`` when the iterate is not primal feasible (infeasible torque, or
+  the cap reached before feasibility); ``solved`` is always 0 here (the loop's test decides);
+  the (7.6) objective at f, which the driver compares between starts; a lower bound on the
+  (7.6) optimum from f (:func:`dual_bound`: the Lagrangian bound of
+  :mod:`forcedist.kernel.certificate`, valid whatever f is, tight at a KKT point where no
+  tendon inside its range has a law that bends against the residual).
+- ``certify(objective, bound) -> (lower_bound, gap, certified)``: the gap rule of the global
+  solver (:func:`.driver.certify_function`).
 - ``fallback``: the in-bounds forces closest to the torque (2-norm), torque-exact when the
   torque is feasible, by an interior point on the box in f with an early stop and a fixed cap
   (:mod:`.closest_torque`: its functions start, step and post, the loop in the drivers).
@@ -58,23 +63,25 @@ converged to in-bounds forces with a lower objective, by more than ``KEEP_REL`` 
 when a previous tick was given (basin keeping: on a trajectory the forces stay in the previous
 tick's basin unless another is clearly better; :func:`.driver.keep_score`); the fallback when
 the chosen iterate is not primal feasible. Two rules cut the further starts short without
-changing the answer beyond tolerance: none runs once the best objective is at most
-``ZERO_ABS`` (a sum of squares: none can be lower), and one stops when its iterate comes
-within ``JOIN_FRAC`` of the smallest force range of a converged start's answer (it is
-converging there; :mod:`.driver`). ``multistart = False`` runs start 0 only (the
-single-start solver). The exported C driver of :mod:`forcedist.codegen` is the same loop around
-the same functions. ``solve_batch`` maps, per start, a fixed-count ``fold`` of the same step with
-the driver's stopping rule folded in (:func:`.stepper`), then the same choice, so its answers
+changing the answer beyond tolerance: none runs once the chosen answer is certified by the best
+bound of the starts so far ("certify or search": no start can then be lower by more than the
+gap tolerance), and one stops when its iterate comes within ``JOIN_FRAC`` of the smallest force
+range of a converged start's answer (it is converging there; :mod:`.driver`).
+``multistart = False`` runs start 0 only (the single-start solver, certified or local too).
+The exported C driver of :mod:`forcedist.codegen` is the same loop around the same functions.
+``solve_batch`` maps, per start, a fixed-count ``fold`` of the same step with the driver's
+stopping rule folded in (:func:`.stepper`), then the same choice, so its answers
 are those of the loop.
 
 Guarantees: exact torque (to rounding) and hard bounds on every answer, in at most
 ``max_iter`` = ``options.max_iter`` + 2r ``start_iter`` iterations of fixed size in all (the
-bounded worst case). Not guaranteed: the global optimum. Each start ends at a stationary point
-(the answer is labelled ``local``); (7.6) can have several local minima (the docs'
-Multimodality page), and the structured starts find the global one on every request of the
-benchmark's suites measured against the certified references
+bounded worst case). An answer labelled ``certified`` is the global optimum to the global
+solver's gap (max(1e-6 J, 1e-9)), with its ``lower_bound`` and ``gap``; the others are
+``local`` (a stationary point), with the bound the starts reached: (7.6) can have several local
+minima (the docs' Multimodality page), and the structured starts find the global one on every
+request of the benchmark's suites measured against the certified references
 (``benchmarks/tools/check_realtime.py``), which is a measurement, not a certificate (``global``
-certifies). The max-norm (7.10) is not handled
+certifies them). The max-norm (7.10) is not handled
 (``norm = "max"`` is refused). An infeasible torque returns the in-bounds forces minimising the
 2-norm torque error (the LP of :mod:`forcedist.feasibility` minimises the max-abs error; the QP
 is what fits in fixed-size generated code).

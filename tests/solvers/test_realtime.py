@@ -106,7 +106,9 @@ def test_no_active_bound_when_the_stiffness_is_achievable(solver):
 def test_no_further_start_when_the_stiffness_is_achieved(solver):
     """J = 0 at the first start's answer: certified (the sum of squares bounds J* >= 0), so
     the further starts are skipped: the multi-start answer and iteration count are the single
-    start's. Where K_des is not achievable (K_des scaled by 3) they run: more iterations."""
+    start's. Where K_des is not achievable (K_des scaled by 3, J > 0) the dual bound certifies
+    this request's answer too: again no further start (where it does not they run:
+    tests/solvers/test_certify_or_search.py)."""
     model = get_model("awiwi-index")
     multi = make_solver(solver, model)
     single = make_solver(solver, model, options={"multistart": False})
@@ -116,7 +118,8 @@ def test_no_further_start_when_the_stiffness_is_achieved(solver):
     assert a.iterations == b.iterations
     np.testing.assert_array_equal(a.f, b.f)
     a, b = multi.run(Request(tau, 3 * K)), single.run(Request(tau, 3 * K))
-    assert a.iterations > b.iterations
+    assert a.optimality == "certified" and a.metrics.objective > 1.0
+    assert a.iterations == b.iterations and 0 <= a.gap <= 1e-6 * a.metrics.objective
 
 
 def test_joining_starts_change_no_answer(solvers):
