@@ -63,6 +63,7 @@ from forcedist.kernel import (
     root_box,
     tighten,
 )
+from forcedist.kernel.certificate import ABS_GAP, REL_GAP
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
@@ -70,8 +71,9 @@ from forcedist.solvers.registry import Output, register
 
 @dataclass(frozen=True)
 class GlobalOptions:
-    rel_gap: float = 1e-6  #: certified when UB - LB <= max(rel_gap |UB|, abs_gap)
-    abs_gap: float = 1e-9  #: (Nm/rad)^2, for optima at about zero
+    #: certified when UB - LB <= max(rel_gap |UB|, abs_gap) (the real-time solver's rule too)
+    rel_gap: float = REL_GAP
+    abs_gap: float = ABS_GAP  #: (Nm/rad)^2, for optima at about zero
     max_nodes: int = 200000
     time_limit: float = 120.0  #: s per request
     #: local minima closer than this (N, max-abs in f) are one
