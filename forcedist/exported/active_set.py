@@ -66,6 +66,7 @@ from forcedist.exported.sx import (
     cholesky_solve,
     finite,
     in_box,
+    kernel_frame,
     maximum,
     minimum,
     vmax,
@@ -131,7 +132,10 @@ class BoxActiveSet:
         (``residual`` and ``local`` as for :meth:`.BoxIP.step`)."""
         x, w, mu = self.split(state)
         m, opts = self.m, self.opts
-        g, r, J, curv, r_at = residual_model(x, g0, G, residual, local)
+        frame = kernel_frame(G)
+        B = frame.B
+        g = g0 + B @ frame.coords(x)
+        r, J, curv, r_at = residual_model(g, B, lo, residual, local)
         phi = 0.5 * ca.dot(r, r)
         grad = J.T @ r
         held = w * w
@@ -141,13 +145,15 @@ class BoxActiveSet:
         # the held rows' residual and the multipliers mu of the previous iteration; at a fixed
         # point mu_new = mu, so the held rows are met exactly and mu_new are the multipliers
         JJ = J.T @ J
-        rho = RHO * (1 + ca.trace(JJ) + ca.sum1(curv))
-        L = cholesky(JJ + G.T @ ca.diag(curv + REG * (1 + ca.trace(JJ)) + rho * held) @ G)
-        dx = cholesky_solve(L, G.T @ (held * (mu + rho * b)) - grad)
-        Gd = G @ dx
+        size = 1 + frame.trace(JJ)
+        rho = RHO * (size + ca.sum1(curv))
+        L = cholesky(JJ + B.T @ ca.diag(curv + REG * size + rho * held) @ B)
+        dy = cholesky_solve(L, B.T @ (held * (mu + rho * b)) - grad)
+        Gd = B @ dy
+        dx = frame.step(dy)
         mu_new = held * (mu + rho * (b - Gd))
         lam = -w * mu_new
-        scale = 1 + ca.norm_2(grad)
+        scale = 1 + frame.norm(grad)
         tol_lam = -opts.tol_dual * scale
         # release the held tendon on its bound of the most negative multiplier (no step
         # this iteration)
@@ -177,7 +183,7 @@ class BoxActiveSet:
         t = ca.if_else(keep, t, 0.0)
         # Armijo on phi + nu ||b||_1 (b becomes (1 - t) b on a step t)
         nu = 2 * ca.sum1(ca.fabs(mu_new)) + 1e-6
-        slope = minimum(ca.dot(grad, dx) - nu * infeas, 0.0)
+        slope = minimum(ca.dot(grad, dy) - nu * infeas, 0.0)
         r_trial = r_at(g + t * Gd)
         change = 0.5 * ca.dot(r_trial, r_trial) - phi - nu * t * infeas
         accept = change <= 1e-4 * t * slope
@@ -191,7 +197,7 @@ class BoxActiveSet:
         nxt = ca.vertcat(x + t * dx, w_next, ca.if_else((w_next == 0) + reset, 0.0, mu_new))
         primal = ca.sum1(ca.fabs(b) + maximum(lo - g, 0.0) + maximum(g - hi, 0.0))
         # the KKT residual with the multipliers mu_new (= H dx of the model without rho)
-        dual = ca.norm_2(G.T @ mu_new - grad) / scale
+        dual = frame.norm(B.T @ mu_new - grad) / scale
         measures = ca.vertcat(phi, primal, dual, worst)
         # the step bound too: where the model is flat a small gradient can still be far from
         # the stationary point (the thumb)

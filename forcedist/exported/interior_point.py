@@ -11,13 +11,17 @@ import casadi as ca
 
 from forcedist.exported.sx import (
     Sym,
+    at_least,
     cholesky,
     cholesky_solve,
+    decide_above,
     finite,
+    kernel_frame,
     max_step,
     maximum,
     minimum,
     product,
+    ratio_step,
 )
 
 #: primal tolerance (N): the final clip to the bounds moves a force by at most this
@@ -132,45 +136,52 @@ class BoxIP:
         :func:`residual_model`, plus the barrier terms."""
         x, s, z = self.split(state)
         m, opts = self.m, self.opts
-        g, r, J, curv, r_at = residual_model(x, g0, G, residual, local)
+        frame = kernel_frame(G)
+        B = frame.B
+        g = g0 + B @ frame.coords(x)
+        r, J, curv, r_at = residual_model(g, B, lo, residual, local)
         phi = 0.5 * ca.dot(r, r)
         grad = J.T @ r
         rp = ca.vertcat(g - lo, hi - g) - s
-        rd = grad - G.T @ (z[:m] - z[m:])
+        rd = grad - B.T @ (z[:m] - z[m:])
         s_inv, z_inv = 1 / s, 1 / z
         sig = z * s_inv
-        L = cholesky(J.T @ J + G.T @ ca.diag(curv + sig[:m] + sig[m:]) @ G)
+        L = cholesky(J.T @ J + B.T @ ca.diag(curv + sig[:m] + sig[m:]) @ B)
 
-        def direction(rc: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+        def direction(rc: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
             v = rc * s_inv - sig * rp
-            dx = cholesky_solve(L, -rd + G.T @ (v[:m] - v[m:]))
-            Gd = G @ dx
+            dy = cholesky_solve(L, -rd + B.T @ (v[:m] - v[m:]))
+            Gd = B @ dy
             ds = ca.vertcat(Gd, -Gd) + rp
-            return dx, ds, (rc - z * ds) * s_inv
+            return dy, Gd, ds, (rc - z * ds) * s_inv
 
         gap = ca.dot(s, z)
         mu = gap / (2 * m)
-        _, ds_a, dz_a = direction(-s * z)
-        sa = s + max_step(s_inv, ds_a, 1.0) * ds_a
-        za = z + max_step(z_inv, dz_a, 1.0) * dz_a
+        # the affine predictor: dz_a = -z (1 + ds_a / s), so both its step lengths come from
+        # the one ratio ds_a / s
+        ds_a = direction(-s * z)[2]
+        ratio_a = ds_a * s_inv
+        dz_a = -z * (1 + ratio_a)
+        sa = s + ratio_step(ratio_a, 1.0) * ds_a
+        za = z + ratio_step(-1 - ratio_a, 1.0) * dz_a
         sigma = minimum(1.0, (ca.dot(sa, za) / (2 * m) / mu) ** 3)
         # the centring target stays above a tenth of the gap tolerance: driving s_i z_i far
         # below it (Mehrotra's sigma -> 0) only makes the system ill-conditioned while the
         # Gauss-Newton stationarity is still converging
         target = maximum(sigma * mu, 0.1 * opts.tol * (1 + phi) / (2 * m))
-        dx, ds, dz = direction(target - s * z - ds_a * dz_a)
+        dy, Gd, ds, dz = direction(target - s * z - ds_a * dz_a)
         frac = maximum(TAU_MIN, 1 - mu)
-        tp = max_step(s_inv, ds, frac)
+        ratio = ds * s_inv  # shared by the step length and the merit's barrier term
+        tp = ratio_step(ratio, frac)
         td = max_step(z_inv, dz, frac)
         # Armijo on the merit phi - mu sum log s + nu ||c - s||_1 (the primal residual c - s
         # becomes (1 - t) of itself on a step t, so the l1 term lets steps that restore
         # feasibility pass); the barrier change as one log of a product of factors in
         # (0.005, inf). The full step passes on ~97% of iterations.
-        ratio = ds * s_inv
         infeas = ca.sum1(ca.fabs(rp))
         nu = 2 * ca.sum1(z) + 1e-6  # an exact-penalty weight needs nu > max z
-        slope = minimum(ca.dot(grad, dx) - target * ca.sum1(ratio) - nu * infeas, 0.0)
-        r_full = r_at(g + tp * (G @ dx))
+        slope = minimum(ca.dot(grad, dy) - target * ca.sum1(ratio) - nu * infeas, 0.0)
+        r_full = r_at(g + tp * Gd)
         change = (
             0.5 * ca.dot(r_full, r_full)
             - phi
@@ -178,12 +189,13 @@ class BoxIP:
             - nu * tp * infeas
         )
         tp = ca.if_else(change <= 1e-4 * tp * slope, tp, SHORT_STEP * tp)
+        dx = frame.step(dy)
         nxt = ca.vertcat(x + tp * dx, s + tp * ds, z + td * dz)
         # 2-norms (no comparisons, cheaper in C than max-abs; at most sqrt(2m) times larger)
         measures = ca.vertcat(
             phi,
             ca.norm_2(rp),
-            ca.norm_2(rd) / (1 + ca.norm_2(grad)),
+            frame.norm(rd) / (1 + frame.norm(grad)),
             gap / (1 + phi),
         )
         converged = (
@@ -206,35 +218,51 @@ class BoxIP:
 
 
 def residual_model(
-    x: ca.SX,
-    g0: ca.SX | ca.DM,
-    G: ca.SX | ca.DM,
+    g: ca.SX,
+    B: ca.SX | ca.DM,
+    lo: ca.DM,
     residual: Callable[[ca.SX], ca.SX],
     local: LocalResidual | None,
-) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, Callable[[ca.SX], ca.SX]]:
-    """(g, r, J, curv, r_at) at g = g0 + G x, the Gauss-Newton model of the local iterations
-    (:class:`BoxIP`, :class:`.BoxActiveSet`): the residual r(g), its Jacobian J = dr/dg G, the
+) -> tuple[ca.SX, ca.SX, ca.SX, Callable[[ca.SX], ca.SX]]:
+    """(r, J, curv, r_at) at the forces g, the Gauss-Newton model of the local iterations
+    (:class:`BoxIP`, :class:`.BoxActiveSet`) in the coordinates of the basis B of the step's
+    :class:`.KernelFrame`: the residual r(g), its Jacobian J = dr/dg B, the
     positive part curv of the diagonal of sum_i r_i d^2 r_i / dg^2 (the convex part of the
-    second-order term, so the Hessian model J^T J + G^T diag(curv) G is exact Newton where
+    second-order term, so the Hessian model J^T J + B^T diag(curv) B is exact Newton where
     that curvature is >= 0, as for the concave spring law under too little stiffness where
     plain Gauss-Newton overshoots (the thumb), and Gauss-Newton where it is not; for K_q of
     (7.1) the second-order term is diagonal in f: k_t acts per tendon and the derivative term
     is linear in f), and ``r_at(h)``, the plain
     residual at other forces h (the trial point of an Armijo test). Value, Jacobian and
     curvature come from ``local`` if given (:data:`LocalResidual`, so no spring law is
-    differentiated), else from ``residual``."""
-    g = g0 + G @ x
-    gs = ca.SX.sym("g", G.shape[0])
+    differentiated), else from ``residual``.
+
+    Both are taken at the forces held at f_min from below (``lo``; :func:`.sx.at_least`: g
+    itself in the force range), where a spring law's branches for lower forces are decided
+    away (:func:`.sx.decide_above`): only an iterate that is not yet primal feasible (an
+    infeasible start) has a force below f_min, and its model is then that of the nearest
+    forces >= f_min."""
+    gs, u = ca.SX.sym("g", B.shape[0]), ca.SX.sym("u", B.shape[0])
+    g_lo = at_least(g, lo)
     # residual(gs), not of g: its derivative term differentiates in q with f held fixed,
     # and g or the trial point may depend on q through the data
-    r_plain = residual(gs)
-    r_g, p, p_g = (r_plain, ca.SX(0, 1), ca.SX(0, 1)) if local is None else local(gs, g)
+    r_plain = decide_above(residual(gs), gs, lo)
+    if local is None:
+        r_g, p, p_g = r_plain, ca.SX(0, 1), ca.SX(0, 1)
+    else:
+        r_g, p, p_u = local(gs, u)
+        p_g = ca.substitute(decide_above(p_u, u, lo), u, g_lo)
     rr = ca.SX.sym("r", r_g.numel())
     curv_g = ca.substitute(ca.diag(ca.hessian(ca.dot(rr, r_g), gs)[0]), rr, r_g)
     r, dr_dg, curv = ca.substitute(
-        [r_g, ca.jacobian(r_g, gs), curv_g], [ca.vertcat(gs, p)], [ca.vertcat(g, p_g)]
+        [r_g, ca.jacobian(r_g, gs), curv_g], [ca.vertcat(gs, p)], [ca.vertcat(g_lo, p_g)]
     )
-    return g, r, dr_dg @ G, maximum(curv, 0.0), lambda h: ca.substitute(r_plain, gs, h)
+    return (
+        r,
+        dr_dg @ B,
+        maximum(curv, 0.0),
+        lambda h: ca.substitute(r_plain, gs, at_least(h, lo)),
+    )
 
 
 __all__ = [

@@ -8,7 +8,11 @@ matters the callers test finiteness separately.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
+import numpy as np
+import scipy.linalg
 
 #: what the helpers take: an SX expression, a numeric DM or a number
 Sym = ca.SX | ca.DM | float
@@ -80,7 +84,69 @@ def clip(f: ca.SX, lo: ca.DM, hi: ca.DM) -> ca.SX:
 
 def max_step(x_inv: ca.SX, dx: ca.SX, frac: Sym) -> ca.SX:
     """Largest t in (0, 1] with x + t dx >= (1 - frac) x, for x > 0 given as 1/x."""
-    return frac / maximum(frac, vmax(-dx * x_inv))
+    return ratio_step(dx * x_inv, frac)
+
+
+def ratio_step(ratio: ca.SX, frac: Sym) -> ca.SX:
+    """Largest t in (0, 1] with 1 + t ratio >= 1 - frac (ratio = dx / x, x > 0)."""
+    return frac / maximum(frac, -vmin(ratio))
+
+
+def at_least(x: ca.SX, lo: ca.DM) -> ca.SX:
+    """max(x, lo), exactly x where x >= lo."""
+    return x + ca.if_else(x < lo, lo - x, 0.0)
+
+
+def decide_above(expr: ca.SX, u: ca.SX, lo: ca.DM) -> ca.SX:
+    """``expr`` with every comparison of an entry u_i of the symbols u against a constant
+    that u_i >= lo_i decides replaced by its value, so that the branches for u_i < lo_i (a
+    spring law's continuation below the force range, for forces >= f_min) drop out; valid
+    where u >= lo. ``expr`` itself where it holds an operation this does not replay (a call:
+    a table law's segment lookup)."""
+    rest = [v for v in ca.symvar(expr) if not ca.depends_on(v, u)]
+    fn = ca.Function("decide", [u, ca.vertcat(*rest)], [ca.vec(expr)])
+    inputs = [ca.vertsplit(u), rest]
+    bound = np.asarray(ca.DM(lo), float).ravel()
+    work: list = [None] * fn.sz_w()
+    low: dict[int, float] = {}  # work slots holding an entry of u: its lower bound
+    out = [ca.SX(0)] * expr.numel()
+    for k in range(fn.n_instructions()):
+        op, i, o = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
+        if op == ca.OP_OUTPUT:
+            out[o[1]] = work[i[0]]
+            continue
+        if op == ca.OP_CALL:
+            return expr
+        if op == ca.OP_INPUT:
+            value = inputs[i[0]][i[1]]
+        elif op == ca.OP_CONST:
+            value = ca.SX(fn.instruction_constant(k))
+        else:
+            args = [work[j] for j in i]
+            value = _decided(op, args, [low.get(j) for j in i])
+            if value is None:
+                value = ca.SX.unary(op, *args) if len(args) == 1 else ca.SX.binary(op, *args)
+        low.pop(o[0], None)
+        if op == ca.OP_INPUT and i[0] == 0:
+            low[o[0]] = bound[i[1]]
+        work[o[0]] = value
+    return ca.reshape(ca.vertcat(*out), expr.shape)
+
+
+def _decided(op: int, args: list, low: list) -> ca.SX | None:
+    """The value of a comparison a < b or a <= b that the lower bounds decide (one side an
+    entry of u with its lower bound, the other a constant), else None."""
+    if op not in (ca.OP_LT, ca.OP_LE) or len(args) != 2:
+        return None
+    (a, b), (low_a, low_b) = args, low
+    strict = op == ca.OP_LT
+    if low_a is not None and b.is_constant():  # u < c, u <= c: false when u >= lo beyond c
+        c = float(b)
+        return ca.SX(0.0) if (low_a >= c if strict else low_a > c) else None
+    if low_b is not None and a.is_constant():  # c < u, c <= u: true when lo beyond c
+        c = float(a)
+        return ca.SX(1.0) if (low_b > c if strict else low_b >= c) else None
+    return None
 
 
 def cholesky(M: ca.SX) -> list[list[ca.SX]]:
@@ -131,6 +197,62 @@ def function(
     return ca.Function(name, inputs, outputs, names_in, names_out, {"cse": True})
 
 
+@dataclass(frozen=True)
+class KernelFrame:
+    """The coordinates a local step computes in: the state holds x, the coordinates of the
+    forces in the orthonormal basis G (g = g0 + G x); the step works in y = ``from_x`` x with
+    the basis ``B`` = G ``to_x`` of the same space (g = g0 + B y), chosen so that products
+    with B are cheap, and maps its step back by dx = ``to_x`` dy. ``metric`` = (B^T B)^-1
+    gives the 2-norms of the state's coordinates: ||G^T v||^2 = u^T metric u for u = B^T v.
+    None: B = G (y = x)."""
+
+    B: ca.SX | ca.DM
+    to_x: ca.DM | None = None
+    from_x: ca.DM | None = None
+    metric: ca.DM | None = None
+
+    def coords(self, x: ca.SX) -> ca.SX:
+        return x if self.from_x is None else self.from_x @ x
+
+    def step(self, dy: ca.SX) -> ca.SX:
+        return dy if self.to_x is None else self.to_x @ dy
+
+    def norm(self, u: ca.SX) -> ca.SX:
+        """The 2-norm in the state's coordinates of u = B^T v (a gradient in y)."""
+        return ca.norm_2(u) if self.metric is None else ca.sqrt(ca.dot(u, self.metric @ u))
+
+    def trace(self, H: ca.SX) -> ca.SX:
+        """The trace in the state's coordinates of H = B^T A B (a Hessian in y)."""
+        return ca.trace(H) if self.metric is None else ca.sum1(ca.sum2(H * self.metric))
+
+
+#: entries of the reduced basis this close to an integer (relative to 1) are that integer
+SNAP_TOL = 64 * np.finfo(float).eps
+
+
+def kernel_frame(G: ca.SX | ca.DM) -> KernelFrame:
+    """The :class:`KernelFrame` of the basis G: for a constant G its reduced row echelon form
+    B = G G_S^-1 (S: r rows of G picked by a QR factorisation of G^T with column pivoting, so
+    G_S is well conditioned and B_S = I), with entries within ``SNAP_TOL`` of an integer
+    rounded to it: a block-structured kernel, such as the Awiwi index finger's, then has a
+    sparse B of entries +-1, and the Gauss-Newton products J = dr/dg B, B^T D B and B dy cost a
+    fraction of those with G. A symbolic G (a position-dependent coupling) is kept."""
+    if not isinstance(G, ca.DM):
+        return KernelFrame(G)
+    Gn = np.asarray(G, float)
+    qr = scipy.linalg.qr(Gn.T, mode="economic", pivoting=True)
+    rows = np.asarray(qr[-1])[: Gn.shape[1]]
+    to_x = np.linalg.inv(Gn[rows])
+    B = Gn @ to_x
+    near = np.abs(B - np.round(B)) <= SNAP_TOL
+    B[near] = np.round(B[near])
+    B[rows] = np.eye(Gn.shape[1])
+    parts = [B, to_x, Gn[rows], np.linalg.inv(B.T @ B)]
+    for a in parts[1:]:
+        a[np.abs(a) <= SNAP_TOL * np.abs(a).max()] = 0.0
+    return KernelFrame(*(ca.sparsify(ca.DM(a)) for a in parts))
+
+
 def kernel_basis(P: ca.SX, blocks: tuple) -> tuple[ca.SX, ca.SX]:
     """(pinv(P^T), W) for a symbolic m x n P without an SVD. Per block (tendons T, joints J) of a
     block-diagonal P: pinv(B^T) = B (B^T B)^-1 and the projector N = I - B (B^T B)^-1 B^T onto
@@ -164,22 +286,28 @@ def kernel_basis(P: ca.SX, blocks: tuple) -> tuple[ca.SX, ca.SX]:
 
 
 __all__ = [
+    "SNAP_TOL",
+    "KernelFrame",
     "Sym",
     "argmin",
+    "at_least",
     "backward_solve",
     "broadcast",
     "cholesky",
     "cholesky_solve",
     "clip",
+    "decide_above",
     "finite",
     "forward_solve",
     "function",
     "in_box",
     "kernel_basis",
+    "kernel_frame",
     "max_step",
     "maximum",
     "minimum",
     "product",
+    "ratio_step",
     "vmax",
     "vmin",
     "within",
