@@ -22,6 +22,7 @@ from forcedist.exported.sx import (
     minimum,
     product,
     ratio_step,
+    vmax,
 )
 
 #: primal tolerance (N): the final clip to the bounds moves a force by at most this
@@ -128,7 +129,8 @@ class BoxIP:
         residual: Callable[[ca.SX], ca.SX],
         local: LocalResidual | None = None,
     ) -> tuple[ca.SX, ca.SX, ca.SX]:
-        """(next, flag, measures); measures = [phi, primal, dual, gap] residuals at ``state``.
+        """(next, flag, measures); measures = [phi, primal, dual, gap] residuals at ``state``
+        (primal: the 1-norm of c(x) - s).
 
         ``residual(g)`` is the residual as a function of the constrained quantity g (the
         forces), evaluated at the trial point of the Armijo test; ``local`` its Taylor model
@@ -148,28 +150,29 @@ class BoxIP:
         sig = z * s_inv
         L = cholesky(J.T @ J + B.T @ ca.diag(curv + sig[:m] + sig[m:]) @ B)
 
-        def direction(rc: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-            v = rc * s_inv - sig * rp
+        def direction(rc_s: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+            """The step for the complementarity residual rc = rc_s s."""
+            v = rc_s - sig * rp
             dy = cholesky_solve(L, -rd + B.T @ (v[:m] - v[m:]))
             Gd = B @ dy
             ds = ca.vertcat(Gd, -Gd) + rp
-            return dy, Gd, ds, (rc - z * ds) * s_inv
+            return dy, Gd, ds, rc_s - sig * ds
 
         gap = ca.dot(s, z)
         mu = gap / (2 * m)
         # the affine predictor: dz_a = -z (1 + ds_a / s), so both its step lengths come from
         # the one ratio ds_a / s
-        ds_a = direction(-s * z)[2]
+        ds_a = direction(-z)[2]
         ratio_a = ds_a * s_inv
         dz_a = -z * (1 + ratio_a)
         sa = s + ratio_step(ratio_a, 1.0) * ds_a
-        za = z + ratio_step(-1 - ratio_a, 1.0) * dz_a
+        za = z + dz_a / (1 + maximum(vmax(ratio_a), 0.0))  # ratio_step(-1 - ratio_a, 1)
         sigma = minimum(1.0, (ca.dot(sa, za) / (2 * m) / mu) ** 3)
         # the centring target stays above a tenth of the gap tolerance: driving s_i z_i far
         # below it (Mehrotra's sigma -> 0) only makes the system ill-conditioned while the
         # Gauss-Newton stationarity is still converging
         target = maximum(sigma * mu, 0.1 * opts.tol * (1 + phi) / (2 * m))
-        dy, Gd, ds, dz = direction(target - s * z - ds_a * dz_a)
+        dy, Gd, ds, dz = direction((target - ds_a * dz_a) * s_inv - z)
         frac = maximum(TAU_MIN, 1 - mu)
         ratio = ds * s_inv  # shared by the step length and the merit's barrier term
         tp = ratio_step(ratio, frac)
@@ -191,10 +194,11 @@ class BoxIP:
         tp = ca.if_else(change <= 1e-4 * tp * slope, tp, SHORT_STEP * tp)
         dx = frame.step(dy)
         nxt = ca.vertcat(x + tp * dx, s + tp * ds, z + td * dz)
-        # 2-norms (no comparisons, cheaper in C than max-abs; at most sqrt(2m) times larger)
+        # the primal residual's 1-norm (summed for the merit already), the others' 2-norms (no
+        # comparisons, cheaper in C than max-abs; at most sqrt(2m) times larger)
         measures = ca.vertcat(
             phi,
-            ca.norm_2(rp),
+            infeas,
             frame.norm(rd) / (1 + frame.norm(grad)),
             gap / (1 + phi),
         )
