@@ -48,6 +48,7 @@ polytope of its own (without that, the thumb's multimodal suite missed one optim
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import casadi as ca
 
@@ -60,6 +61,7 @@ from forcedist.exported.interior_point import (
     residual_model,
 )
 from forcedist.exported.sx import (
+    KernelFrame,
     Sym,
     argmin,
     cholesky,
@@ -131,101 +133,167 @@ class BoxActiveSet:
         """(next, flag, measures); measures = [phi, primal, dual, min lambda] at ``state``
         (``residual`` and ``local`` as for :meth:`.BoxIP.step`)."""
         x, w, mu = self.split(state)
-        m, opts = self.m, self.opts
         frame = kernel_frame(G)
-        B = frame.B
-        g = g0 + B @ frame.coords(x)
-        r, J, curv, r_at = residual_model(g, B, lo, residual, local)
-        phi = 0.5 * ca.dot(r, r)
-        grad = J.T @ r
-        held = w * w
-        bound = ca.if_else(w < 0, lo, hi)
-        b = held * (bound - g)
-        # the Newton step with the held rows by an augmented Lagrangian: the penalty rho on
-        # the held rows' residual and the multipliers mu of the previous iteration; at a fixed
-        # point mu_new = mu, so the held rows are met exactly and mu_new are the multipliers
-        JJ = J.T @ J
-        size = 1 + frame.trace(JJ)
-        rho = RHO * (size + ca.sum1(curv))
-        L = cholesky(JJ + B.T @ ca.diag(curv + REG * size + rho * held) @ B)
-        dy = cholesky_solve(L, B.T @ (held * (mu + rho * b)) - grad)
-        Gd = B @ dy
-        dx = frame.step(dy)
-        mu_new = held * (mu + rho * (b - Gd))
-        lam = -w * mu_new
-        scale = 1 + frame.norm(grad)
-        tol_lam = -opts.tol_dual * scale
-        # release the held tendon on its bound of the most negative multiplier (no step
-        # this iteration)
-        lam = ca.if_else(ca.fabs(b) <= PRIMAL_TOL, lam, 0.0)
-        worst, pick = argmin(lam, 0.0)
-        release = worst < tol_lam
-        # ratio test on the free tendons
-        eps = 1e-14
-        room = ca.if_else(Gd < 0, lo - g, hi - g)
-        t_row = ca.if_else(held + (ca.fabs(Gd) <= eps), 2.0, maximum(room / Gd, 0.0))
-        t, add = argmin(t_row, 1.0)
-        # the held rows are not met and the step cannot meet them (they are inconsistent):
-        # held tendons inside their bounds are released (a guess of the working set that does
-        # not fit, e.g. the previous tick's degenerate vertex), no step; when only violated
-        # ones are left (an infeasible torque, as a rule) the iteration stops (flag 2) at
-        # ``state``, which is not primal feasible, so the driver runs the fallback at once
-        infeas = ca.sum1(ca.fabs(b))
-        inconsistent = (
-            (infeas > PRIMAL_TOL)
-            * (ca.sum1(ca.fabs(b - held * Gd)) > 1e-3 * infeas + 10 * PRIMAL_TOL)
-            * (1 - release)
-        )
-        violated = held * ((g < lo - PRIMAL_TOL) + (g > hi + PRIMAL_TOL))
-        reset = inconsistent * (ca.sum1(held - violated) > 0)
-        stalled = inconsistent * (1 - reset)
+        n = newton_step(frame, g0 + frame.B @ frame.coords(x), w, mu, lo, hi, residual, local)
+        scale = 1 + frame.norm(n.grad)
+        tol_lam = -self.opts.tol_dual * scale
+        worst, pick, release = release_test(n, w, tol_lam)
+        t, add = ratio_test(n, lo, hi)
+        reset, stalled, violated = inconsistency(n, lo, hi, release)
         keep = 1 - release - reset
         t = ca.if_else(keep, t, 0.0)
-        # Armijo on phi + nu ||b||_1 (b becomes (1 - t) b on a step t)
-        nu = 2 * ca.sum1(ca.fabs(mu_new)) + 1e-6
-        slope = minimum(ca.dot(grad, dy) - nu * infeas, 0.0)
-        r_trial = r_at(g + t * Gd)
-        change = 0.5 * ca.dot(r_trial, r_trial) - phi - nu * t * infeas
-        accept = change <= 1e-4 * t * slope
-        index = ca.DM(range(m))
+        accept = armijo(n, t)
+        index = ca.DM(range(self.m))
         w_next = ca.if_else(
             (index == pick) * release + reset * (1 - violated),
             0.0,
-            ca.if_else((index == add) * accept * keep, ca.if_else(Gd > 0, 1.0, -1.0), w),
+            ca.if_else((index == add) * accept * keep, ca.if_else(n.Gd > 0, 1.0, -1.0), w),
         )
-        t = ca.if_else(accept, t, SHORT_STEP * t)
-        nxt = ca.vertcat(x + t * dx, w_next, ca.if_else((w_next == 0) + reset, 0.0, mu_new))
-        primal = ca.sum1(ca.fabs(b) + maximum(lo - g, 0.0) + maximum(g - hi, 0.0))
-        # the KKT residual with the multipliers mu_new (= H dx of the model without rho)
-        dual = frame.norm(B.T @ mu_new - grad) / scale
-        measures = ca.vertcat(phi, primal, dual, worst)
+        t_taken = ca.if_else(accept, t, SHORT_STEP * t)
+        nxt = ca.vertcat(
+            x + t_taken * frame.step(n.dy),
+            w_next,
+            ca.if_else((w_next == 0) + reset, 0.0, n.mu),
+        )
+        primal, dual = kkt_residuals(frame, n, lo, hi, scale)
+        small = ca.dot(frame.step(n.dy), frame.step(n.dy)) <= STEP_TOL**2
         # the step bound too: where the model is flat a small gradient can still be far from
         # the stationary point (the thumb)
         converged = (
             (primal <= PRIMAL_TOL)
-            * (dual <= opts.tol_dual)
-            * (ca.dot(dx, dx) <= STEP_TOL**2)
+            * (dual <= self.opts.tol_dual)
+            * small
             * (worst >= tol_lam)
-            * finite(ca.vertcat(phi, grad))
+            * finite(ca.vertcat(n.phi, n.grad))
         )
         # converged at next: a full step, nothing released or added, of at most STEP_TOL,
         # that meets the held rows (mu settled)
         settled = (
             accept
-            * (t == 1)
+            * (t_taken == 1)
             * keep
-            * (ca.dot(dx, dx) <= STEP_TOL**2)
-            * (ca.sum1(ca.fabs(held * (b - Gd))) <= 0.1 * PRIMAL_TOL)
+            * small
+            * (ca.sum1(ca.fabs(n.held * (n.b - n.Gd))) <= 0.1 * PRIMAL_TOL)
             * (worst >= tol_lam)
         )
         flag = ca.if_else(
             converged, 1, ca.if_else(finite(nxt) * (1 - stalled), ca.if_else(settled, 3, 0), 2)
         )
-        return nxt, flag, measures
+        return nxt, flag, ca.vertcat(n.phi, primal, dual, worst)
+
+
+@dataclass(frozen=True)
+class NewtonStep:
+    """The model and the Newton step of one active-set iteration (step 1 of the module
+    docstring), in the coordinates y of the step's :class:`.KernelFrame`."""
+
+    g: ca.SX  #: the forces
+    phi: ca.SX  #: 0.5 ||r||^2 at g
+    grad: ca.SX  #: J^T r
+    held: ca.SX  #: 1 for the tendons of the working set
+    b: ca.SX  #: the held tendons' distances to their bounds
+    dy: ca.SX  #: the step
+    Gd: ca.SX  #: the forces' change B dy
+    mu: ca.SX  #: the held rows' multipliers after the step
+    r_at: Callable[[ca.SX], ca.SX]  #: the residual at other forces
+
+
+def newton_step(
+    frame: KernelFrame,
+    g: ca.SX,
+    w: ca.SX,
+    mu: ca.SX,
+    lo: ca.DM,
+    hi: ca.DM,
+    residual: Callable[[ca.SX], ca.SX],
+    local: LocalResidual | None,
+) -> NewtonStep:
+    """The Gauss-Newton step at the forces g with the held rows by an augmented Lagrangian:
+    the penalty rho on the held rows' residual and the multipliers mu of the previous
+    iteration; at a fixed point the new multipliers equal mu, so the held rows are met
+    exactly and they are the multipliers."""
+    B = frame.B
+    r, J, curv, r_at = residual_model(g, B, lo, residual, local)
+    grad = J.T @ r
+    held = w * w
+    b = held * (ca.if_else(w < 0, lo, hi) - g)
+    JJ = J.T @ J
+    size = 1 + frame.trace(JJ)
+    rho = RHO * (size + ca.sum1(curv))
+    L = cholesky(JJ + B.T @ ca.diag(curv + REG * size + rho * held) @ B)
+    dy = cholesky_solve(L, B.T @ (held * (mu + rho * b)) - grad)
+    Gd = B @ dy
+    mu_new = held * (mu + rho * (b - Gd))
+    return NewtonStep(g, 0.5 * ca.dot(r, r), grad, held, b, dy, Gd, mu_new, r_at)
+
+
+def kkt_residuals(
+    frame: KernelFrame, n: NewtonStep, lo: ca.DM, hi: ca.DM, scale: ca.SX
+) -> tuple[ca.SX, ca.SX]:
+    """(primal, dual): the held tendons' distances to their bounds plus the bound violations
+    (1-norm), and the KKT residual with the new multipliers (= H dy of the model without rho)
+    relative to ``scale``."""
+    primal = ca.sum1(ca.fabs(n.b) + maximum(lo - n.g, 0.0) + maximum(n.g - hi, 0.0))
+    return primal, frame.norm(frame.B.T @ n.mu - n.grad) / scale
+
+
+def armijo(n: NewtonStep, t: ca.SX) -> ca.SX:
+    """1 when the step t passes the Armijo test of phi + nu ||b||_1 (b becomes (1 - t) b on a
+    step t)."""
+    infeas = ca.sum1(ca.fabs(n.b))
+    nu = 2 * ca.sum1(ca.fabs(n.mu)) + 1e-6
+    slope = minimum(ca.dot(n.grad, n.dy) - nu * infeas, 0.0)
+    r_trial = n.r_at(n.g + t * n.Gd)
+    change = 0.5 * ca.dot(r_trial, r_trial) - n.phi - nu * t * infeas
+    return change <= 1e-4 * t * slope
+
+
+def release_test(n: NewtonStep, w: ca.SX, tol_lam: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(worst, pick, release): the most negative multiplier lambda_i = -w_i mu_i of a held
+    tendon on its bound, its index, and whether it is below ``tol_lam``, so that tendon is
+    released (without a step this iteration)."""
+    lam = ca.if_else(ca.fabs(n.b) <= PRIMAL_TOL, -w * n.mu, 0.0)
+    worst, pick = argmin(lam, 0.0)
+    return worst, pick, worst < tol_lam
+
+
+def ratio_test(n: NewtonStep, lo: ca.DM, hi: ca.DM) -> tuple[ca.SX, ca.SX]:
+    """(t, add): the longest step in (0, 1] that keeps the free tendons in bounds, and the
+    tendon whose bound it meets (-1: none)."""
+    room = ca.if_else(n.Gd < 0, lo - n.g, hi - n.g)
+    t_row = ca.if_else(n.held + (ca.fabs(n.Gd) <= 1e-14), 2.0, maximum(room / n.Gd, 0.0))
+    return argmin(t_row, 1.0)
+
+
+def inconsistency(
+    n: NewtonStep, lo: ca.DM, hi: ca.DM, release: ca.SX
+) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(reset, stalled, violated) when the held rows are not met and the step cannot meet
+    them (they are inconsistent): the held tendons inside their bounds are released (reset:
+    a guess of the working set that does not fit, e.g. the previous tick's degenerate
+    vertex), no step; when only violated ones are left (an infeasible torque, as a rule) the
+    iteration stops (stalled, flag 2) at ``state``, which is not primal feasible, so the
+    driver runs the fallback at once. ``violated``: the held tendons out of bounds."""
+    infeas = ca.sum1(ca.fabs(n.b))
+    inconsistent = (
+        (infeas > PRIMAL_TOL)
+        * (ca.sum1(ca.fabs(n.b - n.held * n.Gd)) > 1e-3 * infeas + 10 * PRIMAL_TOL)
+        * (1 - release)
+    )
+    violated = n.held * ((n.g < lo - PRIMAL_TOL) + (n.g > hi + PRIMAL_TOL))
+    reset = inconsistent * (ca.sum1(n.held - violated) > 0)
+    return reset, inconsistent * (1 - reset), violated
 
 
 __all__ = [
     "REG",
     "RHO",
     "BoxActiveSet",
+    "NewtonStep",
+    "armijo",
+    "inconsistency",
+    "kkt_residuals",
+    "newton_step",
+    "ratio_test",
+    "release_test",
 ]
