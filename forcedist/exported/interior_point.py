@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from forcedist.exported.sx import (
+    KernelFrame,
     Sym,
     at_least,
     cholesky,
@@ -137,88 +138,134 @@ class BoxIP:
         (:data:`LocalResidual`); the Hessian model J^T J + G^T diag(curv) G of
         :func:`residual_model`, plus the barrier terms."""
         x, s, z = self.split(state)
-        m, opts = self.m, self.opts
+        opts = self.opts
         frame = kernel_frame(G)
-        B = frame.B
-        g = g0 + B @ frame.coords(x)
-        r, J, curv, r_at = residual_model(g, B, lo, residual, local)
-        phi = 0.5 * ca.dot(r, r)
-        grad = J.T @ r
-        rp = ca.vertcat(g - lo, hi - g) - s
-        rd = grad - B.T @ (z[:m] - z[m:])
-        s_inv, z_inv = 1 / s, 1 / z
-        sig = z * s_inv
-        L = cholesky(J.T @ J + B.T @ ca.diag(curv + sig[:m] + sig[m:]) @ B)
-
-        def direction(rc_s: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-            """The step for the complementarity residual rc = rc_s s."""
-            v = rc_s - sig * rp
-            dy = cholesky_solve(L, -rd + B.T @ (v[:m] - v[m:]))
-            Gd = B @ dy
-            ds = ca.vertcat(Gd, -Gd) + rp
-            return dy, Gd, ds, rc_s - sig * ds
-
-        gap = ca.dot(s, z)
-        mu = gap / (2 * m)
-        # the affine predictor: dz_a = -z (1 + ds_a / s), so both its step lengths come from
-        # the one ratio ds_a / s
-        ds_a = direction(-z)[2]
-        ratio_a = ds_a * s_inv
-        dz_a = -z * (1 + ratio_a)
-        sa = s + ratio_step(ratio_a, 1.0) * ds_a
-        za = z + dz_a / (1 + maximum(vmax(ratio_a), 0.0))  # ratio_step(-1 - ratio_a, 1)
-        sigma = minimum(1.0, (ca.dot(sa, za) / (2 * m) / mu) ** 3)
-        # the centring target stays above a tenth of the gap tolerance: driving s_i z_i far
-        # below it (Mehrotra's sigma -> 0) only makes the system ill-conditioned while the
-        # Gauss-Newton stationarity is still converging
-        target = maximum(sigma * mu, 0.1 * opts.tol * (1 + phi) / (2 * m))
-        dy, Gd, ds, dz = direction((target - ds_a * dz_a) * s_inv - z)
+        k = BarrierSystem.at(frame, g0 + frame.B @ frame.coords(x), s, z, lo, hi, residual, local)
+        dy, Gd, ds, dz, target, mu = predictor_corrector(k, opts.tol)
         frac = maximum(TAU_MIN, 1 - mu)
-        ratio = ds * s_inv  # shared by the step length and the merit's barrier term
-        tp = ratio_step(ratio, frac)
-        td = max_step(z_inv, dz, frac)
-        # Armijo on the merit phi - mu sum log s + nu ||c - s||_1 (the primal residual c - s
-        # becomes (1 - t) of itself on a step t, so the l1 term lets steps that restore
-        # feasibility pass); the barrier change as one log of a product of factors in
-        # (0.005, inf). The full step passes on ~97% of iterations.
-        infeas = ca.sum1(ca.fabs(rp))
-        nu = 2 * ca.sum1(z) + 1e-6  # an exact-penalty weight needs nu > max z
-        slope = minimum(ca.dot(grad, dy) - target * ca.sum1(ratio) - nu * infeas, 0.0)
-        r_full = r_at(g + tp * Gd)
-        change = (
-            0.5 * ca.dot(r_full, r_full)
-            - phi
-            - target * ca.log(product(1 + tp * ratio))
-            - nu * tp * infeas
-        )
-        tp = ca.if_else(change <= 1e-4 * tp * slope, tp, SHORT_STEP * tp)
+        ratio = ds * k.s_inv  # shared by the step length and the merit's barrier term
+        tp = armijo(k, dy, Gd, ratio, ratio_step(ratio, frac), target)
+        td = max_step(1 / z, dz, frac)
         dx = frame.step(dy)
-        nxt = ca.vertcat(x + tp * dx, s + tp * ds, z + td * dz)
-        # the primal residual's 1-norm (summed for the merit already), the others' 2-norms (no
+        s_new, z_new = s + tp * ds, z + td * dz
+        nxt = ca.vertcat(x + tp * dx, s_new, z_new)
+        # the primal residual's 1-norm (summed for the merit too), the others' 2-norms (no
         # comparisons, cheaper in C than max-abs; at most sqrt(2m) times larger)
         measures = ca.vertcat(
-            phi,
-            infeas,
-            frame.norm(rd) / (1 + frame.norm(grad)),
-            gap / (1 + phi),
+            k.phi,
+            k.infeas,
+            frame.norm(k.rd) / (1 + frame.norm(k.grad)),
+            ca.dot(s, z) / (1 + k.phi),
         )
         converged = (
             (measures[1] <= PRIMAL_TOL)
             * (measures[2] <= opts.tol_dual)
             * (measures[3] <= opts.tol)
-            * finite(ca.vertcat(phi, rp, rd))
+            * finite(ca.vertcat(k.phi, k.rp, k.rd))
         )
         # or converged at ``next``: the Newton step solved the linearised conditions, moved the
         # forces by at most STEP_TOL (2-norm) and leaves complementarity and feasibility in
         # tolerance
-        s_new, z_new = s + tp * ds, z + td * dz
         settled = (
             (tp * tp * ca.dot(dx, dx) <= STEP_TOL**2)  # ||G dx|| = ||dx||: G orthonormal
             * ((1 - tp) * measures[1] <= PRIMAL_TOL)
-            * (ca.dot(s_new, z_new) <= opts.tol * (1 + phi))
+            * (ca.dot(s_new, z_new) <= opts.tol * (1 + k.phi))
         )
         flag = ca.if_else(converged, 1, ca.if_else(finite(nxt), ca.if_else(settled, 3, 0), 2))
         return nxt, flag, measures
+
+
+@dataclass(frozen=True)
+class BarrierSystem:
+    """The primal-dual Newton system of one interior-point iteration at the forces g, slacks
+    s and duals z, in the coordinates y of the step's :class:`.KernelFrame` (basis B): the
+    Gauss-Newton model of :func:`residual_model` plus the barrier terms, factorised once."""
+
+    B: ca.SX | ca.DM
+    s: ca.SX
+    z: ca.SX
+    phi: ca.SX  #: 0.5 ||r||^2 at g
+    grad: ca.SX  #: J^T r
+    rp: ca.SX  #: the primal residual [g - lo; hi - g] - s
+    rd: ca.SX  #: the dual residual grad - B^T (z_lo - z_hi)
+    s_inv: ca.SX
+    sig: ca.SX  #: z / s
+    L: list[list[ca.SX]]  #: Cholesky factor of J^T J + B^T diag(curv + sig_lo + sig_hi) B
+    g: ca.SX
+    r_at: Callable[[ca.SX], ca.SX]  #: the residual at other forces
+
+    @staticmethod
+    def at(
+        frame: KernelFrame,
+        g: ca.SX,
+        s: ca.SX,
+        z: ca.SX,
+        lo: ca.DM,
+        hi: ca.DM,
+        residual: Callable[[ca.SX], ca.SX],
+        local: LocalResidual | None,
+    ) -> BarrierSystem:
+        B, m = frame.B, g.numel()
+        r, J, curv, r_at = residual_model(g, B, lo, residual, local)
+        grad = J.T @ r
+        s_inv = 1 / s
+        sig = z * s_inv
+        L = cholesky(J.T @ J + B.T @ ca.diag(curv + sig[:m] + sig[m:]) @ B)
+        rp = ca.vertcat(g - lo, hi - g) - s
+        rd = grad - B.T @ (z[:m] - z[m:])
+        return BarrierSystem(B, s, z, 0.5 * ca.dot(r, r), grad, rp, rd, s_inv, sig, L, g, r_at)
+
+    @property
+    def infeas(self) -> ca.SX:
+        """||rp||_1."""
+        return ca.sum1(ca.fabs(self.rp))
+
+    def direction(self, rc_s: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+        """(dy, B dy, ds, dz) for the complementarity residual rc = rc_s s."""
+        m = self.g.numel()
+        v = rc_s - self.sig * self.rp
+        dy = cholesky_solve(self.L, -self.rd + self.B.T @ (v[:m] - v[m:]))
+        Gd = self.B @ dy
+        ds = ca.vertcat(Gd, -Gd) + self.rp
+        return dy, Gd, ds, rc_s - self.sig * ds
+
+
+def predictor_corrector(k: BarrierSystem, tol: float) -> tuple[ca.SX, ...]:
+    """(dy, B dy, ds, dz, target, mu): Mehrotra's predictor-corrector direction, centred on
+    the complementarity target sigma mu, sigma = (mu_affine / mu)^3."""
+    s, z, m = k.s, k.z, k.g.numel()
+    mu = ca.dot(s, z) / (2 * m)
+    # the affine predictor: dz_a = -z (1 + ds_a / s), so both its step lengths come from the
+    # one ratio ds_a / s
+    ds_a = k.direction(-z)[2]
+    ratio_a = ds_a * k.s_inv
+    dz_a = -z * (1 + ratio_a)
+    sa = s + ratio_step(ratio_a, 1.0) * ds_a
+    za = z + dz_a / (1 + maximum(vmax(ratio_a), 0.0))  # ratio_step(-1 - ratio_a, 1)
+    sigma = minimum(1.0, (ca.dot(sa, za) / (2 * m) / mu) ** 3)
+    # the centring target stays above a tenth of the gap tolerance: driving s_i z_i far
+    # below it (Mehrotra's sigma -> 0) only makes the system ill-conditioned while the
+    # Gauss-Newton stationarity is still converging
+    target = maximum(sigma * mu, 0.1 * tol * (1 + k.phi) / (2 * m))
+    return (*k.direction((target - ds_a * dz_a) * k.s_inv - z), target, mu)
+
+
+def armijo(k: BarrierSystem, dy: ca.SX, Gd: ca.SX, ratio: ca.SX, tp: ca.SX, target: ca.SX) -> ca.SX:
+    """The primal step: ``tp``, or ``SHORT_STEP`` of it when it fails the Armijo test on the
+    merit phi - mu sum log s + nu ||c - s||_1 (the primal residual c - s becomes (1 - t) of
+    itself on a step t, so the l1 term lets steps that restore feasibility pass); the barrier
+    change as one log of a product of factors in (0.005, inf) (ratio = ds / s). The full step
+    passes on ~97% of iterations."""
+    nu = 2 * ca.sum1(k.z) + 1e-6  # an exact-penalty weight needs nu > max z
+    slope = minimum(ca.dot(k.grad, dy) - target * ca.sum1(ratio) - nu * k.infeas, 0.0)
+    r_full = k.r_at(k.g + tp * Gd)
+    change = (
+        0.5 * ca.dot(r_full, r_full)
+        - k.phi
+        - target * ca.log(product(1 + tp * ratio))
+        - nu * tp * k.infeas
+    )
+    return ca.if_else(change <= 1e-4 * tp * slope, tp, SHORT_STEP * tp)
 
 
 def residual_model(
@@ -280,9 +327,12 @@ __all__ = [
     "TAU_MIN",
     "WARM_MARGIN",
     "WARM_MU",
+    "BarrierSystem",
     "BoxIP",
     "LocalResidual",
     "RealtimeOptions",
+    "armijo",
     "check_iterations",
+    "predictor_corrector",
     "residual_model",
 ]
