@@ -30,6 +30,10 @@ from forcedist.exported.sx import (
 PRIMAL_TOL = 1.0e-9
 #: fraction to the boundary: max(TAU_MIN, 1 - mu), mu = s^T z / 2m (IPOPT's rule)
 TAU_MIN = 0.995
+#: the (7.6) iteration's (:class:`BoxIP`): max(KERNEL_TAU_MIN, 1 - mu / (1 + phi)), relative
+#: to the objective as its gap test is; nearer 1 than TAU_MIN, so that an active bound's
+#: slack may shrink 1000-fold a step: median iterations 6 -> 5 on awiwi-index's random suite
+KERNEL_TAU_MIN = 0.999
 #: a step that moves the forces by at most this (N, 2-norm) and ends within the gap and
 #: primal tolerances ends the iteration (flag 3)
 STEP_TOL = 1.0e-4
@@ -142,7 +146,7 @@ class BoxIP:
         frame = kernel_frame(G)
         k = BarrierSystem.at(frame, g0 + frame.B @ frame.coords(x), s, z, lo, hi, residual, local)
         dy, Gd, ds, dz, target, mu = predictor_corrector(k, opts.tol)
-        frac = maximum(TAU_MIN, 1 - mu)
+        frac = maximum(KERNEL_TAU_MIN, 1 - mu / (1 + k.phi))
         ratio = ds * k.s_inv  # shared by the step length and the merit's barrier term
         tp = armijo(k, dy, Gd, ratio, ratio_step(ratio, frac), target)
         td = max_step(1 / z, dz, frac)
@@ -320,6 +324,7 @@ __all__ = [
     "COLD_MARGIN",
     "COLD_MU",
     "C_INT_MAX",
+    "KERNEL_TAU_MIN",
     "MAX_ITERATIONS",
     "PRIMAL_TOL",
     "SHORT_STEP",
