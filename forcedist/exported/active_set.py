@@ -7,7 +7,8 @@ State [x, w, mu]: w (m entries in {-1, 0, +1}) is the working set, tendon i held
 bound (-1), free (0) or held at its upper bound (+1); mu the multipliers of the held rows. One
 iteration, fixed size (masks and ``if_else``, no data-dependent loops):
 
-1. the Gauss-Newton model of :func:`.residual_model` (H = J^T J + G^T diag(curv) G, gradient
+1. the Gauss-Newton model of :func:`.residual_model` (H = J^T J + G^T diag(curv) G, computed
+   in the step's sparse :class:`.KernelFrame` as :meth:`.BoxIP.step` does, gradient
    J^T r) and the Newton step with the held rows moved onto their bounds, (G dx)_i = b_i
    (b_i the held tendon's distance to its bound: 0 once there; the rows are linear, so a full
    step meets them, and an infeasible start holds its violated tendons, a phase 1), by an

@@ -139,8 +139,10 @@ class BoxIP:
 
         ``residual(g)`` is the residual as a function of the constrained quantity g (the
         forces), evaluated at the trial point of the Armijo test; ``local`` its Taylor model
-        (:data:`LocalResidual`); the Hessian model J^T J + G^T diag(curv) G of
-        :func:`residual_model`, plus the barrier terms."""
+        (:data:`LocalResidual`); the Hessian model J^T J + B^T diag(curv) B of
+        :func:`residual_model`, plus the barrier terms, in the coordinates of the basis B of
+        the step's :class:`.KernelFrame` (:func:`.sx.kernel_frame`: sparse for a constant
+        coupling), the state's x in G's."""
         x, s, z = self.split(state)
         opts = self.opts
         frame = kernel_frame(G)
