@@ -10,20 +10,30 @@ import casadi as ca
 
 from forcedist.exported.options import RealtimeOptions
 from forcedist.exported.sx import (
+    KernelFrame,
     Sym,
+    at_least,
     cholesky,
     cholesky_solve,
+    decide_above,
     finite,
+    kernel_frame,
     max_step,
     maximum,
     minimum,
     product,
+    ratio_step,
+    vmax,
 )
 
 #: primal tolerance (N): the final clip to the bounds moves a force by at most this
 PRIMAL_TOL = 1.0e-9
 #: fraction to the boundary: max(TAU_MIN, 1 - mu), mu = s^T z / 2m (IPOPT's rule)
 TAU_MIN = 0.995
+#: the (7.6) iteration's (:class:`BoxIP`): max(KERNEL_TAU_MIN, 1 - mu / (1 + phi)), relative
+#: to the objective as its gap test is; nearer 1 than TAU_MIN, so that an active bound's
+#: slack may shrink 1000-fold a step: median iterations 6 -> 5 on awiwi-index's random suite
+KERNEL_TAU_MIN = 0.999
 #: a step that moves the forces by at most this (N, 2-norm) and ends within the gap and
 #: primal tolerances ends the iteration (flag 3)
 STEP_TOL = 1.0e-4
@@ -81,129 +91,208 @@ class BoxIP:
         residual: Callable[[ca.SX], ca.SX],
         local: LocalResidual | None = None,
     ) -> tuple[ca.SX, ca.SX, ca.SX]:
-        """(next, flag, measures); measures = [phi, primal, dual, gap] residuals at ``state``.
+        """(next, flag, measures); measures = [phi, primal, dual, gap] residuals at ``state``
+        (primal: the 1-norm of c(x) - s).
 
         ``residual(g)`` is the residual as a function of the constrained quantity g (the
         forces), evaluated at the trial point of the Armijo test; ``local`` its Taylor model
-        (:data:`LocalResidual`); the Hessian model J^T J + G^T diag(curv) G of
-        :func:`residual_model`, plus the barrier terms."""
+        (:data:`LocalResidual`); the Hessian model J^T J + B^T diag(curv) B of
+        :func:`residual_model`, plus the barrier terms, in the coordinates of the basis B of
+        the step's :class:`.KernelFrame` (:func:`.sx.kernel_frame`: sparse for a constant
+        coupling), the state's x in G's."""
         x, s, z = self.split(state)
-        m, opts = self.m, self.opts
-        g, r, J, curv, r_at = residual_model(x, g0, G, residual, local)
-        phi = 0.5 * ca.dot(r, r)
-        grad = J.T @ r
-        rp = ca.vertcat(g - lo, hi - g) - s
-        rd = grad - G.T @ (z[:m] - z[m:])
-        s_inv, z_inv = 1 / s, 1 / z
-        sig = z * s_inv
-        L = cholesky(J.T @ J + G.T @ ca.diag(curv + sig[:m] + sig[m:]) @ G)
-
-        def direction(rc: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
-            v = rc * s_inv - sig * rp
-            dx = cholesky_solve(L, -rd + G.T @ (v[:m] - v[m:]))
-            Gd = G @ dx
-            ds = ca.vertcat(Gd, -Gd) + rp
-            return dx, ds, (rc - z * ds) * s_inv
-
-        gap = ca.dot(s, z)
-        mu = gap / (2 * m)
-        _, ds_a, dz_a = direction(-s * z)
-        sa = s + max_step(s_inv, ds_a, 1.0) * ds_a
-        za = z + max_step(z_inv, dz_a, 1.0) * dz_a
-        sigma = minimum(1.0, (ca.dot(sa, za) / (2 * m) / mu) ** 3)
-        # the centring target stays above a tenth of the gap tolerance: driving s_i z_i far
-        # below it (Mehrotra's sigma -> 0) only makes the system ill-conditioned while the
-        # Gauss-Newton stationarity is still converging
-        target = maximum(sigma * mu, 0.1 * opts.tol * (1 + phi) / (2 * m))
-        dx, ds, dz = direction(target - s * z - ds_a * dz_a)
-        frac = maximum(TAU_MIN, 1 - mu)
-        tp = max_step(s_inv, ds, frac)
-        td = max_step(z_inv, dz, frac)
-        # Armijo on the merit phi - mu sum log s + nu ||c - s||_1 (the primal residual c - s
-        # becomes (1 - t) of itself on a step t, so the l1 term lets steps that restore
-        # feasibility pass); the barrier change as one log of a product of factors in
-        # (0.005, inf). The full step passes on ~97% of iterations.
-        ratio = ds * s_inv
-        infeas = ca.sum1(ca.fabs(rp))
-        nu = 2 * ca.sum1(z) + 1e-6  # an exact-penalty weight needs nu > max z
-        slope = minimum(ca.dot(grad, dx) - target * ca.sum1(ratio) - nu * infeas, 0.0)
-        r_full = r_at(g + tp * (G @ dx))
-        change = (
-            0.5 * ca.dot(r_full, r_full)
-            - phi
-            - target * ca.log(product(1 + tp * ratio))
-            - nu * tp * infeas
-        )
-        tp = ca.if_else(change <= 1e-4 * tp * slope, tp, SHORT_STEP * tp)
-        nxt = ca.vertcat(x + tp * dx, s + tp * ds, z + td * dz)
-        # 2-norms (no comparisons, cheaper in C than max-abs; at most sqrt(2m) times larger)
+        opts = self.opts
+        frame = kernel_frame(G)
+        k = BarrierSystem.at(frame, g0 + frame.B @ frame.coords(x), s, z, lo, hi, residual, local)
+        dy, Gd, ds, dz, target, mu = predictor_corrector(k, opts.tol)
+        frac = maximum(KERNEL_TAU_MIN, 1 - mu / (1 + k.phi))
+        ratio = ds * k.s_inv  # shared by the step length and the merit's barrier term
+        tp = armijo(k, dy, Gd, ratio, ratio_step(ratio, frac), target)
+        td = max_step(1 / z, dz, frac)
+        dx = frame.step(dy)
+        s_new, z_new = s + tp * ds, z + td * dz
+        nxt = ca.vertcat(x + tp * dx, s_new, z_new)
+        # the primal residual's 1-norm (summed for the merit too), the others' 2-norms (no
+        # comparisons, cheaper in C than max-abs; at most sqrt(2m) times larger)
         measures = ca.vertcat(
-            phi,
-            ca.norm_2(rp),
-            ca.norm_2(rd) / (1 + ca.norm_2(grad)),
-            gap / (1 + phi),
+            k.phi,
+            k.infeas,
+            frame.norm(k.rd) / (1 + frame.norm(k.grad)),
+            ca.dot(s, z) / (1 + k.phi),
         )
         converged = (
             (measures[1] <= PRIMAL_TOL)
             * (measures[2] <= opts.tol_dual)
             * (measures[3] <= opts.tol)
-            * finite(ca.vertcat(phi, rp, rd))
+            * finite(ca.vertcat(k.phi, k.rp, k.rd))
         )
         # or converged at ``next``: the Newton step solved the linearised conditions, moved the
         # forces by at most STEP_TOL (2-norm) and leaves complementarity and feasibility in
         # tolerance
-        s_new, z_new = s + tp * ds, z + td * dz
         settled = (
             (tp * tp * ca.dot(dx, dx) <= STEP_TOL**2)  # ||G dx|| = ||dx||: G orthonormal
             * ((1 - tp) * measures[1] <= PRIMAL_TOL)
-            * (ca.dot(s_new, z_new) <= opts.tol * (1 + phi))
+            * (ca.dot(s_new, z_new) <= opts.tol * (1 + k.phi))
         )
         flag = ca.if_else(converged, 1, ca.if_else(finite(nxt), ca.if_else(settled, 3, 0), 2))
         return nxt, flag, measures
 
 
+@dataclass(frozen=True)
+class BarrierSystem:
+    """The primal-dual Newton system of one interior-point iteration at the forces g, slacks
+    s and duals z, in the coordinates y of the step's :class:`.KernelFrame` (basis B): the
+    Gauss-Newton model of :func:`residual_model` plus the barrier terms, factorised once."""
+
+    B: ca.SX | ca.DM
+    s: ca.SX
+    z: ca.SX
+    phi: ca.SX  #: 0.5 ||r||^2 at g
+    grad: ca.SX  #: J^T r
+    rp: ca.SX  #: the primal residual [g - lo; hi - g] - s
+    rd: ca.SX  #: the dual residual grad - B^T (z_lo - z_hi)
+    s_inv: ca.SX
+    sig: ca.SX  #: z / s
+    L: list[list[ca.SX]]  #: Cholesky factor of J^T J + B^T diag(curv + sig_lo + sig_hi) B
+    g: ca.SX
+    r_at: Callable[[ca.SX], ca.SX]  #: the residual at other forces
+
+    @staticmethod
+    def at(
+        frame: KernelFrame,
+        g: ca.SX,
+        s: ca.SX,
+        z: ca.SX,
+        lo: ca.DM,
+        hi: ca.DM,
+        residual: Callable[[ca.SX], ca.SX],
+        local: LocalResidual | None,
+    ) -> BarrierSystem:
+        B, m = frame.B, g.numel()
+        r, J, curv, r_at = residual_model(g, B, lo, residual, local)
+        grad = J.T @ r
+        s_inv = 1 / s
+        sig = z * s_inv
+        L = cholesky(J.T @ J + B.T @ ca.diag(curv + sig[:m] + sig[m:]) @ B)
+        rp = ca.vertcat(g - lo, hi - g) - s
+        rd = grad - B.T @ (z[:m] - z[m:])
+        return BarrierSystem(B, s, z, 0.5 * ca.dot(r, r), grad, rp, rd, s_inv, sig, L, g, r_at)
+
+    @property
+    def infeas(self) -> ca.SX:
+        """||rp||_1."""
+        return ca.sum1(ca.fabs(self.rp))
+
+    def direction(self, rc_s: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+        """(dy, B dy, ds, dz) for the complementarity residual rc = rc_s s."""
+        m = self.g.numel()
+        v = rc_s - self.sig * self.rp
+        dy = cholesky_solve(self.L, -self.rd + self.B.T @ (v[:m] - v[m:]))
+        Gd = self.B @ dy
+        ds = ca.vertcat(Gd, -Gd) + self.rp
+        return dy, Gd, ds, rc_s - self.sig * ds
+
+
+def predictor_corrector(k: BarrierSystem, tol: float) -> tuple[ca.SX, ...]:
+    """(dy, B dy, ds, dz, target, mu): Mehrotra's predictor-corrector direction, centred on
+    the complementarity target sigma mu, sigma = (mu_affine / mu)^3."""
+    s, z, m = k.s, k.z, k.g.numel()
+    mu = ca.dot(s, z) / (2 * m)
+    # the affine predictor: dz_a = -z (1 + ds_a / s), so both its step lengths come from the
+    # one ratio ds_a / s
+    ds_a = k.direction(-z)[2]
+    ratio_a = ds_a * k.s_inv
+    dz_a = -z * (1 + ratio_a)
+    sa = s + ratio_step(ratio_a, 1.0) * ds_a
+    za = z + dz_a / (1 + maximum(vmax(ratio_a), 0.0))  # ratio_step(-1 - ratio_a, 1)
+    sigma = minimum(1.0, (ca.dot(sa, za) / (2 * m) / mu) ** 3)
+    # the centring target stays above a tenth of the gap tolerance: driving s_i z_i far
+    # below it (Mehrotra's sigma -> 0) only makes the system ill-conditioned while the
+    # Gauss-Newton stationarity is still converging
+    target = maximum(sigma * mu, 0.1 * tol * (1 + k.phi) / (2 * m))
+    return (*k.direction((target - ds_a * dz_a) * k.s_inv - z), target, mu)
+
+
+def armijo(k: BarrierSystem, dy: ca.SX, Gd: ca.SX, ratio: ca.SX, tp: ca.SX, target: ca.SX) -> ca.SX:
+    """The primal step: ``tp``, or ``SHORT_STEP`` of it when it fails the Armijo test on the
+    merit phi - mu sum log s + nu ||c - s||_1 (the primal residual c - s becomes (1 - t) of
+    itself on a step t, so the l1 term lets steps that restore feasibility pass); the barrier
+    change as one log of a product of factors in (0.005, inf) (ratio = ds / s). The full step
+    passes on ~97% of iterations."""
+    nu = 2 * ca.sum1(k.z) + 1e-6  # an exact-penalty weight needs nu > max z
+    slope = minimum(ca.dot(k.grad, dy) - target * ca.sum1(ratio) - nu * k.infeas, 0.0)
+    r_full = k.r_at(k.g + tp * Gd)
+    change = (
+        0.5 * ca.dot(r_full, r_full)
+        - k.phi
+        - target * ca.log(product(1 + tp * ratio))
+        - nu * tp * k.infeas
+    )
+    return ca.if_else(change <= 1e-4 * tp * slope, tp, SHORT_STEP * tp)
+
+
 def residual_model(
-    x: ca.SX,
-    g0: ca.SX | ca.DM,
-    G: ca.SX | ca.DM,
+    g: ca.SX,
+    B: ca.SX | ca.DM,
+    lo: ca.DM,
     residual: Callable[[ca.SX], ca.SX],
     local: LocalResidual | None,
-) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, Callable[[ca.SX], ca.SX]]:
-    """(g, r, J, curv, r_at) at g = g0 + G x, the Gauss-Newton model of the local iterations
-    (:class:`BoxIP`, :class:`.BoxActiveSet`): the residual r(g), its Jacobian J = dr/dg G, the
+) -> tuple[ca.SX, ca.SX, ca.SX, Callable[[ca.SX], ca.SX]]:
+    """(r, J, curv, r_at) at the forces g, the Gauss-Newton model of the local iterations
+    (:class:`BoxIP`, :class:`.BoxActiveSet`) in the coordinates of the basis B of the step's
+    :class:`.KernelFrame`: the residual r(g), its Jacobian J = dr/dg B, the
     positive part curv of the diagonal of sum_i r_i d^2 r_i / dg^2 (the convex part of the
-    second-order term, so the Hessian model J^T J + G^T diag(curv) G is exact Newton where
+    second-order term, so the Hessian model J^T J + B^T diag(curv) B is exact Newton where
     that curvature is >= 0, as for the concave spring law under too little stiffness where
     plain Gauss-Newton overshoots (the thumb), and Gauss-Newton where it is not; for K_q of
     (7.1) the second-order term is diagonal in f: k_t acts per tendon and the derivative term
     is linear in f), and ``r_at(h)``, the plain
     residual at other forces h (the trial point of an Armijo test). Value, Jacobian and
     curvature come from ``local`` if given (:data:`LocalResidual`, so no spring law is
-    differentiated), else from ``residual``."""
-    g = g0 + G @ x
-    gs = ca.SX.sym("g", G.shape[0])
+    differentiated), else from ``residual``.
+
+    Both are taken at the forces held at f_min from below (``lo``; :func:`.sx.at_least`: g
+    itself in the force range), where a spring law's branches for lower forces are decided
+    away (:func:`.sx.decide_above`): only an iterate that is not yet primal feasible (an
+    infeasible start) has a force below f_min, and its model is then that of the nearest
+    forces >= f_min."""
+    gs, u = ca.SX.sym("g", B.shape[0]), ca.SX.sym("u", B.shape[0])
+    g_lo = at_least(g, lo)
     # residual(gs), not of g: its derivative term differentiates in q with f held fixed,
     # and g or the trial point may depend on q through the data
-    r_plain = residual(gs)
-    r_g, p, p_g = (r_plain, ca.SX(0, 1), ca.SX(0, 1)) if local is None else local(gs, g)
+    r_plain = decide_above(residual(gs), gs, lo)
+    if local is None:
+        r_g, p, p_g = r_plain, ca.SX(0, 1), ca.SX(0, 1)
+    else:
+        r_g, p, p_u = local(gs, u)
+        p_g = ca.substitute(decide_above(p_u, u, lo), u, g_lo)
     rr = ca.SX.sym("r", r_g.numel())
     curv_g = ca.substitute(ca.diag(ca.hessian(ca.dot(rr, r_g), gs)[0]), rr, r_g)
     r, dr_dg, curv = ca.substitute(
-        [r_g, ca.jacobian(r_g, gs), curv_g], [ca.vertcat(gs, p)], [ca.vertcat(g, p_g)]
+        [r_g, ca.jacobian(r_g, gs), curv_g], [ca.vertcat(gs, p)], [ca.vertcat(g_lo, p_g)]
     )
-    return g, r, dr_dg @ G, maximum(curv, 0.0), lambda h: ca.substitute(r_plain, gs, h)
+    return (
+        r,
+        dr_dg @ B,
+        maximum(curv, 0.0),
+        lambda h: ca.substitute(r_plain, gs, at_least(h, lo)),
+    )
 
 
 __all__ = [
     "COLD_MARGIN",
     "COLD_MU",
+    "KERNEL_TAU_MIN",
     "PRIMAL_TOL",
     "SHORT_STEP",
     "STEP_TOL",
     "TAU_MIN",
     "WARM_MARGIN",
     "WARM_MU",
+    "BarrierSystem",
     "BoxIP",
     "LocalResidual",
+    "armijo",
+    "predictor_corrector",
     "residual_model",
 ]

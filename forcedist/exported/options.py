@@ -39,7 +39,8 @@ class RealtimeOptions:
     #: certified optimum on every suite (benchmarks/tools/check_realtime.py); 4 keeps a margin
     start_iter: int = 4
     #: converged when s^T z <= tol (1 + phi), ||dual residual|| <= tol_dual (1 + ||J^T r||) and
-    #: ||primal residual|| <= PRIMAL_TOL (2-norms)
+    #: ||primal residual|| <= PRIMAL_TOL (2-norms; the interior point's primal measure is the
+    #: 1-norm its line search sums)
     tol: float = 1.0e-10
     tol_dual: float = 1.0e-6
     fallback_iter: int = 30  #: iteration cap of the closest-torque fallback (.closest_torque)
