@@ -5,6 +5,7 @@ tolerances (its options: :mod:`.options`; the method: :mod:`forcedist.exported.r
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import casadi as ca
 
