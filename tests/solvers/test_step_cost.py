@@ -18,7 +18,7 @@ from forcedist.formulations import get_formulation
 from forcedist.models import get_model
 from forcedist.springs import PiecewiseSpring, QuadraticSpring
 
-METHODS = ("interior-point", "active-set")
+METHODS = ("realtime", "active-set")
 
 
 def test_the_index_finger_frame_is_sparse_and_spans_the_kernel():
@@ -103,7 +103,7 @@ def test_the_frame_takes_the_steps_of_the_orthonormal_basis(method):
     # the active set's penalty rho ~ 1e10 on a held tendon amplifies rounding: once one is
     # held its steps agree in any two bases only to about 1e-3 (its answers to about 1e-4 N),
     # so only its first step (nothing held yet) is compared
-    steps = 3 if method == "interior-point" else 1
+    steps = 3 if method == "realtime" else 1
     rng = np.random.default_rng(3)
     for _ in range(5):
         f = rng.uniform(20.0, 100.0, model.m)
