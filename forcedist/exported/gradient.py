@@ -105,7 +105,7 @@ class GradientFunctions(Exported):
         d, params = rd.d, rd.params
         self.setup = rd.setup
         alpha = ca.SX.sym("alpha", r)
-        C = objective(CASADI, formulation.terms(CASADI, model, alpha, params, fopts), fopts.norm)
+        C = objective(CASADI, formulation.terms(CASADI, rd.hand, alpha, params, fopts), fopts.norm)
         cost_grad = function(f"{prefix}_cost", [alpha, d], [C, ca.gradient(C, alpha)])
 
         f_start = (

@@ -186,7 +186,7 @@ class RealtimeFunctions(Exported):
             ["state"],
         )
         state = ca.SX.sym("state", self.iteration.size)
-        residual, local = stiffness_residual(model, formulation, fopts, params)
+        residual, local = stiffness_residual(rd.hand, formulation, fopts, params)
         self.step = function(
             f"{prefix}_step",
             [state, d],

@@ -1,12 +1,21 @@
 """What every exported solver shares (:class:`RequestData`): the input check, the per-call
-data, the start forces and the closest-torque fallback."""
+data, the start forces and the closest-torque fallback.
+
+For a position-dependent coupling the per-call data also hold the tendon geometry at the
+request's q, computed once by ``setup``: P(q) and the derivative-term matrix S(q) of (7.1)
+(:class:`RequestCoupling`). The iteration functions read them as numbers through
+:attr:`RequestData.hand`, so their generated code contains no geometry (on a wrapped hand the
+tangent points and their second derivatives were most of each step)."""
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
-from forcedist.backend import CASADI
+from forcedist.backend import CASADI, Expr, Ops
 from forcedist.exported.closest_torque import ClosestTorque
 from forcedist.exported.interior_point import RealtimeOptions
 from forcedist.exported.sx import (
@@ -23,11 +32,46 @@ from forcedist.model import ConstantCoupling, HandModel
 INPUT_LIMIT = 1.0e12
 
 
+@dataclass(frozen=True, eq=False)
+class RequestCoupling:
+    """A position-dependent coupling at one request's q, from the per-call data: P (m x n) and
+    S (n^2 x m) with vec(sum_i f_i d^2 h_i / dq^2) = S f (the derivative term is linear in f).
+    Both ignore the q they are given: it is the request's."""
+
+    P: ca.SX
+    S: ca.SX
+
+    def matrix(self, ops: Ops, q: Expr) -> ca.SX:
+        return self.P
+
+    def derivative_term(self, ops: Ops, f: Expr, q: Expr) -> ca.SX:
+        n = self.P.shape[1]
+        return ca.reshape(self.S @ f, n, n)
+
+
+def varying_entries(expr: ca.SX) -> tuple[ca.SX, Callable[[ca.SX], ca.SX]]:
+    """(the structural nonzeros of ``expr`` that are not constants, as a column; a function
+    rebuilding ``expr`` from a column of their values): what the data must carry of ``expr``,
+    its sparsity and constant entries kept in the functions that read it."""
+    entries = [expr.nz[i] for i in range(expr.nnz())]
+    varying = [i for i, e in enumerate(entries) if not e.is_constant()]
+
+    def rebuild(values: ca.SX) -> ca.SX:
+        nz = list(entries)
+        for k, i in enumerate(varying):
+            nz[i] = values[k]
+        return ca.SX(expr.sparsity(), ca.vertcat(*nz))
+
+    return ca.vertcat(ca.SX(0, 1), *(entries[i] for i in varying)), rebuild
+
+
 class RequestData:
     """What every exported solver shares: the ``setup`` function (input check, the per-call
-    data [tau, vec K_des (symmetrised), q, f_0, vec W (position-dependent coupling only)] and
-    the safe forces), the symbolic :class:`Params` read back from a data vector ``d``, the start
-    forces, and the closest-torque ``fallback`` (see the module docstring)."""
+    data [tau, vec K_des (symmetrised), q, f_0, and for a position-dependent coupling vec W and
+    the varying entries of P(q) and S(q)] and the safe forces), the symbolic :class:`Params`
+    read back from a data vector ``d``, ``hand`` (the model whose coupling is read from ``d``:
+    what the iteration functions evaluate), the start forces, and the closest-torque
+    ``fallback`` (see the module docstring)."""
 
     def __init__(self, model: HandModel, prefix: str) -> None:
         self.model, self.prefix = model, prefix
@@ -43,11 +87,16 @@ class RequestData:
         self.prev_ok = (self.have_prev != 0) * in_box(self.f_prev, self.lo, self.hi, 0.0)
         parts = [tau, ca.vec(0.5 * (Km + Km.T)), q]
         coupling = model.coupling
+        geometry: list[tuple[ca.SX, Callable[[ca.SX], ca.SX]]] = []
         if isinstance(coupling, ConstantCoupling):
             parts.append(ca.DM(model.torque_basis()[0]) @ tau)
         else:
-            pinv_q, W_q = kernel_basis(model.coupling_matrix(CASADI, q), coupling.block_structure)
-            parts += [pinv_q @ tau, ca.vec(W_q)]
+            P_q = model.coupling_matrix(CASADI, q)
+            pinv_q, W_q = kernel_basis(P_q, coupling.block_structure)
+            f = ca.SX.sym("f", m)
+            S_q = ca.jacobian(ca.vec(coupling.derivative_term(CASADI, f, q)), f)
+            geometry = [varying_entries(P_q), varying_entries(S_q)]
+            parts += [pinv_q @ tau, ca.vec(W_q), *(values for values, _ in geometry)]
         data = ca.vertcat(*parts)
         self.size = data.numel()
         self.setup = function(
@@ -58,7 +107,8 @@ class RequestData:
             ["data", "valid", "f_safe"],
         )
         self.d = ca.SX.sym("data", self.size)
-        split = np.cumsum([0, n, n * n, n, m, *([] if model.constant_coupling else [m * r])])
+        sizes = [n, n * n, n, m, *([] if model.constant_coupling else [m * r])]
+        split = np.cumsum([0, *sizes, *(values.numel() for values, _ in geometry)])
         p = ca.vertsplit(self.d, split.tolist())
         self.params = Params(
             tau_des=p[0],
@@ -69,6 +119,13 @@ class RequestData:
             if model.constant_coupling
             else ca.reshape(p[4], m, r),
         )
+        #: the model the iteration functions evaluate: for a position-dependent coupling, P(q)
+        #: and S(q) read from ``d`` (numbers per request, not expressions of q)
+        self.hand = model
+        if geometry:
+            (_, P_of), (_, S_of) = geometry
+            P_d, S_d = P_of(p[len(sizes)]), S_of(p[len(sizes) + 1])
+            self.hand = replace(model, coupling=RequestCoupling(P_d, S_d))
         #: the start forces: the previous ones when in bounds, else mid-range (projected onto
         #: the torque by the callers: midrange_forces of :mod:`forcedist.feasibility`)
         self.f_start = ca.if_else(self.prev_ok, self.f_prev, self.f_mid)
@@ -81,10 +138,12 @@ class RequestData:
         """The closest-torque fallback: the in-bounds forces closest to the torque, torque-exact
         when the torque is feasible, in at most ``fallback_iter`` interior-point iterations
         (:mod:`.closest_torque`)."""
-        return ClosestTorque(self.model, self.params, self.d, options, self.prefix)
+        return ClosestTorque(self.hand, self.params, self.d, options, self.prefix)
 
 
 __all__ = [
     "INPUT_LIMIT",
+    "RequestCoupling",
     "RequestData",
+    "varying_entries",
 ]
