@@ -17,6 +17,10 @@ from forcedist.sampling import random_requests
 WRAPPED = Path(__file__).resolve().parents[2] / "examples" / "mjcf-wrapped-finger" / "finger.toml"
 
 
+def same(a, b) -> bool:
+    return np.array_equal(np.ravel(a), np.ravel(b))
+
+
 @pytest.mark.parametrize(
     ("model_name", "solver"),
     [(str(WRAPPED), "realtime"), (str(WRAPPED), "gradient"), ("awiwi-thumb", "active-set")],
@@ -24,27 +28,20 @@ WRAPPED = Path(__file__).resolve().parents[2] / "examples" / "mjcf-wrapped-finge
 def test_iteration_reads_the_geometry_from_the_data(model_name, solver):
     """Moving q in a request's data, the geometry computed at the request's q kept, changes
     nothing the start, step, finish and fallback compute: they do not evaluate h(q)."""
-    def same(a, b) -> bool:
-        return np.array_equal(np.ravel(a), np.ravel(b))
-
     model = get_model(model_name)
     fns = exported(model, solver)
-    n, m = model.n, model.m
+    fb = fns.fallback
+    n, no_prev = model.n, np.zeros(model.m)
     req = random_requests(model, 1, seed=3, q_range=0.4)[0]
     K = np.ravel(req.K_des, order="F")
-    data = np.asarray(fns.setup(req.tau_des, K, req.q, np.zeros(m), 0)[0]).ravel()
+    data = np.ravel(fns.setup(req.tau_des, K, req.q, no_prev, 0)[0])
     moved = data.copy()
     moved[n + n * n : 2 * n + n * n] += 0.3  # [tau, vec K_des, q, ...]: q
-    state = np.asarray(fns.start(data, np.zeros(m), 0, 0)).ravel()
-    assert same(fns.start(moved, np.zeros(m), 0, 0), state)
-    fb = fns.fallback
-    aug = fb.start(data)
-    assert same(fb.start(moved), aug)
+    state, aug = fns.start(data, no_prev, 0, 0), fb.start(data)
+    assert same(fns.start(moved, no_prev, 0, 0), state) and same(fb.start(moved), aug)
     for _ in range(3):  # a few iterates, away from the start
-        state_next = np.asarray(fns.step(state, data)[0]).ravel()
-        assert same(np.asarray(fns.step(state, moved)[0]).ravel(), state_next)
-        aug_next = fb.step(aug, data)
-        assert same(fb.step(aug, moved), aug_next)
+        state_next, aug_next = fns.step(state, data)[0], fb.step(aug, data)
+        assert same(fns.step(state, moved)[0], state_next) and same(fb.step(aug, moved), aug_next)
         state, aug = state_next, aug_next
     for a, b in zip(fns.finish(state, data), fns.finish(state, moved), strict=True):
         assert same(a, b)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,6 +24,8 @@ from forcedist.sampling import random_requests
 from forcedist.solve import make_solver
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler (cc)")
+#: a hand whose tendons wrap spheres and cylinders, with side sites and a pulley (issue 21)
+WRAPPED = str(Path(__file__).resolve().parents[2] / "examples/mjcf-wrapped-finger/finger.toml")
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -41,7 +44,7 @@ def compiled(tmp_path_factory):
 
     def get(model_name: str, solver: str):
         if (model_name, solver) not in built:
-            out = tmp_path_factory.mktemp(f"{model_name}-{solver}")
+            out = tmp_path_factory.mktemp(f"{Path(model_name).stem}-{solver}")
             pkg = generate(get_model(model_name), solver, out)
             compile_library(pkg)  # -std=c99 -O2 -Wall -Wextra -Werror -pedantic
             built[model_name, solver] = pkg, CompiledLibrary(pkg)
@@ -61,6 +64,7 @@ def suite(model, count, seed):
         ("awiwi-thumb", 30, "realtime"),
         ("awiwi-index", 20, "active-set"),
         ("awiwi-thumb", 10, "active-set"),
+        pytest.param(WRAPPED, 6, "realtime", id="mjcf-wrapped-finger-6-realtime"),
     ],
 )
 def test_realtime_round_trip(compiled, model_name, count, solver):
