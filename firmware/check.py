@@ -1,7 +1,7 @@
 """``make firmware-check``: the generated C packages are firmware-ready (issue 14, item 3).
 
-For every built-in model and every exported solver, the package that ``forcedist codegen``
-writes is checked to
+For every built-in model, the example hand whose tendons wrap (:data:`EXAMPLES`), and every
+exported solver, the package that ``forcedist codegen`` writes is checked to
 
 1. compile warning-free, every ``.c`` file, with ``-std=c99 -O2 -Wall -Wextra -Werror -pedantic``
    on each host compiler (gcc, clang), and match its test vectors on the host (``make run``);
@@ -44,10 +44,14 @@ from forcedist.codegen.firmware import (
     cross_objects,
     footprint,
 )
+from forcedist.model import HandModel
 from forcedist.models import BUILTIN, get_model
 
 HERE = Path(__file__).resolve().parent
 FOOTPRINT_OUT = HERE.parent / "results" / "firmware"
+#: the TOML models checked besides the built-in ones (relative to the repository): a hand whose
+#: tendons wrap spheres and cylinders, with side sites and a pulley (issue 21)
+EXAMPLES = ("examples/mjcf-wrapped-finger/finger.toml",)
 HOST_COMPILERS = ("gcc", "clang")
 TOOLS = (*HOST_COMPILERS, CROSS_CC, "arm-none-eabi-objdump", "qemu-system-arm", "make")
 QEMU = (
@@ -111,12 +115,20 @@ class Checks:
         return ok
 
 
-def check_package(model_name: str, solver: str, root: Path, checks: Checks) -> Footprint | None:
-    """Runs the checks on one package; its footprint when it got that far."""
-    model = get_model(model_name)
+def load(model_name: str) -> HandModel:
+    """A built-in model, or a TOML file relative to the repository (or absolute)."""
+    return get_model(model_name if model_name in BUILTIN else HERE.parent / model_name)
+
+
+def check_package(
+    model: HandModel, model_arg: str, solver: str, root: Path, checks: Checks
+) -> Footprint | None:
+    """Runs the checks on one package of ``model`` (``model_arg``: as ``--models`` gave it, for
+    the package's README); its footprint when it got that far."""
+    model_name = model.name
     tag = f"{model_name}/{solver}"
     pkg_dir = root / f"{model_name}-{solver}"
-    pkg = generate(model, solver, pkg_dir, model_arg=model_name)
+    pkg = generate(model, solver, pkg_dir, model_arg=model_arg)
     sources = sorted(p.name for p in pkg_dir.glob("*.c"))
 
     for cc in HOST_COMPILERS:
@@ -267,7 +279,11 @@ def write_footprints(measured: dict[tuple[str, str], Footprint], out: Path) -> N
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--models", default=",".join(BUILTIN), help="comma-separated")
+    parser.add_argument(
+        "--models",
+        default=",".join([*BUILTIN, *EXAMPLES]),
+        help="comma-separated: built-in names or TOML files (relative to the repository)",
+    )
     parser.add_argument("--solvers", default=",".join(EXPORTS), help="comma-separated")
     parser.add_argument("--keep", help="write the packages and builds here (default: a temp dir)")
     parser.add_argument(
@@ -288,10 +304,11 @@ def main(argv: list[str] | None = None) -> int:
         root = Path(args.keep) if args.keep else Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
         for model_name in args.models.split(","):
+            model = load(model_name)
             for solver in args.solvers.split(","):
-                package = check_package(model_name, solver, root, checks)
+                package = check_package(model, model_name, solver, root, checks)
                 if package is not None:
-                    measured[model_name, solver] = package
+                    measured[model.name, solver] = package
     if measured:
         write_footprints(measured, args.footprint_out)
     seconds = time.perf_counter() - t0
