@@ -8,6 +8,13 @@ size of the generated ``fd_casadi.c``, the same for the first build (``make timi
 package's own flags), and the compiled solver's latency on the package's test vectors, timed
 in C (``./timing test_vectors.txt REPEATS``: median and p99 over all calls). One JSON line per
 model on stdout, the CPU named. Needs GNU time (``/usr/bin/time``) and a C compiler.
+
+``--straight``: for a TOML model with an ``mjcf`` file, also the same hand with straight
+tendons (its MJCF with the wrapping geoms taken out of every spatial tendon: the same joints,
+sites, side sites and pulleys), the comparison of issue 21 (exported C on a wrapped hand):
+
+    .venv/bin/python benchmarks/tools/codegen_cost.py --straight \
+        examples/mjcf-wrapped-finger/finger.toml
 """
 
 from __future__ import annotations
@@ -15,9 +22,12 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
+import tomllib
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from forcedist.codegen.build import make_command
@@ -73,14 +83,40 @@ def measure(model: str, repeats: int, work: Path) -> dict[str, object]:
     }
 
 
+def straight(model: str, work: Path) -> str:
+    """A copy of the TOML model ``model`` (with ``mjcf``) in ``work``, named ``<name>-straight``,
+    whose MJCF keeps every spatial tendon's sites and pulleys but none of its wrapping geoms."""
+    toml = Path(model)
+    data = tomllib.loads(toml.read_text())
+    tree = ET.parse(toml.parent / data["mjcf"])
+    for tendon in tree.iter("spatial"):
+        for geom in tendon.findall("geom"):
+            tendon.remove(geom)
+    folder = work / "straight"
+    shutil.copytree(toml.parent, folder)
+    tree.write(folder / data["mjcf"])
+    name = data["name"]
+    text = toml.read_text().replace(f'name = "{name}"', f'name = "{name}-straight"', 1)
+    (folder / toml.name).write_text(text)
+    return str(folder / toml.name)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("models", nargs="+", help="model names or TOML files")
     parser.add_argument("--repeats", type=int, default=1000)
+    parser.add_argument(
+        "--straight",
+        action="store_true",
+        help="also each MJCF model with its wrapping geoms taken out (straight tendons)",
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="fd-codegen-cost-") as tmp:
         for model in args.models:
             print(json.dumps(measure(model, args.repeats, Path(tmp))), flush=True)
+            if args.straight:
+                same = straight(model, Path(tmp))
+                print(json.dumps(measure(same, args.repeats, Path(tmp))), flush=True)
     return 0
 
 
