@@ -8,8 +8,10 @@
 - ``<!-- generated: NAME -->`` in a page is replaced by the table or text ``NAME`` below: the
   solver table from :data:`forcedist.solvers.REGISTRY`, the CLI reference from the argparse
   parser's ``format_help``, the firmware footprint from ``results/firmware/footprint.md``
-  (written by ``make firmware-check``), and ``section results/FILE.md#HEADING``: one section of
-  a generated report, as the command wrote it.
+  (written by ``make firmware-check``), ``section results/FILE.md#HEADING``: one section of
+  a generated report, as the command wrote it, ``example examples/FILE``: a file of an example
+  as it is committed, and ``models-check examples/FILE.toml``: what ``forcedist models --check``
+  prints for that model, run at build time.
 """
 
 from __future__ import annotations
@@ -28,6 +30,9 @@ ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "results"
 #: the footprint table, included in a page (not a page of its own)
 FIRMWARE = RESULTS / "firmware"
+EXAMPLES = ROOT / "examples"
+#: the code-block language of an example file, by suffix
+LANGUAGES = {".xml": "xml", ".toml": "toml", ".jsonl": "json", ".csv": "text"}
 #: what the site takes from results/: the reports and the figures they show
 RESULT_SUFFIXES = (".md", ".png")
 #: the CLI reference's line width, the same wherever the docs are built
@@ -118,11 +123,38 @@ def report_section(where: str) -> str:
     return re.sub(r"!\[([^\]]*)\]\(([^/:)]+)\)", rf"![\1]({folder}/\2)", text)
 
 
+def _example(where: str) -> Path:
+    path = ROOT / where
+    if not path.resolve().is_relative_to(EXAMPLES) or not path.is_file():
+        raise ValueError(f"{where}: not a file under examples/")
+    return path
+
+
+def example_file(where: str) -> str:
+    """The file ``examples/...`` as a code block under its name, as committed."""
+    path = _example(where)
+    text = path.read_text(encoding="utf-8").rstrip()
+    return f"`{where}`:\n\n```{LANGUAGES.get(path.suffix, 'text')}\n{text}\n```"
+
+
+def models_check(where: str) -> str:
+    """``forcedist models --check examples/...toml`` as a code block: the command and the lines
+    it prints (the same :func:`~forcedist.atlas.check.check_model` report), computed now."""
+    from forcedist.atlas.check import check_model
+    from forcedist.models import get_model
+
+    model = get_model(_example(where))
+    lines = check_model(model, None).lines(model.joints)
+    return "```text\n$ forcedist models --check " + where + "\n" + "\n".join(lines) + "\n```"
+
+
 GENERATORS: dict[str, Callable[..., str]] = {
     "solvers": solver_table,
     "cli": cli_reference,
     "firmware-footprint": firmware_footprint,
     "section": report_section,
+    "example": example_file,
+    "models-check": models_check,
 }
 
 

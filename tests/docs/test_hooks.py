@@ -60,3 +60,28 @@ def test_report_section_is_cut_from_the_file() -> None:
 def test_report_section_refuses_what_is_not_a_section_of_results(where: str) -> None:
     with pytest.raises(ValueError):
         load_hooks().report_section(where)
+
+
+def test_example_file_is_the_committed_file() -> None:
+    where = "examples/mjcf-wrapped-finger/finger.xml"
+    block = load_hooks().example_file(where)
+    text = (ROOT / where).read_text().rstrip()
+    assert block == f"`{where}`:\n\n```xml\n{text}\n```"
+
+
+@pytest.mark.parametrize(
+    "where", ["README.md", "examples/../README.md", "examples/no-such-file.toml", "examples"]
+)
+def test_example_file_refuses_what_is_not_a_file_of_examples(where: str) -> None:
+    with pytest.raises(ValueError, match="not a file under examples/"):
+        load_hooks().example_file(where)
+
+
+def test_models_check_is_what_the_command_prints(capsys) -> None:
+    from forcedist.cli import main
+
+    where = "examples/mjcf-wrapped-finger/finger.toml"
+    block = load_hooks().models_check(where)
+    assert main(["models", "--check", str(ROOT / where)]) == 0
+    printed = capsys.readouterr().out.strip()
+    assert block == f"```text\n$ forcedist models --check {where}\n{printed}\n```"
