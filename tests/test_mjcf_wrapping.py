@@ -251,7 +251,7 @@ def test_solvers_give_the_torque_by_mujocos_jacobian(solver):
     rng = np.random.default_rng(5)
     run = make_solver(solver, model, "7.6", {})
 
-    def full(q: np.ndarray) -> np.ndarray:  # the MJCF posture, mcp_abd at its reference
+    def full(q: np.ndarray) -> np.ndarray:  # the MJCF posture from the model's joints
         posture = np.array(mj.m.qpos0)
         posture[dofs] = q
         return posture

@@ -1,4 +1,4 @@
-<!-- A four-joint finger whose tendons wrap at every joint: a sphere at the MCP (in the palm), a
+<!-- A three-joint finger whose tendons wrap at every joint: a sphere at the MCP (in the palm), a
      cylinder at the PIP and at the DIP (on the proximal and middle phalanx), each with a palmar
      and a dorsal side site so that flexors pass palmar and the extensor dorsal. The extensor
      splits at a pulley into a central band (to the middle phalanx) and a terminal band (to the
@@ -14,7 +14,6 @@
     <site name="extensor_palm" pos="0.009 0 0.03"/>
     <site name="interosseus_palm" pos="-0.004 0.009 0.025"/>
     <body name="proximal">
-      <joint name="mcp_abd" axis="1 0 0" range="-0.3 0.3"/>
       <joint name="mcp" axis="0 1 0" range="-0.3 1.5"/>
       <geom type="capsule" fromto="0 0 0 0 0 -0.045" size="0.007"/>
       <geom name="pip_head" type="cylinder" size="0.006 0.008" pos="0 0 -0.045" zaxis="0 1 0"/>
