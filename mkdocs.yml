@@ -60,7 +60,9 @@ exclude_docs: |
 nav:
   - Home: index.md
   - Getting started: getting-started.md
-  - Your own hand: your-own-hand.md
+  - Your own hand:
+      - Overview: your-own-hand.md
+      - "Example: a finger whose tendons wrap": examples/wrapped-finger.md
   - Solvers and guarantees: solvers.md
   - Multimodality and certificates: multimodality.md
   - The benchmark:
@@ -82,6 +84,7 @@ nav:
       - "Metrics: the cascade, mjcf-finger": results/simulations/cascade/mjcf-finger/metrics.md
       - "Metrics: the cascade, mjcf-thumb": results/simulations/cascade/mjcf-thumb/metrics.md
       - "Metrics: closed loop, mjcf-finger": results/simulations/closed-loop/mjcf-finger/metrics.md
+      - "Metrics: closed loop, mjcf-wrapped-finger": results/simulations/closed-loop/mjcf-wrapped-finger/metrics.md
   - Errata of the source: errata.md
   - Conventions and layout: conventions.md
   - Reference:
