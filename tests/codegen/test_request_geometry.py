@@ -33,8 +33,8 @@ def test_iteration_reads_the_geometry_from_the_data(model_name, solver):
     fb = fns.fallback
     n, no_prev = model.n, np.zeros(model.m)
     req = random_requests(model, 1, seed=3, q_range=0.4)[0]
-    K = np.ravel(req.K_des, order="F")
-    data = np.ravel(fns.setup(req.tau_des, K, req.q, no_prev, 0)[0])
+    assert req.q is not None  # a posture away from q_nominal
+    data = np.ravel(fns.setup(req.tau_des, np.ravel(req.K_des, order="F"), req.q, no_prev, 0)[0])
     moved = data.copy()
     moved[n + n * n : 2 * n + n * n] += 0.3  # [tau, vec K_des, q, ...]: q
     state, aug = fns.start(data, no_prev, 0, 0), fb.start(data)
