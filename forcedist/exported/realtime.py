@@ -218,7 +218,7 @@ class RealtimeFunctions(Exported):
         f_raw = rd.forces(self.iteration.split(state)[0])
         f_out = clip(f_raw, lo, hi)
         r_out = residual(f_out)
-        bound = dual_bound(model, formulation, fopts, params, f_out)
+        bound = dual_bound(rd.hand, formulation, fopts, params, f_out)
         self.finish = function(
             f"{prefix}_finish",
             [state, d],
