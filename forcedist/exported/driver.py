@@ -113,6 +113,12 @@ def stepper(
     return function("iterate", [aug, d, known], [out], ["aug", "data", "known"], ["next"])
 
 
+def _improves(candidate: tuple[np.ndarray, int, bool, float], score: float) -> bool:
+    """A further start's answer replaces the kept one when it converged to in-bounds forces
+    of a lower objective than the kept one's score."""
+    return candidate[1] == SOLVED and not candidate[2] and candidate[3] < score
+
+
 class Exported:
     """The protocol of an exportable solver, and its driver :meth:`run` (the exported C driver
     is the same loop). Subclasses set ``model``, ``options`` and ``formulation_options`` (the
@@ -178,61 +184,76 @@ class Exported:
         self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, f_prev: np.ndarray | None
     ) -> Answer:
         """One solve: the forces, status code, iterations over all starts and certificate."""
-        have = 0.0 if f_prev is None else 1.0
-        f_prev = np.zeros(self.model.m) if f_prev is None else f_prev
+        have, f_prev = (0.0, np.zeros(self.model.m)) if f_prev is None else (1.0, f_prev)
         data, valid, f_safe = self.setup(tau, np.ravel(K_des, order="F"), q, f_prev, have)
         if not valid:
             return Answer(np.asarray(f_safe).ravel(), INVALID_INPUT, 0, -math.inf, math.inf, False)
         k, score, best, lower = 0, math.inf, None, -math.inf
         low, gap, certified = -math.inf, math.inf, False
         known: list[np.ndarray] = []  # the kernel coordinates of the converged starts
-        r, tol2 = self.join_size, self.join_tol**2
         for j in range(self.starts):
             if j > 0 and certified:
                 break
             state = np.asarray(self.start(data, f_prev, have, j)).ravel()
-            code = ITERATION_LIMIT
-            joined = False
-            while True:
-                nxt, flag = self.step(state, data)[:2]
-                if flag == 1:
-                    code = SOLVED
-                    break
-                if k >= self.cap(j):
-                    break
-                if flag == 2:  # stop (a step not finite, a stall): this iterate is judged below
-                    break
-                state, k = np.asarray(nxt).ravel(), k + 1
-                if flag == 3:
-                    code = SOLVED
-                    break
-                if known and any(np.sum((state[:r] - y) ** 2) <= tol2 for y in known):
-                    joined = True
-                    break
-            if joined:
+            state, code, k = self._iterate(state, data, j, k, known)
+            if code is None:  # joined a converged start's answer
                 continue
             if code == SOLVED:
-                known.append(state[:r])
-            f, need_fallback, solved, objective, bound = self.finish(state, data)
-            if solved and code == ITERATION_LIMIT:
-                code = SOLVED
-            candidate = (np.asarray(f).ravel(), code, bool(need_fallback), float(objective))
-            lower = max(lower, float(bound))
+                known.append(state[: self.join_size])
+            candidate, bound = self._candidate(state, data, code)
+            lower = max(lower, bound)
             if j == 0:
                 best = candidate
-                if need_fallback:  # infeasible torque (or no feasible iterate): every start is
-                    break
-                score = keep_score(float(objective), have)
-            elif code == SOLVED and not need_fallback and float(objective) < score:
-                best, score = candidate, float(objective)
+                if candidate[2]:  # need_fallback: an infeasible torque (or no feasible
+                    break  # iterate): every start is
+                score = keep_score(candidate[3], have)
+            elif _improves(candidate, score):
+                best, score = candidate, candidate[3]
             assert best is not None
-            low, gap, ok = (float(x) for x in self.certify(best[3], lower))
-            certified = bool(ok) and best[1] == SOLVED and not best[2]
+            low, gap, certified = self._certificate(best, lower)
         assert best is not None
         f, code = self._conclude(data, *best[:3], np.asarray(f_safe).ravel())
         if best[2] or code not in (SOLVED, ITERATION_LIMIT):  # not the start's answer
             low, gap, certified = -math.inf, math.inf, False
-        return Answer(f, code, k, low, gap, certified and code == SOLVED)
+        return Answer(f, code, k, low, gap, certified)  # certified: a SOLVED start, kept SOLVED
+
+    def _certificate(
+        self, best: tuple[np.ndarray, int, bool, float], lower: float
+    ) -> tuple[float, float, bool]:
+        """(lower bound, gap, certified) of the chosen answer by the best bound of the starts
+        so far (``certify``); certified only for a solved answer that needs no fallback."""
+        low, gap, ok = (float(x) for x in self.certify(best[3], lower))
+        return low, gap, bool(ok) and best[1] == SOLVED and not best[2]
+
+    def _candidate(
+        self, state: np.ndarray, data: ca.DM, code: int
+    ) -> tuple[tuple[np.ndarray, int, bool, float], float]:
+        """A start's answer (forces, code, need_fallback, objective) and its lower bound; a
+        start the solver's own final test calls solved is SOLVED."""
+        f, need_fallback, solved, objective, bound = self.finish(state, data)
+        if solved and code == ITERATION_LIMIT:
+            code = SOLVED
+        return (np.asarray(f).ravel(), code, bool(need_fallback), float(objective)), float(bound)
+
+    def _iterate(
+        self, state: np.ndarray, data: ca.DM, j: int, k: int, known: list[np.ndarray]
+    ) -> tuple[np.ndarray, int | None, int]:
+        """Start ``j`` from ``state`` until it converges, stops or reaches its cap (the total
+        count ``k`` goes on over the starts): (its last iterate, SOLVED or ITERATION_LIMIT, or
+        None when it came within ``join_tol`` of a converged start's answer in ``known``, k)."""
+        r, tol2 = self.join_size, self.join_tol**2
+        while True:
+            nxt, flag = self.step(state, data)[:2]
+            if flag == 1:
+                return state, SOLVED, k
+            if k >= self.cap(j) or flag == 2:
+                # at the cap, or stopped (a step not finite, a stall): this iterate is judged
+                return state, ITERATION_LIMIT, k
+            state, k = np.asarray(nxt).ravel(), k + 1
+            if flag == 3:
+                return state, SOLVED, k
+            if known and any(np.sum((state[:r] - y) ** 2) <= tol2 for y in known):
+                return state, None, k
 
     def _conclude(
         self,
