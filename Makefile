@@ -3,6 +3,9 @@
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+# the tests on every core (pytest-xdist), one test file per worker so that a file's fixtures are
+# built once; `make test PYTEST_PARALLEL=` runs them in one process
+PYTEST_PARALLEL ?= -n auto --dist loadfile
 
 .PHONY: bench test lint install install-check results firmware-check fuzz lock test-latest docs docs-check mutation
 
@@ -46,7 +49,7 @@ test: $(VENV)/.installed
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/basedpyright
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q $(PYTEST_PARALLEL)
 
 # the documentation site into site/ (mkdocs.yml, docs/), offline, every warning an error
 docs: $(VENV)/.docs-installed
@@ -77,7 +80,7 @@ test-latest:
 	.venv-latest/bin/pip install --quiet --upgrade pip
 	.venv-latest/bin/pip install --quiet -e '.[dev]'
 	.venv-latest/bin/pip freeze --exclude-editable | grep -iE '^(casadi|jax|cvxpy|mujoco|numpy|scipy|highspy|qpsolvers)=='
-	.venv-latest/bin/python -m pytest -q
+	.venv-latest/bin/python -m pytest -q $(PYTEST_PARALLEL)
 
 lint: $(VENV)/.installed
 	$(BIN)/ruff check --fix .
