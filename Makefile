@@ -8,10 +8,12 @@ BIN := $(VENV)/bin
 
 #: inputs of the long sanitizer fuzz run of the generated C (make fuzz)
 FUZZ_INPUTS ?= 1000000
-#: the modules `make mutation` mutates (all six by default), its mutmut workers and the time
+#: the modules `make mutation` mutates (all ten by default), its mutmut workers and the time
 #: limit of each module's run (s)
 MUTATION_MODULES ?= forcedist/judging.py forcedist/feasibility.py forcedist/validate.py \
-	forcedist/exported/driver.py forcedist/solvers/branch_bound.py forcedist/springs.py
+	forcedist/exported/driver.py forcedist/kernel/problem.py forcedist/kernel/bounds.py \
+	forcedist/kernel/local.py forcedist/qp/dense.py forcedist/solvers/branch_bound.py \
+	forcedist/springs.py
 MUTATION_JOBS ?= 1
 MUTATION_TIMEOUT ?= 3600
 
@@ -96,7 +98,8 @@ fuzz: $(VENV)/.installed
 
 # mutation testing (mutmut, not part of `make test` or CI: about an hour on 2 cores): each module
 # of MUTATION_MODULES mutated in turn, its mutants run against that module's own fast tests
-# (tests/mutation/run.py), into mutants/<module>/ (a rerun tests only what changed); then the
+# (tests/mutation/run.py), into mutants/<dotted module name>/ (a rerun tests only what changed);
+# then the
 # per-module counts with the equivalent mutants of tests/mutation/equivalent.toml set aside
 # (fails below a 90 % kill rate), and the issue's hand-made sample (tests/mutation/hand_sample.py)
 mutation: $(VENV)/.installed

@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
 #: (source file, text, its mutant, the test that must fail)
 SAMPLE: list[tuple[str, str, str, str]] = [
     (
-        "forcedist/solvers/branch_bound.py",
+        "forcedist/kernel/bounds.py",
         "box = np.minimum(coef * (lo - alpha), coef * (hi - alpha)).sum()",
         "box = np.maximum(coef * (lo - alpha), coef * (hi - alpha)).sum()",
         "tests/solvers/test_branch_bound.py::test_the_linear_dual_bound_is_below_the_lps_minimum",
@@ -36,7 +36,7 @@ SAMPLE: list[tuple[str, str, str, str]] = [
         "tests/solvers/test_branch_bound.py::test_the_tree_finds_the_global_minimum_the_local_searches_miss",
     ),
     (
-        "forcedist/solvers/branch_bound.py",
+        "forcedist/kernel/problem.py",
         "    if res > tol * scale:\n        return False\n",
         "",
         "tests/solvers/test_branch_bound.py::test_local_minima_and_the_local_minimum_test",

@@ -1,6 +1,7 @@
 """``make mutation``: mutmut over the core modules, one module at a time, each module's mutants
-against that module's own fast tests (:data:`MODULES`), in its own folder mutants/<name>/ (so a
-module's results and test map survive the others' runs, and a rerun tests only what changed).
+against that module's own fast tests (:data:`MODULES`), in its own folder mutants/<dotted module
+name>/ (so a module's results and test map survive the others' runs, and a rerun tests only what
+changed).
 
     .venv/bin/python tests/mutation/run.py run MODULE    # mutate and test one module
     .venv/bin/python tests/mutation/run.py report        # the counts; exit 1 below MIN_KILL_RATE
@@ -27,6 +28,15 @@ ROOT = Path(__file__).resolve().parents[2]
 EQUIVALENT = Path(__file__).with_name("equivalent.toml")
 MIN_KILL_RATE = 0.90
 
+#: the tests of the kernel-coordinate problem, its bounds, local search and QP and of the search
+#: over them; new test files go into tests/kernel/, so that a rerun retests only the survivors
+#: (mutmut retests every mutant of the functions an edited test file covers)
+KERNEL_TESTS = [
+    "tests/solvers/test_branch_bound.py",
+    "tests/solvers/test_global_edges.py",
+    "tests/kernel/",
+]
+
 #: module -> the tests its mutants run (pytest arguments: files, node ids, -k, -m); mutmut then
 #: runs, per mutant, only the selected tests that executed the mutated function
 MODULES: dict[str, list[str]] = {
@@ -37,7 +47,16 @@ MODULES: dict[str, list[str]] = {
     ],
     "forcedist/validate.py": ["tests/test_validate.py"],
     "forcedist/exported/driver.py": ["tests/solvers/test_driver.py"],
-    "forcedist/solvers/branch_bound.py": ["tests/solvers/test_branch_bound.py"],
+    **dict.fromkeys(
+        (
+            "forcedist/kernel/problem.py",
+            "forcedist/kernel/bounds.py",
+            "forcedist/kernel/local.py",
+            "forcedist/qp/dense.py",
+            "forcedist/solvers/branch_bound.py",
+        ),
+        KERNEL_TESTS,
+    ),
     "forcedist/springs.py": [
         "tests/test_spring_laws.py",
         *(
@@ -52,7 +71,8 @@ MODULES: dict[str, list[str]] = {
 
 
 def mutants_dir(module: str) -> str:
-    return f"mutants/{Path(module).stem}"
+    """mutants/<the module's dotted name>: one folder per module, whatever its file name."""
+    return f"mutants/{module.removesuffix('.py').replace('/', '.')}"
 
 
 def configure(module: str) -> None:
