@@ -126,11 +126,14 @@ def test_joining_starts_change_no_answer(solvers):
     """A further start stops once it comes within join_tol of a converged start (JOIN_FRAC):
     on seeded requests the answers are those of the same starts each run to convergence
     (join_tol = 0; the same objective, forces within 1e-3 N where the minimum is a flat
-    valley), in fewer iterations on each (the interior point) or never more and fewer in all
-    (the active set: on one of the 12 no further start comes near a converged one)."""
+    valley), in fewer iterations on each request where further starts ran (the interior point;
+    where the first start's answer is certified none runs, and the counts are the single
+    start's) or never more and fewer in all (the active set: on one of the 12 no further start
+    comes near a converged one)."""
     model, rt, _ = solvers
     full = make_solver(rt.name, model)
     full.impl.functions.join_tol = 0.0
+    single = make_solver(rt.name, model, options={"multistart": False})
     assert rt.impl.functions.join_tol == pytest.approx(0.01 * 115.0)
     counts = []
     for req in suite(model, 12, seed=31):
@@ -138,10 +141,12 @@ def test_joining_starts_change_no_answer(solvers):
         assert ours.status == ref.status == Status.SOLVED
         assert ours.metrics.objective == pytest.approx(ref.metrics.objective, rel=1e-9, abs=1e-12)
         np.testing.assert_allclose(ours.f, ref.f, atol=1e-3)
-        counts.append((ours.iterations, ref.iterations))
-    assert all(a <= b for a, b in counts) and sum(a for a, _ in counts) < sum(b for _, b in counts)
+        counts.append((ours.iterations, ref.iterations, single.run(req).iterations))
+    assert all(a <= b for a, b, _ in counts)
+    assert sum(a for a, _, _ in counts) < sum(b for _, b, _ in counts)
+    assert any(b > one for _, b, one in counts)  # further starts ran somewhere
     if rt.name == "realtime":
-        assert all(a < b for a, b in counts)
+        assert all(a < b if b > one else a == b == one for a, b, one in counts)
 
 
 @pytest.mark.parametrize("solver", METHODS)
