@@ -17,14 +17,18 @@ import argparse
 import json
 import time
 from pathlib import Path
+from typing import Any
 
-import mujoco
+import mujoco as mujoco_module
 import numpy as np
 
 from forcedist.models import get_model
 from forcedist.models.mjcf_source import clean_mjcf
 from forcedist.problem import Request
 from forcedist.solve import make_solver
+
+# the bindings ship no stubs for their functions: typed as what it is, a module
+mujoco: Any = mujoco_module
 
 DATA = Path(__file__).resolve().parents[2] / "tests" / "data" / "published" / "myosuite"
 MODELS = {
@@ -60,8 +64,13 @@ def measure(name: str, requests: int, scale: float, seed: int) -> dict:
             continue
         certified += 1
         answer = realtime.run(request)
+        assert ref.metrics is not None  # a certified answer is judged
         J_ref = ref.metrics.objective  # the global solver's certificate tolerance
-        at_optimum += answer.success and answer.metrics.objective <= J_ref + max(1e-6 * J_ref, 1e-9)
+        at_optimum += (
+            answer.success
+            and answer.metrics is not None
+            and answer.metrics.objective <= J_ref + max(1e-6 * J_ref, 1e-9)
+        )
     return {
         "model": name,
         "requests": requests,
@@ -74,7 +83,7 @@ def measure(name: str, requests: int, scale: float, seed: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     parser.add_argument("--model", choices=list(MODELS), action="append")
     parser.add_argument("--requests", type=int, default=100)
     parser.add_argument("--scale", type=float, default=1.2)
