@@ -73,8 +73,8 @@ SAMPLE: list[tuple[str, str, str, str]] = [
     ),
     (
         "forcedist/exported/driver.py",
-        "elif code == SOLVED and not need_fallback and float(objective) < score:",
-        "elif code == SOLVED and float(objective) < score:",
+        "return candidate[1] == SOLVED and not candidate[2] and candidate[3] < score",
+        "return candidate[1] == SOLVED and candidate[3] < score",
         "tests/solvers/test_driver.py::test_a_later_start_must_converge_to_feasible_forces",
     ),
     (
