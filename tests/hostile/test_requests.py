@@ -310,8 +310,8 @@ def test_driver_loop_ends_for_any_cap(index):
     solver = make_solver("realtime", index)
     fns = solver.impl.functions
     fns.max_iter = -5
-    f, code, k = fns.run(np.array([0.1, 0, 0, 0]), np.eye(4), index.q_nominal, None)
-    assert k == 0 and code in (2, 0) and np.all(np.isfinite(f))
+    answer = fns.run(np.array([0.1, 0, 0, 0]), np.eye(4), index.q_nominal, None)
+    assert answer.iterations == 0 and answer.code in (2, 0) and np.all(np.isfinite(answer.f))
 
 
 @pytest.mark.parametrize("solver", ["sqp-quadprog", "sqp-osqp"])
