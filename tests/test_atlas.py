@@ -1,6 +1,7 @@
 """The achievable-stiffness atlas (forcedist.atlas) on both built-in models and a TOML model.
 
-Budget: about 25 s on 2 cores (CasADi/IPOPT builds per model dominate).
+Measured: 4 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker).
 """
 
 from __future__ import annotations

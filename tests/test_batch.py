@@ -1,6 +1,7 @@
 """Batched sweeps (forcedist.batch): batched and one-at-a-time answers agree.
 
-Budget: about 20 s on 2 cores (one JAX compilation per batch shape, IPOPT and realtime builds).
+Measured: 5 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker).
 """
 
 from __future__ import annotations

@@ -6,7 +6,8 @@ The text form (``notebooks/*.py``, jupytext percent format) is the source; the p
 in a fresh kernel, with the notebook folder as working directory, and gets LIMIT_S seconds in
 all: each cell may use what the previous cells left.
 
-Budget: about 2 minutes on 2 cores for the four notebooks (04's simulations take ~35 s).
+Measured: 124 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker).
 """
 
 from __future__ import annotations

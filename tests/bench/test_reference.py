@@ -1,6 +1,8 @@
 """The certified reference (solver ``global``) computed on a Dask ``LocalCluster`` with two
 workers, cached, and checked against a dense scan of the one kernel coordinate of the example
-finger; the multimodal suite. Budget: ~40 s on 2 cores."""
+finger; the multimodal suite.
+Measured: 18 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker)."""
 
 from __future__ import annotations
 

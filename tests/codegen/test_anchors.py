@@ -1,7 +1,9 @@
 """The anchors of the compiled-C table (issue 22, item 4): each is generated and compiled,
 solves a few feasible awiwi-index requests of the random suite in C, and its forces, judged,
 reach the certified optimum of the ``global`` solver by the bench's own test; the table shows
-them. Budget: ~20 s per anchor (the DAQP build compiles DAQP's C source)."""
+them.
+Measured: 13 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker)."""
 
 from __future__ import annotations
 

@@ -1,7 +1,9 @@
 """The exported solvers read a position-dependent coupling from the per-call data (issue 21,
 item 5): ``setup`` computes P(q) and the derivative term of (7.1) once per request, and the
 functions of the iteration use those numbers, so their generated code holds no tendon geometry
-(on the wrapped finger that geometry was most of each step). Budget: ~15 s."""
+(on the wrapped finger that geometry was most of each step).
+Measured: 2 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker)."""
 
 from __future__ import annotations
 

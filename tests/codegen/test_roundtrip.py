@@ -1,6 +1,8 @@
 """Generated C round trip (issue 5): generate, compile with the strict flags, load with ctypes,
 compare with the Python driver of the same functions; the package's make targets; a fuzz run of
-hostile inputs in C; the registered ``c:`` solvers; the timing program. Budget: ~40 s."""
+hostile inputs in C; the registered ``c:`` solvers; the timing program.
+Measured: 73 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker)."""
 
 from __future__ import annotations
 

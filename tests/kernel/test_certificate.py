@@ -1,7 +1,9 @@
 """The cheap certificate of a local answer (:mod:`forcedist.kernel.certificate`): its bound is
 never above the certified global optimum (at local minima, including the worse minimum of
 two-minimum requests, and at arbitrary feasible points with arbitrary multipliers), and it
-certifies exactly where the separable relaxation is exact. Budget: ~30 s on 2 cores."""
+certifies exactly where the separable relaxation is exact.
+Measured: 4 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker)."""
 
 from __future__ import annotations
 

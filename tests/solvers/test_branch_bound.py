@@ -3,7 +3,9 @@
 on the small example hands (the 3-tendon finger: one kernel coordinate, two local minima on
 ordinary requests; the sheath hand: two): the kernel form against the judge, each bound
 against the function it bounds, the local-minimum test, and the tree on its own where the
-local searches miss the global minimum. Budget: ~20 s on 2 cores."""
+local searches miss the global minimum.
+Measured: 1 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker)."""
 
 from __future__ import annotations
 

@@ -2,7 +2,9 @@
 bound of :mod:`forcedist.kernel.certificate`, generated with the solver's functions) ends the
 search where it proves the answer optimal; elsewhere the further starts run and the answer is
 ``local`` with the best bound reached. Checked against the certified ``global`` on the
-two-minimum 3-tendon finger and awiwi-index. Budget: ~30 s on 2 cores."""
+two-minimum 3-tendon finger and awiwi-index.
+Measured: 10 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,8 @@
 """The closest-torque fallback (:mod:`forcedist.exported.closest_torque`) against SciPy's
 bounded least squares: in bounds always, torque-exact on feasible torques, the smallest 2-norm
-torque error on infeasible ones, and the iteration cap. Budget: ~20 s on 2 cores."""
+torque error on infeasible ones, and the iteration cap.
+Measured: 1 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
 """The certified global solver of (7.6) (``global``): its bounds, its certificate, dense scans of
 the one kernel coordinate of the 3-tendon example finger, and SCIP as an independent check.
-Budget: ~60 s on 2 cores."""
+Measured: 33 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,8 @@
 """The exact real-time solver of (7.6) against IPOPT, with either local method (``realtime``,
 the interior point, and ``active-set``), on seeded suites of both models and on constructed
-active sets. Budget: ~30 s on 2 cores."""
+active sets.
+Measured: 198 s in the full suite (CI, 2026-12-18: 2 cores, two xdist workers, builds cached
+by the files before it in its worker)."""
 
 from __future__ import annotations
 
