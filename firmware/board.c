@@ -11,7 +11,7 @@
 
 typedef struct {
     double tau[FD_N], K_des[FD_N * FD_N], q[FD_N], f_prev[FD_M], f_expected[FD_M];
-    int have_prev, status;
+    int have_prev, status, certified;
 } board_vector;
 
 #include "board_vectors.h" /* static const board_vector board_vectors[] */
@@ -71,16 +71,17 @@ int main(void) {
             err = e > err ? e : err;
         }
         worst = err > worst ? err : worst;
-        if (status != v->status || !(err <= 1e-9)) {
+        if (status != v->status || !(err <= 1e-9) || info.certified != v->certified) {
             ++bad;
             snprintf(line, sizeof line,
-                     "vector %d: status %d (expected %d), max force difference %.3g N\n", k, status,
-                     v->status, err);
+                     "vector %d: status %d (expected %d), certified %d (expected %d), max force "
+                     "difference %.3g N\n",
+                     k, status, v->status, info.certified, v->certified, err);
             say(line);
         }
     }
     snprintf(line, sizeof line,
-             "%d/%d test vectors match (forces within 1e-9 N, same status); largest force "
+             "%d/%d test vectors match (forces within 1e-9 N, same status and label); largest force "
              "difference %.3g N\n",
              count - bad, count, worst);
     say(line);

@@ -83,7 +83,7 @@ def board_vectors(vectors: Path, n: int, m: int) -> str:
     """``test_vectors.txt`` (format in the package's ``<prefix>_vectors.h``) as the C
     initialiser of ``board_vector`` (``firmware/board.c``)."""
     widths = {"tau": n, "K_des": n * n, "q": n, "have_prev": 1, "f_prev": m, "status": 1}
-    widths["f_expected"] = m
+    widths |= {"f_expected": m, "certified": 1}
     rows = []
     for line in vectors.read_text().split("\n"):
         values = line.split()
@@ -98,7 +98,9 @@ def board_vectors(vectors: Path, n: int, m: int) -> str:
             "{" + ", ".join(map(c_literal, fields[k])) + "}"
             for k in ("tau", "K_des", "q", "f_prev", "f_expected")
         )
-        flags = f"{int(float(fields['have_prev'][0]))}, {int(float(fields['status'][0]))}"
+        flags = ", ".join(
+            str(int(float(fields[k][0]))) for k in ("have_prev", "status", "certified")
+        )
         rows.append(f"    {{{arrays}, {flags}}}")
     return "static const board_vector board_vectors[] = {\n" + ",\n".join(rows) + "\n};\n"
 
