@@ -88,9 +88,15 @@ def test_every_page_loads_cleanly(browser, site_url: str) -> None:
         lambda m: m.type == "error" and problems.append(f"{current['path']}: console: {m.text}"),
     )
     page.on("pageerror", lambda e: problems.append(f"{current['path']}: script: {e}"))
+    # a request the browser cancels (net::ERR_ABORTED: the previous page's search worker still
+    # loading when the next page is opened) is not a failure of either page; the search itself
+    # is checked by test_search_finds_certified
     page.on(
         "requestfailed",
-        lambda r: problems.append(f"{current['path']}: request failed: {r.url} {r.failure}"),
+        lambda r: (
+            r.failure != "net::ERR_ABORTED"
+            and problems.append(f"{current['path']}: request failed: {r.url} {r.failure}")
+        ),
     )
     images = 0
     for path in pages():
