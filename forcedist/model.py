@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from forcedist.backend import CASADI, Expr, Ops
+from forcedist.backend import CASADI, Evaluator, Expr, Ops
 from forcedist.errors import UsageError
 from forcedist.springs import Jet, SpringLaw
 
@@ -171,23 +171,25 @@ class HandModel:
     # -- numeric evaluation (compiled CasADi functions, built once per model) -----------------
 
     @cached_property
-    def _numeric(self) -> ca.Function:
+    def _numeric(self) -> Evaluator:
         f = ca.SX.sym("f", self.m)
         q = ca.SX.sym("q", self.n)
         P = self.coupling_matrix(CASADI, q)
-        return ca.Function(
-            "hand",
-            [f, q],
-            [P, P.T @ f, self.joint_stiffness(CASADI, f, q)],
-            ["f", "q"],
-            ["P", "tau", "K_q"],
+        return Evaluator(
+            ca.Function(
+                "hand",
+                [f, q],
+                [ca.densify(P), P.T @ f, ca.densify(self.joint_stiffness(CASADI, f, q))],
+                ["f", "q"],
+                ["P", "tau", "K_q"],
+            )
         )
 
     def evaluate(self, f: np.ndarray, q: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
         """(P, tau, K_q) at forces f and joint position q (default ``q_nominal``), as numpy."""
         q = self.q_nominal if q is None else q
-        P, tau, K = self._numeric(np.asarray(f, float), np.asarray(q, float))
-        return np.asarray(P), np.asarray(tau).ravel(), np.asarray(K)
+        P, tau, K = self._numeric(f, q)
+        return np.atleast_2d(P).reshape(self.m, self.n), np.atleast_1d(tau), np.atleast_2d(K)
 
     def P(self, q: np.ndarray | None = None) -> np.ndarray:
         """The numeric coupling matrix at q."""

@@ -31,10 +31,12 @@ clipped to the box, is torque-exact."""
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import casadi as ca
 import numpy as np
 
-from forcedist.backend import CASADI
+from forcedist.backend import CASADI, Evaluator
 from forcedist.exported.interior_point import PRIMAL_TOL, TAU_MIN
 from forcedist.exported.options import RealtimeOptions
 from forcedist.exported.sx import (
@@ -193,15 +195,21 @@ class ClosestTorque:
     def functions(self) -> list[ca.Function]:
         return [self.start, self.step, self.post]
 
-    def run(self, data: ca.DM | np.ndarray, full: bool = False) -> list[ca.DM]:
+    @cached_property
+    def evaluators(self) -> dict[str, Evaluator]:
+        """The functions :meth:`run` calls, on NumPy values (:class:`.Evaluator`)."""
+        return {name: Evaluator(getattr(self, name)) for name in ("start", "step", "post")}
+
+    def run(self, data: np.ndarray, full: bool = False) -> tuple[np.ndarray, float, float]:
         """(f, infeasible, failed): the drivers' loop (the C driver's is the same): at most
         ``max_iter`` steps, none once the iteration is done (unless ``full``)."""
-        aug = self.start(data)
+        ev = self.evaluators
+        aug = ev["start"](data)
         for _ in range(self.max_iter):
             if aug[-1] != 0 and not full:
                 break
-            aug = self.step(aug, data)
-        return list(self.post(aug, data))
+            aug = ev["step"](aug, data)
+        return ev["post"](aug, data)
 
 
 __all__ = [

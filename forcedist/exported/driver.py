@@ -5,11 +5,13 @@ function (:func:`stepper`, for fixed-count folds), and the batch inputs (:func:`
 from __future__ import annotations
 
 import math
+from functools import cached_property
 from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
 
+from forcedist.backend import Evaluator
 from forcedist.exported.closest_torque import ClosestTorque
 from forcedist.exported.sx import function
 from forcedist.formulations.base import StiffnessOptions
@@ -175,6 +177,12 @@ class Exported:
             *self.fallback.functions(),
         ]
 
+    @cached_property
+    def evaluators(self) -> dict[str, Evaluator]:
+        """The functions :meth:`run` calls, on NumPy values (:class:`.Evaluator`)."""
+        names = ("setup", "start", "step", "finish", "certify")
+        return {name: Evaluator(getattr(self, name)) for name in names}
+
     def cap(self, j: int) -> int:
         """The total iteration count at which start ``j`` stops: the budget of the starts up
         to ``j`` (``max_iter`` for the last start, the bounded worst case)."""
@@ -185,16 +193,17 @@ class Exported:
     ) -> Answer:
         """One solve: the forces, status code, iterations over all starts and certificate."""
         have, f_prev = (0.0, np.zeros(self.model.m)) if f_prev is None else (1.0, f_prev)
-        data, valid, f_safe = self.setup(tau, np.ravel(K_des, order="F"), q, f_prev, have)
+        ev = self.evaluators
+        data, valid, f_safe = ev["setup"](tau, np.ravel(K_des, order="F"), q, f_prev, have)
         if not valid:
-            return Answer(np.asarray(f_safe).ravel(), INVALID_INPUT, 0, -math.inf, math.inf, False)
+            return Answer(f_safe, INVALID_INPUT, 0, -math.inf, math.inf, False)
         k, score, best, lower = 0, math.inf, None, -math.inf
         low, gap, certified = -math.inf, math.inf, False
         known: list[np.ndarray] = []  # the kernel coordinates of the converged starts
         for j in range(self.starts):
             if j > 0 and certified:
                 break
-            state = np.asarray(self.start(data, f_prev, have, j)).ravel()
+            state = ev["start"](data, f_prev, have, j)
             state, code, k = self._iterate(state, data, j, k, known)
             if code is None:  # joined a converged start's answer
                 continue
@@ -212,7 +221,7 @@ class Exported:
             assert best is not None
             low, gap, certified = self._certificate(best, lower)
         assert best is not None
-        f, code = self._conclude(data, *best[:3], np.asarray(f_safe).ravel())
+        f, code = self._conclude(data, *best[:3], f_safe)
         if best[2] or code not in (SOLVED, ITERATION_LIMIT):  # not the start's answer
             low, gap, certified = -math.inf, math.inf, False
         return Answer(f, code, k, low, gap, certified)  # certified: a SOLVED start, kept SOLVED
@@ -222,34 +231,34 @@ class Exported:
     ) -> tuple[float, float, bool]:
         """(lower bound, gap, certified) of the chosen answer by the best bound of the starts
         so far (``certify``); certified only for a solved answer that needs no fallback."""
-        low, gap, ok = (float(x) for x in self.certify(best[3], lower))
+        low, gap, ok = self.evaluators["certify"](best[3], lower)
         return low, gap, bool(ok) and best[1] == SOLVED and not best[2]
 
     def _candidate(
-        self, state: np.ndarray, data: ca.DM, code: int
+        self, state: np.ndarray, data: np.ndarray, code: int
     ) -> tuple[tuple[np.ndarray, int, bool, float], float]:
         """A start's answer (forces, code, need_fallback, objective) and its lower bound; a
         start the solver's own final test calls solved is SOLVED."""
-        f, need_fallback, solved, objective, bound = self.finish(state, data)
+        f, need_fallback, solved, objective, bound = self.evaluators["finish"](state, data)
         if solved and code == ITERATION_LIMIT:
             code = SOLVED
-        return (np.asarray(f).ravel(), code, bool(need_fallback), float(objective)), float(bound)
+        return (f, code, bool(need_fallback), objective), bound
 
     def _iterate(
-        self, state: np.ndarray, data: ca.DM, j: int, k: int, known: list[np.ndarray]
+        self, state: np.ndarray, data: np.ndarray, j: int, k: int, known: list[np.ndarray]
     ) -> tuple[np.ndarray, int | None, int]:
         """Start ``j`` from ``state`` until it converges, stops or reaches its cap (the total
         count ``k`` goes on over the starts): (its last iterate, SOLVED or ITERATION_LIMIT, or
         None when it came within ``join_tol`` of a converged start's answer in ``known``, k)."""
-        r, tol2 = self.join_size, self.join_tol**2
+        r, tol2, step = self.join_size, self.join_tol**2, self.evaluators["step"]
         while True:
-            nxt, flag = self.step(state, data)[:2]
+            nxt, flag = step(state, data)[:2]
             if flag == 1:
                 return state, SOLVED, k
             if k >= self.cap(j) or flag == 2:
                 # at the cap, or stopped (a step not finite, a stall): this iterate is judged
                 return state, ITERATION_LIMIT, k
-            state, k = np.asarray(nxt).ravel(), k + 1
+            state, k = nxt, k + 1
             if flag == 3:
                 return state, SOLVED, k
             if known and any(np.sum((state[:r] - y) ** 2) <= tol2 for y in known):
@@ -257,7 +266,7 @@ class Exported:
 
     def _conclude(
         self,
-        data: ca.DM | np.ndarray,
+        data: np.ndarray,
         f: np.ndarray,
         code: int,
         need_fallback: bool,
@@ -268,10 +277,10 @@ class Exported:
         not finite and in bounds), and then the safe forces ``f_safe`` (the C driver's
         promise); an iterate that stopped early but passes is ``iteration_limit``."""
         if need_fallback:
-            f, infeasible, failed = (np.asarray(a).ravel() for a in self.fallback.run(data))
-            if failed[0]:
+            f, infeasible, failed = self.fallback.run(data)
+            if failed:
                 code = NUMERICAL_FAILURE
-            elif infeasible[0]:
+            elif infeasible:
                 code = INFEASIBLE
             elif code == SOLVED:
                 code = ITERATION_LIMIT

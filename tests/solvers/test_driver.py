@@ -12,6 +12,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from forcedist.backend import Evaluator
 from forcedist.exported.driver import (
     INFEASIBLE,
     INVALID_INPUT,
@@ -51,9 +52,16 @@ class Scripted(Exported):
         self.valid, self.started, self.finished = valid, [], []
         self.bounds: dict[int, float] = {}
         self.certify = certify_function("t")
-        self.fallback_answer = (np.array([1.0, 2.0]), [0], [0])
+        self.fallback_answer = (np.array([1.0, 2.0]), 0.0, 0.0)
         self.fallback_runs = 0
         self.fallback = SimpleNamespace(run=self._fallback, functions=lambda: ["fb"])
+        self.evaluators = {  # the scripted functions in place of CasADi's
+            "setup": self.setup,
+            "start": self.start,
+            "step": self.step,
+            "finish": self.finish,
+            "certify": Evaluator(self.certify),
+        }
 
     def setup(self, tau, K, q, f_prev, have):
         self.inputs = (tau, K, q, f_prev)
@@ -254,7 +262,7 @@ def test_no_certificate_without_the_starts_answer():
     assert a.code == ITERATION_LIMIT and not a.certified and (a.lower_bound, a.gap) == (0.5, 0)
     s = Scripted([[0.0, 1.0]], {0: [1]}, {0: (forces(3.0), 1, 0, 0.1)})
     s.bounds = {0: 0.1}
-    s.fallback_answer = (np.array([1.0, 2.0]), [1], [0])
+    s.fallback_answer = (np.array([1.0, 2.0]), 1.0, 0.0)
     a = answer(s)
     assert a.code == INFEASIBLE and not a.certified and a.lower_bound == -np.inf
     a = answer(Scripted([[0.0]], valid=False))
@@ -309,15 +317,15 @@ def test_the_fallback_when_the_first_start_is_not_primal_feasible():
     of a claimed solved (the iterate was not an answer)."""
     ends = {0: (forces(3.0), 1, 0, 0.1)}
     s = Scripted([[0.0, 1.0], [5.0]], {0: [1]}, ends)
-    s.fallback_answer = (np.array([1.0, 2.0]), [1], [0])
+    s.fallback_answer = (np.array([1.0, 2.0]), 1.0, 0.0)
     f, code, _ = run(s)
     assert code == INFEASIBLE and s.started == [0] and s.fallback_runs == 1
     np.testing.assert_array_equal(f, [1.0, 2.0])
-    s.fallback_answer = (np.array([1.0, 2.0]), [0], [1])
+    s.fallback_answer = (np.array([1.0, 2.0]), 0.0, 1.0)
     f, code, _ = run(s)
     assert code == NUMERICAL_FAILURE
     np.testing.assert_array_equal(f, F_SAFE)
-    s.fallback_answer = (np.array([1.0, 2.0]), [0], [0])
+    s.fallback_answer = (np.array([1.0, 2.0]), 0.0, 0.0)
     assert run(s)[1] == ITERATION_LIMIT
     s.flags = {}
     s.max_iter = 3
