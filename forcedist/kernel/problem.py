@@ -16,7 +16,7 @@ import numpy as np
 from scipy.linalg import null_space
 from scipy.optimize import nnls
 
-from forcedist.backend import CASADI
+from forcedist.backend import CASADI, Evaluator
 from forcedist.formulations.base import StiffnessOptions
 from forcedist.model import HandModel
 from forcedist.problem import Request
@@ -124,16 +124,19 @@ class KernelForm:
         f, q = ca.SX.sym("f", m), ca.SX.sym("q", n)
         D = model.coupling.derivative_term(CASADI, f, q)
         D = ca.SX.zeros(n, n) if D is None else D
-        self.geometry = ca.Function(
-            "geometry", [q], [model.coupling_matrix(CASADI, q), ca.jacobian(ca.vec(D), f)]
+        self.geometry = Evaluator(
+            ca.Function(
+                "geometry", [q], [model.coupling_matrix(CASADI, q), ca.jacobian(ca.vec(D), f)]
+            )
         )
 
     def problem(self, request: Request) -> Problem:
         """(7.6) at a validated ``request`` in the form of :class:`Problem`."""
         model = self.model
         q = model.q_nominal if request.q is None else request.q
-        P, Dj = (np.asarray(x) for x in self.geometry(q))
-        n = model.n
+        n, m = model.n, model.m
+        P, Dj = self.geometry(q)
+        P, Dj = np.reshape(P, (m, n), order="F"), np.reshape(Dj, (n * n, m), order="F")
         A = (P[:, self.rows] * P[:, self.cols]).T
         pinv, W = model.torque_basis(q)
         return Problem(
