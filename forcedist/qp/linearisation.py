@@ -7,7 +7,7 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
-from forcedist.backend import CASADI
+from forcedist.backend import CASADI, Evaluator
 from forcedist.errors import FieldError
 from forcedist.formulations.base import Formulation, StiffnessOptions, objective
 from forcedist.model import HandModel
@@ -32,19 +32,21 @@ class StiffnessLinearisation:
         cost = objective(CASADI, terms, "fro")
         J = ca.jacobian(e, f)
         S = ca.hessian(cost, f)[0] - J.T @ J
-        self._linearise = ca.Function("linearise", [f, p], [cost, e, J, S])
-        self._cost = ca.Function("cost", [f, p], [cost])
+        self._linearise = Evaluator(ca.Function("linearise", [f, p], [cost, e, J, S]))
+        self._cost = Evaluator(ca.Function("cost", [f, p], [cost]))
+        self._shape = (e.numel(), model.m)
 
     def linearise(
         self, f: np.ndarray, p: np.ndarray
     ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         """(objective, e, J, S) at forces f for the packed request parameters p."""
         cost, e, J, S = self._linearise(f, p)
-        return float(cost), np.asarray(e).ravel(), np.asarray(J), np.asarray(S)
+        m = self._shape[1]
+        return cost, np.atleast_1d(e), np.reshape(J, self._shape, order="F"), np.reshape(S, (m, m))
 
     def cost(self, f: np.ndarray, p: np.ndarray) -> float:
         """The formulation's objective at f."""
-        return float(self._cost(f, p))
+        return self._cost(f, p)
 
 
 def require_norm(solver: str, fopts: StiffnessOptions, norm: Literal["fro", "max"]) -> None:

@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from forcedist import _jax
-from forcedist.backend import CASADI
+from forcedist.backend import CASADI, Evaluator
 from forcedist.exported.gradient import GradientOptions, SearchState, search_step
 from forcedist.feasibility import midrange_forces
 from forcedist.formulations.base import (
@@ -81,7 +81,9 @@ class GradientSearch(_Search):
         params, p = casadi_params(model)
         alpha = ca.SX.sym("alpha", model.kernel_dim)
         C = objective(CASADI, formulation.terms(CASADI, model, alpha, params, fopts), fopts.norm)
-        self.cost_grad_fn = ca.Function("cost_grad", [alpha, p], [C, ca.gradient(C, alpha)])
+        self.cost_grad_fn = Evaluator(
+            ca.Function("cost_grad", [alpha, p], [C, ca.gradient(C, alpha)])
+        )
 
     def solve(self, request: Request, warm_start: np.ndarray | None) -> Output:
         params = numeric_params(self.model, request.tau_des, request.K_des, request.q)
@@ -89,7 +91,7 @@ class GradientSearch(_Search):
 
         def cost_grad(a: np.ndarray) -> tuple[float, np.ndarray]:
             c, g = self.cost_grad_fn(a, p)
-            return float(c), np.asarray(g).ravel()
+            return c, np.atleast_1d(g)
 
         a0 = self.start(request, params, warm_start)
         st = SearchState(a0, np.zeros_like(a0), self.options.step, np.inf)
