@@ -69,8 +69,11 @@ def machine() -> dict[str, Any]:
 
 
 def environment() -> dict[str, Any]:
-    """:func:`machine` and today's date, for report headers."""
-    return {"date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d"), **machine()}
+    """:func:`machine`, today's date and the load average now (1, 5, 15 min; None where the
+    platform has none), for report headers: Python latencies rise with the load."""
+    load = os.getloadavg() if hasattr(os, "getloadavg") else None
+    date = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d")
+    return {"date": date, "load": load, **machine()}
 
 
 __all__ = [

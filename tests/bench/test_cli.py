@@ -2,6 +2,7 @@
 
 import csv
 import json
+import re
 
 import pytest
 
@@ -85,6 +86,8 @@ def test_report_and_summary(out):
     ):
         assert title in text
     assert "- CPU: " in text and "ipopt (via casadi)" in text and "interpreter overhead" in text
+    load = r"load average when written \(1, 5, 15 min\): [0-9.]+, [0-9.]+, [0-9.]+\n"
+    assert re.search(load, text)
     assert "Trajectory: every tick" in (out / "trajectory" / "report.md").read_text()
     # the sections other modules provide
     assert "### Compiled C latency (awiwi-index)" in text
