@@ -3,7 +3,13 @@
  * package's test_vectors.txt), compares each answer with the Python solver's like the package's
  * main.c (same status, forces within 1e-9 N), and reports over semihosting; the emulator's exit
  * status is 0 only when every vector matched. No file system, no interrupts, no heap but
- * newlib's for snprintf. */
+ * newlib's for snprintf.
+ *
+ * Instructions per solve: the board reads CMSDK APB timer 0 before and after each fd_solve and
+ * prints the ticks between ("ticks solve<k> <n>"). Under QEMU's -icount the timer runs on a
+ * virtual clock that advances a fixed time per instruction, so the ticks count instructions;
+ * firmware/check.py converts them and checks the conversion on the calibration windows printed
+ * first, whose instruction counts are known from their assembly ("ticks <name> <n>"). */
 #include <math.h>
 #include <stdio.h>
 
@@ -20,6 +26,12 @@ typedef struct {
 #define SYS_EXIT 0x18
 #define APPLICATION_EXIT 0x20026 /* ADP_Stopped_ApplicationExit: QEMU exits with status 0 */
 #define RUNTIME_ERROR 0x20023    /* ADP_Stopped_RunTimeErrorUnknown: QEMU exits with status 1 */
+
+/* CMSDK APB timer 0: CTRL, VALUE (counts down from RELOAD, then reloads), RELOAD */
+#define TIMER0 ((volatile unsigned long*)0x40000000u)
+#define TIMER_CTRL 0
+#define TIMER_VALUE 1
+#define TIMER_RELOAD 2
 
 extern unsigned long _sidata[], _sdata[], _edata[], _sbss[], _ebss[];
 void reset_handler(void);
@@ -56,16 +68,49 @@ void fault_handler(void) {
     stop(0);
 }
 
+/* The calibration windows: the timer ticks between two reads with nothing, 1000 nops, and a
+ * two-instruction loop of 100000 iterations between them: 1, 1001 and 200001 instructions, one
+ * of the two reads counted (firmware/check.py's CALIBRATION) */
+static void calibrate(void) {
+    volatile unsigned long* const value = &TIMER0[TIMER_VALUE];
+    unsigned long before, after, n = 100000;
+    char line[64];
+    __asm__ volatile("ldr %0, [%2]\n\tldr %1, [%2]" : "=&r"(before), "=&r"(after) : "r"(value));
+    snprintf(line, sizeof line, "ticks empty %lu\n", before - after);
+    say(line);
+    __asm__ volatile("ldr %0, [%2]\n\t.rept 1000\n\tnop\n\t.endr\n\tldr %1, [%2]"
+                     : "=&r"(before), "=&r"(after)
+                     : "r"(value));
+    snprintf(line, sizeof line, "ticks nop1000 %lu\n", before - after);
+    say(line);
+    __asm__ volatile("ldr %0, [%3]\n1:\n\tsubs %2, %2, #1\n\tbne 1b\n\tldr %1, [%3]"
+                     : "=&r"(before), "=&r"(after), "+r"(n)
+                     : "r"(value)
+                     : "cc");
+    snprintf(line, sizeof line, "ticks loop100000 %lu\n", before - after);
+    say(line);
+}
+
 int main(void) {
     const int count = (int)(sizeof board_vectors / sizeof board_vectors[0]);
     char line[160];
     double f[FD_M], worst = 0.0;
     fd_info info;
     int bad = 0, k, i;
+    TIMER0[TIMER_CTRL] = 0;
+    TIMER0[TIMER_RELOAD] = 0xFFFFFFFFul; /* a window's ticks: the difference modulo 2^32 */
+    TIMER0[TIMER_VALUE] = 0xFFFFFFFFul;
+    TIMER0[TIMER_CTRL] = 1; /* enable, no interrupt */
+    calibrate();
     for (k = 0; k < count; ++k) {
         const board_vector* v = &board_vectors[k];
-        int status = fd_solve(v->tau, v->K_des, v->q, v->have_prev ? v->f_prev : NULL, f, &info);
+        const double* f_prev = v->have_prev ? v->f_prev : NULL;
+        const unsigned long before = TIMER0[TIMER_VALUE];
+        const int status = fd_solve(v->tau, v->K_des, v->q, f_prev, f, &info);
+        const unsigned long ticks = before - TIMER0[TIMER_VALUE];
         double err = 0.0;
+        snprintf(line, sizeof line, "ticks solve%d %lu\n", k, ticks);
+        say(line);
         for (i = 0; i < FD_M; ++i) {
             double e = fabs(f[i] - v->f_expected[i]);
             err = e > err ? e : err;

@@ -11,12 +11,24 @@ to
    hardware: f64 instructions in the objects, no soft-float helper (``__aeabi_d*``) among their
    undefined symbols;
 3. match its test vectors on an emulated board (QEMU ``mps2-an500``, a Cortex-M7; the vectors
-   compiled in, output and exit status over semihosting: ``firmware/board.c``);
+   compiled in, output and exit status over semihosting: ``firmware/board.c``), and count the
+   ARM instructions of each ``fd_solve`` there (:func:`solve_counts`, checked on calibration
+   windows of known instruction counts);
 4. state its footprint in its README: the section equals a fresh
    :func:`forcedist.codegen.firmware.footprint` measurement.
 
-The footprints measured are written to ``results/firmware/footprint.md`` and ``footprint.json``
-(``--footprint-out``), which the documentation site shows.
+The footprints and instruction counts measured are written to ``results/firmware/footprint.md``
+and ``footprint.json`` (``--footprint-out``), which the documentation site shows.
+
+The instruction count: QEMU runs the board with ``-icount shift=10``, so its virtual clock
+advances 2^10 ns per guest instruction executed (as QEMU's TCG counts them: an instruction
+skipped by its condition counts, an exception entry does not run here) and nothing else; the
+board's CMSDK APB timer runs on that clock at 25 MHz, 25.6 ticks per instruction, so the ticks
+between two timer reads give the instructions between them exactly. The board first prints
+three windows whose instructions are known from their assembly; the check fails unless each
+converts to its count. These are instructions, not cycles: a real Cortex-M7's time per solve
+depends on its dual issue, the 20-30 cycle double divisions and square roots, and the memory's
+wait states, none of which QEMU models.
 
 Prints one line per check and a summary; exit status 0 when everything passed, 1 when a check
 failed, 2 when a tool is missing (``firmware/toolchain.sh`` installs them).
@@ -27,11 +39,15 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import re
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 from forcedist.codegen import EXPORTS, generate
@@ -59,9 +75,26 @@ FOOTPRINT_OUT = HERE.parent / "results" / "firmware"
 EXAMPLES = {"examples/mjcf-wrapped-finger/finger.toml": ("realtime", "active-set")}
 HOST_COMPILERS = ("gcc", "clang")
 TOOLS = (*HOST_COMPILERS, CROSS_CC, "arm-none-eabi-objdump", "qemu-system-arm", "make")
+#: QEMU's virtual clock advances 2**ICOUNT_SHIFT ns per instruction (``-icount shift=``)
+ICOUNT_SHIFT = 10
+#: the clock of the mps2 board's APB timers in QEMU (the board's 25 MHz SYSCLK)
+TIMER_HZ = 25_000_000
+#: 2**10 ns at 25 MHz: 25.6 ticks per instruction, so a count rounds to the exact instruction
+TICKS_PER_INSTRUCTION = Fraction(2**ICOUNT_SHIFT * TIMER_HZ, 10**9)
+#: the board's calibration windows (``firmware/board.c``) and their instructions, from their
+#: assembly: two timer reads back to back, with 1000 nops between, with a two-instruction loop
+#: of 100000 iterations between (a window counts one of its two reads)
+CALIBRATION = {"empty": 1, "nop1000": 1001, "loop100000": 200001}
+#: the budget the counts are set against: one 1 kHz control tick on a 480 MHz Cortex-M7, at an
+#: ASSUMED one instruction per cycle (not measured: QEMU models no timing; the M7 can issue two
+#: per cycle, its double divisions and square roots take 20-30 cycles and flash wait states
+#: stall it)
+CPU_HZ, TICK_HZ, ASSUMED_IPC = 480_000_000, 1000, 1.0
+TICK_INSTRUCTIONS = round(CPU_HZ / TICK_HZ * ASSUMED_IPC)
 QEMU = (
     "qemu-system-arm", "-M", "mps2-an500", "-nographic", "-monitor", "none", "-serial", "none",
-    "-semihosting-config", "enable=on,target=native", "-kernel",
+    "-semihosting-config", "enable=on,target=native", "-icount", f"shift={ICOUNT_SHIFT}",
+    "-kernel",
 )  # fmt: skip
 QEMU_TIMEOUT_S = 120
 
@@ -79,9 +112,9 @@ def c_literal(value: str) -> str:
     return repr(x)
 
 
-def board_vectors(vectors: Path, n: int, m: int) -> str:
-    """``test_vectors.txt`` (format in the package's ``<prefix>_vectors.h``) as the C
-    initialiser of ``board_vector`` (``firmware/board.c``)."""
+def read_vectors(vectors: Path, n: int, m: int) -> list[dict[str, list[str]]]:
+    """``test_vectors.txt`` (format in the package's ``<prefix>_vectors.h``): per line, its
+    fields' numbers as written."""
     widths = {"tau": n, "K_des": n * n, "q": n, "have_prev": 1, "f_prev": m, "status": 1}
     widths |= {"f_expected": m, "certified": 1}
     rows = []
@@ -94,6 +127,15 @@ def board_vectors(vectors: Path, n: int, m: int) -> str:
         fields, at = {}, 0
         for name, width in widths.items():
             fields[name], at = values[at : at + width], at + width
+        rows.append(fields)
+    return rows
+
+
+def board_vectors(vectors: list[dict[str, list[str]]]) -> str:
+    """The vectors (:func:`read_vectors`) as the C initialiser of ``board_vector``
+    (``firmware/board.c``)."""
+    rows = []
+    for fields in vectors:
         arrays = ", ".join(
             "{" + ", ".join(map(c_literal, fields[k])) + "}"
             for k in ("tau", "K_des", "q", "f_prev", "f_expected")
@@ -103,6 +145,51 @@ def board_vectors(vectors: Path, n: int, m: int) -> str:
         )
         rows.append(f"    {{{arrays}, {flags}}}")
     return "static const board_vector board_vectors[] = {\n" + ",\n".join(rows) + "\n};\n"
+
+
+@dataclass(frozen=True)
+class SolveCounts:
+    """The ARM instructions of each ``fd_solve`` on the board, by test vector (in the order of
+    ``test_vectors.txt``), with the status the vector expects."""
+
+    instructions: tuple[int, ...]
+    status: tuple[int, ...]
+
+    @property
+    def median(self) -> float:
+        return statistics.median(self.instructions)
+
+    @property
+    def worst(self) -> int:
+        return max(self.instructions)
+
+    @property
+    def worst_vector(self) -> int:
+        return self.instructions.index(self.worst)
+
+
+def board_ticks(text: str) -> dict[str, int]:
+    """The ``ticks <window> <count>`` lines of the board's output, by window."""
+    return {m[1]: int(m[2]) for m in re.finditer(r"^ticks (\w+) (\d+)$", text, re.M)}
+
+
+def instructions(ticks: int) -> int:
+    """The instructions of a window of ``ticks`` timer ticks (:data:`TICKS_PER_INSTRUCTION`)."""
+    return round(ticks / TICKS_PER_INSTRUCTION)
+
+
+def solve_counts(text: str, statuses: list[int]) -> tuple[dict[str, int], SolveCounts | None]:
+    """The board's output as instructions: the calibration windows' (to compare with
+    :data:`CALIBRATION`), and those of each solve, one timer read less (None when a solve's
+    line is missing)."""
+    ticks = board_ticks(text)
+    calibration = {name: instructions(ticks[name]) for name in CALIBRATION if name in ticks}
+    names = [f"solve{k}" for k in range(len(statuses))]
+    if any(name not in ticks for name in names):
+        return calibration, None
+    read = CALIBRATION["empty"]
+    solves = tuple(instructions(ticks[name]) - read for name in names)
+    return calibration, SolveCounts(solves, tuple(statuses))
 
 
 class Checks:
@@ -127,11 +214,32 @@ def load(model_name: str) -> HandModel:
     return get_model(model_name if model_name in BUILTIN else HERE.parent / model_name)
 
 
+def check_board(text: str, statuses: list[int], tag: str, checks: Checks) -> SolveCounts | None:
+    """The instruction counts of the board's output (:func:`solve_counts`), when its
+    calibration windows convert to their known counts."""
+    calibration, counts = solve_counts(text, statuses)
+    ok = checks.record(
+        f"{tag} instruction count calibration (qemu -icount shift={ICOUNT_SHIFT})",
+        calibration == CALIBRATION,
+        ", ".join(f"{k} {calibration.get(k)} (known {v})" for k, v in CALIBRATION.items()),
+        text,
+    )
+    ok = checks.record(
+        f"{tag} instructions per fd_solve",
+        ok and counts is not None,
+        "" if counts is None else (
+            f"median {counts.median:,.0f}, max {counts.worst:,} (vector {counts.worst_vector}), "
+            f"by vector: {' '.join(map(str, counts.instructions))}"
+        ),
+    ) and ok  # fmt: skip
+    return counts if ok else None
+
+
 def check_package(
     model: HandModel, model_arg: str, solver: str, root: Path, checks: Checks
-) -> Footprint | None:
+) -> tuple[Footprint, SolveCounts | None] | None:
     """Runs the checks on one package of ``model`` (``model_arg``: as ``--models`` gave it, for
-    the package's README); its footprint when it got that far."""
+    the package's README); its footprint and instruction counts when it got that far."""
     model_name = model.name
     tag = f"{model_name}/{solver}"
     pkg_dir = root / f"{model_name}-{solver}"
@@ -187,9 +295,8 @@ def check_package(
         f"{f64} f64 instructions, soft-float helpers: {', '.join(soft) or 'none'}",
     )
 
-    (work / "board_vectors.h").write_text(
-        board_vectors(pkg_dir / "test_vectors.txt", model.n, model.m)
-    )
+    vectors = read_vectors(pkg_dir / "test_vectors.txt", model.n, model.m)
+    (work / "board_vectors.h").write_text(board_vectors(vectors))
     flags = [*STRICT_CFLAGS, *CORTEX_M7, *SECTIONS]
     steps = [
         [CROSS_CC, *flags, f"-I{pkg_dir}", f"-I{work}", "-c", str(HERE / "board.c"), "-o",
@@ -209,14 +316,14 @@ def check_package(
         text, code = done.stdout + done.stderr, done.returncode
     except subprocess.TimeoutExpired:
         text, code = f"no answer within {QEMU_TIMEOUT_S} s", -1
-    count = len((pkg_dir / "test_vectors.txt").read_text().splitlines())
-    summary = f"{count}/{count} test vectors match"
+    summary = f"{len(vectors)}/{len(vectors)} test vectors match"
     checks.record(
         f"{tag} board test vectors (qemu mps2-an500, Cortex-M7)",
         code == 0 and summary in text,
         text.strip().splitlines()[-1] if text.strip() else f"exit status {code}",
         text,
     )
+    counts = check_board(text, [int(float(v["status"][0])) for v in vectors], tag, checks)
 
     measured = footprint(pkg_dir, pkg.prefix)
     readme = (pkg_dir / "README.md").read_text()
@@ -228,12 +335,16 @@ def check_package(
         f"{measured.workspace_bytes} B, stack {measured.stack_bytes} B, linked +"
         f"{measured.linked.flash} B flash",
     )
-    return measured
+    return measured, counts
 
 
-def write_footprints(measured: dict[tuple[str, str], Footprint], out: Path) -> None:
-    """The footprint of every package checked, as a table (``footprint.md``, shown by the docs)
-    and as data (``footprint.json``)."""
+def write_footprints(
+    measured: dict[tuple[str, str], Footprint],
+    solves: dict[tuple[str, str], SolveCounts],
+    out: Path,
+) -> None:
+    """The footprint and the instructions per solve of every package checked, as tables
+    (``footprint.md``, shown by the docs) and as data (``footprint.json``)."""
     out.mkdir(parents=True, exist_ok=True)
     compilers = sorted({f.compiler for f in measured.values()})
     flags = " ".join((*STRICT_CFLAGS, *CORTEX_M7, *SECTIONS))
@@ -256,12 +367,36 @@ def write_footprints(measured: dict[tuple[str, str], Footprint], out: Path) -> N
         "| model | solver | flash (B) | RAM (B) | workspace (B) | stack (B) | linked flash (B) |",
         "|---|---|---:|---:|---:|---:|---:|",
         *rows,
+        "",
+        f"ARM instructions per `fd_solve` on the emulated board (QEMU `mps2-an500`, `-icount "
+        f"shift={ICOUNT_SHIFT}`: the board's timer read before and after each call, the count "
+        "checked on windows of known instructions), over the package's test vectors (random "
+        "requests, one warm-started, one infeasible torque, two invalid inputs). Instructions "
+        "as QEMU executes them, not cycles; the last column sets the largest against one 1 kHz "
+        f"tick of a {CPU_HZ / 1e6:.0f} MHz Cortex-M7 at an assumed {ASSUMED_IPC:g} instruction "
+        f"per cycle ({TICK_INSTRUCTIONS:,} instructions), which QEMU does not measure.",
+        "",
+        "| model | solver | vectors | median | max | max at vector (status) | max / 1 kHz tick |",
+        "|---|---|---:|---:|---:|---:|---:|",
+        *(
+            f"| `{model_name}` | `{solver}` | {len(c.instructions)} | {c.median:,.0f} | "
+            f"{c.worst:,} | {c.worst_vector} ({c.status[c.worst_vector]}) | "
+            f"{c.worst / TICK_INSTRUCTIONS:.0%} |"
+            for (model_name, solver), c in solves.items()
+        ),
     ]
     (out / "footprint.md").write_text("\n".join(lines) + "\n")
     data = {
         "date": date,
         "compiler": compilers,
         "flags": flags,
+        "instructions_counted": {
+            "qemu_icount_shift": ICOUNT_SHIFT,
+            "timer_hz": TIMER_HZ,
+            "calibration": CALIBRATION,
+            "tick_instructions": TICK_INSTRUCTIONS,
+            "assumed_instructions_per_cycle": ASSUMED_IPC,
+        },
         "packages": [
             {
                 "model": model_name,
@@ -276,6 +411,15 @@ def write_footprints(measured: dict[tuple[str, str], Footprint], out: Path) -> N
                 "objects": {
                     name: {"text": s.text, "data": s.data, "bss": s.bss}
                     for name, s in f.objects.items()
+                },
+                "instructions_per_solve": None
+                if (c := solves.get((model_name, solver))) is None
+                else {
+                    "median": c.median,
+                    "max": c.worst,
+                    "max_vector": c.worst_vector,
+                    "by_vector": list(c.instructions),
+                    "status_by_vector": list(c.status),
                 },
             }
             for (model_name, solver), f in measured.items()
@@ -310,6 +454,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     checks = Checks()
     measured: dict[tuple[str, str], Footprint] = {}
+    solves: dict[tuple[str, str], SolveCounts] = {}
     with tempfile.TemporaryDirectory(prefix="fd-firmware-") as tmp:
         root = Path(args.keep) if args.keep else Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
@@ -319,9 +464,11 @@ def main(argv: list[str] | None = None) -> int:
             for solver in args.solvers.split(",") if args.solvers else solvers:
                 package = check_package(model, model_name, solver, root, checks)
                 if package is not None:
-                    measured[model.name, solver] = package
+                    measured[model.name, solver], counts = package
+                    if counts is not None:
+                        solves[model.name, solver] = counts
     if measured:
-        write_footprints(measured, args.footprint_out)
+        write_footprints(measured, solves, args.footprint_out)
     seconds = time.perf_counter() - t0
     passed = checks.count - len(checks.failed)
     print(f"firmware-check: {passed}/{checks.count} checks passed in {seconds:.0f} s")
