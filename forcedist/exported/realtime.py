@@ -40,8 +40,11 @@ The iteration is written once, as CasADi SX functions built per model:
   the ray).
 - ``step(state, data) -> (next, flag, measures)``: the convergence test at ``state`` (flag 1),
   else the iteration (flag 0; 3 when the step settled the iteration, ``STEP_TOL``; 2 when
-  ``next`` is not finite, and for the active set when its held rows cannot be met: the
-  state then is not primal feasible, so the fallback runs).
+  ``next`` is not finite, for the active set when its held rows cannot be met, and when
+  ``setup`` proved the torque infeasible (:func:`.request.proves_infeasible`, the data's
+  last entry): the state then is not primal feasible, so the fallback runs; on a proven
+  torque it stops at once, where the interior point's duals would grow for a dozen
+  iterations until they overflow).
 - ``finish(state, data) -> (f, need_fallback, solved, objective, lower_bound)``: the forces
   clipped to [f_min, f_max] (a change of at most ``PRIMAL_TOL``, so the bound violation is
   exactly 0); ``need_fallback`` when the iterate is not primal feasible (infeasible torque, or
@@ -208,10 +211,15 @@ class RealtimeFunctions(Exported):
         )
         state = ca.SX.sym("state", self.iteration.size)
         residual, local = stiffness_residual(rd.hand, formulation, fopts, params)
+        nxt, flag, measures = self.iteration.step(
+            state, params.f0, params.basis, lo, hi, residual, local
+        )
+        # a torque setup proved infeasible stops at once (2): no start can be primal feasible,
+        # so the fallback runs, as it would after the interior point's duals grew to overflow
         self.step = function(
             f"{prefix}_step",
             [state, d],
-            list(self.iteration.step(state, params.f0, params.basis, lo, hi, residual, local)),
+            [nxt, ca.if_else(rd.infeasible, 2, flag), measures],
             ["state", "data"],
             ["next", "flag", "measures"],
         )
