@@ -9,7 +9,10 @@
  * prints the ticks between ("ticks solve<k> <n>"). Under QEMU's -icount the timer runs on a
  * virtual clock that advances a fixed time per instruction, so the ticks count instructions;
  * firmware/check.py converts them and checks the conversion on the calibration windows printed
- * first, whose instruction counts are known from their assembly ("ticks <name> <n>"). */
+ * first, whose instruction counts are known from their assembly ("ticks <name> <n>").
+ *
+ * Built with -DBOARD_COUNT_ONLY (and the package's <P>_WORST_CASE: every iteration of the cap
+ * and the fallback run) it only counts: those answers are not the solver's. */
 #include <math.h>
 #include <stdio.h>
 
@@ -32,6 +35,12 @@ typedef struct {
 #define TIMER_CTRL 0
 #define TIMER_VALUE 1
 #define TIMER_RELOAD 2
+
+#ifdef BOARD_COUNT_ONLY
+#define BOARD_COMPARES 0
+#else
+#define BOARD_COMPARES 1
+#endif
 
 extern unsigned long _sidata[], _sdata[], _edata[], _sbss[], _ebss[];
 void reset_handler(void);
@@ -116,7 +125,8 @@ int main(void) {
             err = e > err ? e : err;
         }
         worst = err > worst ? err : worst;
-        if (status != v->status || !(err <= 1e-9) || info.certified != v->certified) {
+        if (BOARD_COMPARES &&
+            (status != v->status || !(err <= 1e-9) || info.certified != v->certified)) {
             ++bad;
             snprintf(line, sizeof line,
                      "vector %d: status %d (expected %d), certified %d (expected %d), max force "
@@ -125,10 +135,14 @@ int main(void) {
             say(line);
         }
     }
-    snprintf(line, sizeof line,
-             "%d/%d test vectors match (forces within 1e-9 N, same status and label); largest force "
-             "difference %.3g N\n",
-             count - bad, count, worst);
+    if (BOARD_COMPARES) {
+        snprintf(line, sizeof line,
+                 "%d/%d test vectors match (forces within 1e-9 N, same status and label); largest "
+                 "force difference %.3g N\n",
+                 count - bad, count, worst);
+    } else {
+        snprintf(line, sizeof line, "%d solves counted (answers not compared)\n", count);
+    }
     say(line);
     return bad != 0 || count == 0;
 }

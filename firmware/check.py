@@ -237,9 +237,10 @@ def check_board(text: str, statuses: list[int], tag: str, checks: Checks) -> Sol
 
 def check_package(
     model: HandModel, model_arg: str, solver: str, root: Path, checks: Checks
-) -> tuple[Footprint, SolveCounts | None] | None:
+) -> tuple[Footprint, SolveCounts | None, SolveCounts | None] | None:
     """Runs the checks on one package of ``model`` (``model_arg``: as ``--models`` gave it, for
-    the package's README); its footprint and instruction counts when it got that far."""
+    the package's README); its footprint and instruction counts (of the package, and of its
+    worst-case build) when it got that far."""
     model_name = model.name
     tag = f"{model_name}/{solver}"
     pkg_dir = root / f"{model_name}-{solver}"
@@ -297,25 +298,10 @@ def check_package(
 
     vectors = read_vectors(pkg_dir / "test_vectors.txt", model.n, model.m)
     (work / "board_vectors.h").write_text(board_vectors(vectors))
-    flags = [*STRICT_CFLAGS, *CORTEX_M7, *SECTIONS]
-    steps = [
-        [CROSS_CC, *flags, f"-I{pkg_dir}", f"-I{work}", "-c", str(HERE / "board.c"), "-o",
-         "board.o"],
-        [CROSS_CC, *CORTEX_M7, "-c", str(HERE / "startup.S"), "-o", "startup.o"],
-        [CROSS_CC, *CORTEX_M7, "-nostartfiles", "--specs=nosys.specs", "-T",
-         str(HERE / "board.ld"), "-Wl,--gc-sections", "startup.o", "board.o",
-         *map(str, objects), "-lm", "-o", "board.elf"],
-    ]  # fmt: skip
-    for cmd in steps:
-        done = run(cmd, work)
-        if done.returncode != 0:
-            checks.record(f"{tag} board build", False, output=done.stderr)
-            return None
-    try:
-        done = run([*QEMU, "board.elf"], work, timeout=QEMU_TIMEOUT_S)
-        text, code = done.stdout + done.stderr, done.returncode
-    except subprocess.TimeoutExpired:
-        text, code = f"no answer within {QEMU_TIMEOUT_S} s", -1
+    text, code = run_board(work, pkg_dir, objects, "board")
+    if code is None:
+        checks.record(f"{tag} board build", False, output=text)
+        return None
     summary = f"{len(vectors)}/{len(vectors)} test vectors match"
     checks.record(
         f"{tag} board test vectors (qemu mps2-an500, Cortex-M7)",
@@ -323,7 +309,23 @@ def check_package(
         text.strip().splitlines()[-1] if text.strip() else f"exit status {code}",
         text,
     )
-    counts = check_board(text, [int(float(v["status"][0])) for v in vectors], tag, checks)
+    statuses = [int(float(v["status"][0])) for v in vectors]
+    counts = check_board(text, statuses, tag, checks)
+    # the bounded worst case: the driver built with <P>_WORST_CASE (every iteration of the cap
+    # and the fallback run, as the x86 worst-case count of forcedist.codegen.timing)
+    driver = work / f"{pkg.prefix}_worst_case.o"
+    done = run(
+        [CROSS_CC, *STRICT_CFLAGS, *CORTEX_M7, *SECTIONS, f"-D{pkg.prefix.upper()}_WORST_CASE",
+         "-c", str(pkg_dir / f"{pkg.prefix}.c"), "-o", str(driver)],
+        work,
+    )  # fmt: skip
+    text, code = (done.stderr, None) if done.returncode else run_board(
+        work, pkg_dir, [driver, objects[1]], "board_worst_case", ("-DBOARD_COUNT_ONLY",)
+    )  # fmt: skip
+    worst = None
+    last = text.strip().splitlines()[-1] if text.strip() else f"exit status {code}"
+    if checks.record(f"{tag} worst-case build on the board", code == 0, last, text):
+        worst = check_board(text, statuses, f"{tag} worst-case build", checks)
 
     measured = footprint(pkg_dir, pkg.prefix)
     readme = (pkg_dir / "README.md").read_text()
@@ -335,12 +337,51 @@ def check_package(
         f"{measured.workspace_bytes} B, stack {measured.stack_bytes} B, linked +"
         f"{measured.linked.flash} B flash",
     )
-    return measured, counts
+    return measured, counts, worst
+
+
+def run_board(
+    work: Path, pkg_dir: Path, objects: list[Path], name: str, defines: tuple[str, ...] = ()
+) -> tuple[str, int | None]:
+    """Builds ``name``.elf in ``work`` (``firmware/board.c`` with ``defines``, the vectors'
+    ``board_vectors.h`` there, the package's ``objects``) and runs it on the emulated board:
+    (its output, exit status; -1 past the time limit), or (the build's errors, None)."""
+    steps = [
+        [CROSS_CC, *STRICT_CFLAGS, *CORTEX_M7, *SECTIONS, *defines, f"-I{pkg_dir}", f"-I{work}",
+         "-c", str(HERE / "board.c"), "-o", f"{name}.o"],
+        [CROSS_CC, *CORTEX_M7, "-c", str(HERE / "startup.S"), "-o", "startup.o"],
+        [CROSS_CC, *CORTEX_M7, "-nostartfiles", "--specs=nosys.specs", "-T",
+         str(HERE / "board.ld"), "-Wl,--gc-sections", "startup.o", f"{name}.o",
+         *map(str, objects), "-lm", "-o", f"{name}.elf"],
+    ]  # fmt: skip
+    for cmd in steps:
+        done = run(cmd, work)
+        if done.returncode != 0:
+            return done.stderr, None
+    try:
+        done = run([*QEMU, f"{name}.elf"], work, timeout=QEMU_TIMEOUT_S)
+        return done.stdout + done.stderr, done.returncode
+    except subprocess.TimeoutExpired:
+        return f"no answer within {QEMU_TIMEOUT_S} s", -1
+
+
+def counts_data(c: SolveCounts | None) -> dict | None:
+    """Instruction counts as the JSON report gives them."""
+    if c is None:
+        return None
+    return {
+        "median": c.median,
+        "max": c.worst,
+        "max_vector": c.worst_vector,
+        "by_vector": list(c.instructions),
+        "status_by_vector": list(c.status),
+    }
 
 
 def write_footprints(
     measured: dict[tuple[str, str], Footprint],
     solves: dict[tuple[str, str], SolveCounts],
+    worst: dict[tuple[str, str], SolveCounts],
     out: Path,
 ) -> None:
     """The footprint and the instructions per solve of every package checked, as tables
@@ -371,17 +412,26 @@ def write_footprints(
         f"ARM instructions per `fd_solve` on the emulated board (QEMU `mps2-an500`, `-icount "
         f"shift={ICOUNT_SHIFT}`: the board's timer read before and after each call, the count "
         "checked on windows of known instructions), over the package's test vectors (random "
-        "requests, one warm-started, one infeasible torque, two invalid inputs). Instructions "
-        "as QEMU executes them, not cycles; the last column sets the largest against one 1 kHz "
-        f"tick of a {CPU_HZ / 1e6:.0f} MHz Cortex-M7 at an assumed {ASSUMED_IPC:g} instruction "
-        f"per cycle ({TICK_INSTRUCTIONS:,} instructions), which QEMU does not measure.",
+        "requests, one warm-started, one infeasible torque, two invalid inputs; the status is "
+        "the one the vector expects), and the largest of its worst-case build (the driver "
+        "compiled with `FD_WORST_CASE`: every iteration of the budget and the fallback run, the "
+        "bounded worst case but for libm's data-dependent cost). Instructions as QEMU executes "
+        "them, not cycles; the shares set them against one 1 kHz tick of a "
+        f"{CPU_HZ / 1e6:.0f} MHz Cortex-M7 at an assumed {ASSUMED_IPC:g} instruction per cycle "
+        f"({TICK_INSTRUCTIONS:,} instructions), which QEMU does not measure.",
         "",
-        "| model | solver | vectors | median | max | max at vector (status) | max / 1 kHz tick |",
-        "|---|---|---:|---:|---:|---:|---:|",
+        "| model | solver | vectors | median | max | max at vector (status) | max / 1 kHz tick "
+        "| worst-case build max | its share of the tick |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
         *(
             f"| `{model_name}` | `{solver}` | {len(c.instructions)} | {c.median:,.0f} | "
             f"{c.worst:,} | {c.worst_vector} ({c.status[c.worst_vector]}) | "
-            f"{c.worst / TICK_INSTRUCTIONS:.0%} |"
+            f"{c.worst / TICK_INSTRUCTIONS:.0%} | "
+            + (
+                "- | - |"
+                if (w := worst.get((model_name, solver))) is None
+                else f"{w.worst:,} | {w.worst / TICK_INSTRUCTIONS:.0%} |"
+            )
             for (model_name, solver), c in solves.items()
         ),
     ]
@@ -412,15 +462,8 @@ def write_footprints(
                     name: {"text": s.text, "data": s.data, "bss": s.bss}
                     for name, s in f.objects.items()
                 },
-                "instructions_per_solve": None
-                if (c := solves.get((model_name, solver))) is None
-                else {
-                    "median": c.median,
-                    "max": c.worst,
-                    "max_vector": c.worst_vector,
-                    "by_vector": list(c.instructions),
-                    "status_by_vector": list(c.status),
-                },
+                "instructions_per_solve": counts_data(solves.get((model_name, solver))),
+                "worst_case_build": counts_data(worst.get((model_name, solver))),
             }
             for (model_name, solver), f in measured.items()
         ],
@@ -429,7 +472,7 @@ def write_footprints(
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     parser.add_argument(
         "--models",
         default=",".join([*BUILTIN, *EXAMPLES]),
@@ -455,6 +498,7 @@ def main(argv: list[str] | None = None) -> int:
     checks = Checks()
     measured: dict[tuple[str, str], Footprint] = {}
     solves: dict[tuple[str, str], SolveCounts] = {}
+    worst: dict[tuple[str, str], SolveCounts] = {}
     with tempfile.TemporaryDirectory(prefix="fd-firmware-") as tmp:
         root = Path(args.keep) if args.keep else Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
@@ -464,11 +508,13 @@ def main(argv: list[str] | None = None) -> int:
             for solver in args.solvers.split(",") if args.solvers else solvers:
                 package = check_package(model, model_name, solver, root, checks)
                 if package is not None:
-                    measured[model.name, solver], counts = package
+                    measured[model.name, solver], counts, worst_case = package
                     if counts is not None:
                         solves[model.name, solver] = counts
+                    if worst_case is not None:
+                        worst[model.name, solver] = worst_case
     if measured:
-        write_footprints(measured, solves, args.footprint_out)
+        write_footprints(measured, solves, worst, args.footprint_out)
     seconds = time.perf_counter() - t0
     passed = checks.count - len(checks.failed)
     print(f"firmware-check: {passed}/{checks.count} checks passed in {seconds:.0f} s")

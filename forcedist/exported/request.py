@@ -41,7 +41,7 @@ INFEASIBLE_TOL = 2 * PRIMAL_TOL
 
 
 def proves_infeasible(
-    y: ca.SX, f0: ca.SX, W: ca.SX | ca.DM, lo: ca.DM, hi: ca.DM, tol: float
+    y: ca.SX | ca.DM, f0: ca.SX | ca.DM, W: ca.SX | ca.DM, lo: ca.DM, hi: ca.DM, tol: float
 ) -> ca.SX:
     """1 when the multipliers y (m) prove that no forces f = f0 + W x (W orthonormal) lie within
     ``tol`` of [lo, hi] (Farkas' lemma, the error of y not being in ker W^T bounded): for such f,

@@ -36,7 +36,8 @@ def test_footprints_written_as_table_and_data(tmp_path: Path) -> None:
         ),
     }
     solves = {("awiwi-index", "realtime"): check.SolveCounts((900, 150_000, 240_000), (4, 0, 1))}
-    check.write_footprints(measured, solves, tmp_path / "firmware")
+    worst = {("awiwi-index", "realtime"): check.SolveCounts((900, 360_000, 300_000), (4, 0, 1))}
+    check.write_footprints(measured, solves, worst, tmp_path / "firmware")
     table = (tmp_path / "firmware" / "footprint.md").read_text()
     assert "| `awiwi-index` | `realtime` | 68,408 | 3,512 | 3,400 | 2,248 | 74,300 |" in table
     assert "arm-none-eabi-gcc (15:12.2.rel1-1) 12.2.1" in table
@@ -45,7 +46,10 @@ def test_footprints_written_as_table_and_data(tmp_path: Path) -> None:
     assert (package["flash"], package["ram"], package["linked_flash"]) == (68408, 3512, 74300)
     assert package["objects"]["fd_casadi.c"] == {"text": 67000, "data": 0, "bss": 0}
     # 240,000 of the 480,000 instructions of a 1 kHz tick at 480 MHz, one per cycle
-    assert "| `awiwi-index` | `realtime` | 3 | 150,000 | 240,000 | 2 (1) | 50% |" in table
+    # and the worst-case build's largest, 360,000: 75 % of the tick
+    row = "| `awiwi-index` | `realtime` | 3 | 150,000 | 240,000 | 2 (1) | 50% | 360,000 | 75% |"
+    assert row in table
+    assert package["worst_case_build"]["max"] == 360_000
     assert package["instructions_per_solve"] == {
         "median": 150_000,
         "max": 240_000,
