@@ -179,8 +179,11 @@ class RealtimeFunctions(Exported):
                 f"option 'start_iter': the total budget max_iter + {2 * r} start_iter = "
                 f"{self.max_iter} iterations exceeds the C driver's int ({C_INT_MAX})"
             )
-        rd = RequestData(model, prefix)
-        self.iteration = METHODS[canonical_solver(method)](r, model.m, options)
+        iteration = METHODS[canonical_solver(method)]
+        # only the interior point needs the proof: the active set stops by itself (its held
+        # rows cannot be met)
+        rd = RequestData(model, prefix, prove_infeasible=iteration is BoxIP)
+        self.iteration = iteration(r, model.m, options)
         self.state_size, self.data_size = self.iteration.size, rd.size
         d, params, lo, hi = rd.d, rd.params, rd.lo, rd.hi
         self.setup = rd.setup

@@ -100,13 +100,14 @@ class RequestData:
     ``infeasible`` (1 when the torque is proven infeasible), and the closest-torque
     ``fallback`` (see the module docstring).
 
-    ``infeasible`` is :func:`proves_infeasible` with y = clip(a) - a, a = f_0 + W W^T (f_mid -
-    f_0) the torque-exact forces nearest mid-range: the direction from a to the force box,
-    which is the Farkas direction when a is the torque-exact point nearest the box (on
-    awiwi-index it proves 120 of 120 infeasible random torques, on awiwi-thumb 53 of 120; a
-    torque it does not prove is left to the iteration and the fallback, as before)."""
+    ``infeasible`` (with ``prove_infeasible``, else 0) is :func:`proves_infeasible` with
+    y = clip(a) - a, a = f_0 + W W^T (f_mid - f_0) the torque-exact forces nearest mid-range:
+    the direction from a to the force box, which is the Farkas direction when a is the
+    torque-exact point nearest the box (on awiwi-index it proves 120 of 120 infeasible random
+    torques, on awiwi-thumb 53 of 120; a torque it does not prove is left to the iteration and
+    the fallback, as before)."""
 
-    def __init__(self, model: HandModel, prefix: str) -> None:
+    def __init__(self, model: HandModel, prefix: str, prove_infeasible: bool = False) -> None:
         self.model, self.prefix = model, prefix
         n, m, r = model.n, model.m, model.kernel_dim
         self.lo, self.hi = ca.DM(model.f_min), ca.DM(model.f_max)
@@ -134,11 +135,9 @@ class RequestData:
             parts += [pinv_q @ tau, ca.vec(W_q), *(values for values, _ in geometry)]
         f0 = parts[3]
         a = f0 + W @ (W.T @ (self.f_mid - f0))
-        parts.append(
-            proves_infeasible(
-                clip(a, self.lo, self.hi) - a, f0, W, self.lo, self.hi, INFEASIBLE_TOL
-            )
-        )
+        y = clip(a, self.lo, self.hi) - a
+        proof = proves_infeasible(y, f0, W, self.lo, self.hi, INFEASIBLE_TOL)
+        parts.append(proof if prove_infeasible else ca.SX(0))
         data = ca.vertcat(*parts)
         self.size = data.numel()
         self.setup = function(
