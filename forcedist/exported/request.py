@@ -101,7 +101,8 @@ class RequestData:
     ``fallback`` (see the module docstring).
 
     ``infeasible`` (with ``prove_infeasible``, else 0) is :func:`proves_infeasible` with
-    y = clip(a) - a, a = f_0 + W W^T (f_mid - f_0) the torque-exact forces nearest mid-range:
+    y = clip(a) - a, a = f_0 + W W^T f_mid the torque-exact forces nearest mid-range (f_0 is
+    the least-norm solution, so W^T f_0 = 0; for a constant coupling W W^T f_mid is a constant):
     the direction from a to the force box, which is the Farkas direction when a is the
     torque-exact point nearest the box (on awiwi-index it proves 120 of 120 infeasible random
     torques, on awiwi-thumb 53 of 120; a torque it does not prove is left to the iteration and
@@ -134,7 +135,7 @@ class RequestData:
             W = W_q
             parts += [pinv_q @ tau, ca.vec(W_q), *(values for values, _ in geometry)]
         f0 = parts[3]
-        a = f0 + W @ (W.T @ (self.f_mid - f0))
+        a = f0 + W @ (W.T @ self.f_mid)
         y = clip(a, self.lo, self.hi) - a
         proof = proves_infeasible(y, f0, W, self.lo, self.hi, INFEASIBLE_TOL)
         parts.append(proof if prove_infeasible else ca.SX(0))
