@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,6 +17,36 @@ from forcedist.qp.dense import dense_qp
 
 #: local minima closer than this (N, max-abs in f) are one
 MINIMUM_TOL = 1e-5
+
+
+def _modified_newton(H: np.ndarray) -> np.ndarray:
+    """The modified Newton matrix of a symmetric ``H``: its eigenvalues replaced by their
+    absolute values, floored at 1e-8 of the largest (negative curvature gives a step of its
+    own scale; the line search and the constraints do the rest)."""
+    ev, V = np.linalg.eigh(H)
+    ev = np.abs(ev)
+    return (V * np.maximum(ev, 1e-8 * max(float(ev.max()), 1e-300))) @ V.T
+
+
+def _backtrack(
+    value: Callable[[np.ndarray], float],
+    feasible: Callable[[np.ndarray], np.ndarray],
+    alpha: np.ndarray,
+    d: np.ndarray,
+    J: float,
+    slope: float,
+) -> tuple[np.ndarray, float, float] | None:
+    """The Armijo line search along ``d`` from ``alpha`` (value ``J``, directional derivative
+    ``slope``): t halved from 1 while above 1e-10, each trial point made ``feasible``, until
+    value <= J + 1e-4 t slope. The point, its value and t; None when no step decreases enough."""
+    t = 1.0
+    while t > 1e-10:
+        trial = feasible(alpha + t * d)
+        Jt = value(trial)
+        if Jt <= J + 1e-4 * t * slope:
+            return trial, Jt, t
+        t *= 0.5
+    return None
 
 
 def local_sqp(
@@ -57,12 +88,7 @@ def local_sqp(
     for _ in range(max_iter):
         _, g, H = prob.derivatives(alpha)
         g = g + 0.5 * gamma * (2 * alpha - lo - hi)
-        H = H + gamma * eye
-        # modified Newton: |eigenvalues|, floored (negative curvature gives a step of its
-        # own scale; the line search and the constraints do the rest)
-        ev, V = np.linalg.eigh(H)
-        ev = np.abs(ev)
-        H = (V * np.maximum(ev, 1e-8 * max(float(ev.max()), 1e-300))) @ V.T
+        H = _modified_newton(H + gamma * eye)
         Wa = W @ alpha
         sol = dense_qp(H, g, lo - alpha, hi - alpha, W, prob.lower - Wa, prob.upper - Wa)
         if sol is None:
@@ -71,16 +97,11 @@ def local_sqp(
         slope = float(g @ d)
         if not slope < 0 or np.max(np.abs(d)) <= 1e-13 * (1 + np.max(np.abs(alpha))):
             break
-        t = 1.0
-        while t > 1e-10:
-            trial = feasible(alpha + t * d)
-            Jt = value(trial)
-            if Jt <= J + 1e-4 * t * slope:
-                break
-            t *= 0.5
-        else:
+        step = _backtrack(value, feasible, alpha, d, J, slope)
+        if step is None:
             break
-        alpha, J_old, J = trial, J, Jt
+        J_old = J
+        alpha, J, t = step
         if J_old - J <= 1e-15 * max(abs(J), 1e-300) and t == 1.0:
             break
     _, g, _ = prob.derivatives(alpha)

@@ -90,6 +90,119 @@ class GlobalOptions:
         return max(self.rel_gap * abs(upper), self.abs_gap)
 
 
+#: a box of kernel coordinates: its lower and upper corners
+Box = tuple[np.ndarray, np.ndarray]
+
+
+def _cutoff(inc: Incumbent, opts: GlobalOptions) -> float:
+    """A box bounded at or above this value cannot improve the incumbent by half the certified
+    gap: it is closed."""
+    return inc.value - 0.5 * opts.gap_tolerance(inc.value)
+
+
+def _offer_relaxation(
+    prob: Problem, opts: GlobalOptions, inc: Incumbent, a_rel: np.ndarray, root: Box
+) -> None:
+    """The upper bound (module docstring): J at the envelope relaxation's alpha, and a local
+    SQP over the root box from there when that improves the incumbent; the relaxation's point
+    itself is offered where the SQP does not improve on it and it lies in the polytope."""
+    value = prob.objective(a_rel)
+    if value < _cutoff(inc, opts):
+        out = local_sqp(prob, a_rel, *root)
+        if out is not None and out[1] < value:
+            inc.offer(prob, out[0], out[1], opts.minimum_tol)
+        elif np.all(prob.C @ a_rel <= prob.h + 1e-12 * (1 + prob.scale)):
+            inc.offer(prob, a_rel, value, opts.minimum_tol, minimum=False)
+
+
+def _convexity_bound(
+    prob: Problem,
+    opts: GlobalOptions,
+    inc: Incumbent,
+    lb: float,
+    a_rel: np.ndarray,
+    box: Box,
+    gamma: float,
+) -> float:
+    """The convexity (alphaBB) bound of the box (module docstring), at least ``lb``: the
+    minimum of J - gamma/2 sum (alpha_j - lo_j)(hi_j - alpha_j) (local SQP from ``a_rel``)
+    less its linearisation's dual bound, tried only where its error gamma sum w_j^2 / 8 is
+    below the incumbent's margin over ``lb``; the minimiser is offered to the incumbent."""
+    blo, bhi = box
+    if gamma * float(((bhi - blo) ** 2).sum()) / 8 < inc.value - lb:
+        out = local_sqp(prob, a_rel, blo, bhi, gamma)
+        if out is not None:
+            a_hat, val, g, lam = out
+            lb = max(lb, val + linear_dual_bound(prob, g, a_hat, lam, blo, bhi))
+            true_val = prob.objective(a_hat)
+            if true_val < inc.value:
+                inc.offer(prob, a_hat, true_val, opts.minimum_tol)
+    return lb
+
+
+def _bound_box(
+    prob: Problem, opts: GlobalOptions, inc: Incumbent, key: float, box: Box, root: Box
+) -> tuple[float, Box] | None:
+    """One box of the tree (module docstring): its lower bound, at least its parent's ``key``,
+    from bound tightening, the envelope bound and the convexity bound, and its tightened
+    sides; None where it holds no feasible point. The points found on the way are offered to
+    the incumbent."""
+    tight = tighten(prob, *box)
+    if tight is None:
+        return None
+    blo, bhi, f_lo, f_hi = tight
+    ranges = [law.derivative_ranges(a, b) for law, a, b in zip(prob.laws, f_lo, f_hi, strict=True)]
+    env = envelope_bound(prob, blo, bhi, f_lo, f_hi, ranges)
+    if env is None and is_empty(prob, blo, bhi):
+        return None
+    lb, a_rel = (key, 0.5 * (blo + bhi)) if env is None else env
+    lb = max(lb, key)
+    if env is not None:
+        _offer_relaxation(prob, opts, inc, a_rel, root)
+    if lb < _cutoff(inc, opts):
+        gamma = max(0.0, -hessian_floor(prob, blo, bhi, f_lo, f_hi, ranges))
+        lb = _convexity_bound(prob, opts, inc, lb, a_rel, (blo, bhi), gamma)
+    return lb, (blo, bhi)
+
+
+def _point_bound(prob: Problem, lb: float, box: Box) -> float:
+    """The bound of a box that is numerically a point, at least ``lb``: J at its centre less
+    its first order and ||H||_2 |radius|^2 over the half-widths."""
+    blo, bhi = box
+    centre, radius = 0.5 * (blo + bhi), 0.5 * (bhi - blo)
+    J_c, g_c, H_c = prob.derivatives(centre)
+    curv = float(np.linalg.norm(H_c, 2)) * float(radius @ radius)
+    return max(lb, J_c - float(np.abs(g_c) @ radius) - curv)
+
+
+def _halves(box: Box, j: int) -> tuple[Box, Box]:
+    """The box bisected across its side ``j``."""
+    blo, bhi = box
+    mid = 0.5 * (blo[j] + bhi[j])
+    left_hi, right_lo = bhi.copy(), blo.copy()
+    left_hi[j], right_lo[j] = mid, mid
+    return (blo, left_hi), (right_lo, bhi)
+
+
+def _certificate(
+    inc: Incumbent, opts: GlobalOptions, lower: float, nodes: int, stopped: bool, tiny: int
+) -> dict:
+    """The search's record: the lower bound (``lower``, at most the incumbent), the gap, the
+    nodes explored, the point boxes, and whether it certifies the incumbent (module
+    docstring)."""
+    lower = min(lower, inc.value)
+    gap = inc.value - lower
+    return {
+        "lower_bound": lower,
+        "gap": gap,
+        "rel_gap": gap / abs(inc.value) if inc.value != 0 else (0.0 if gap == 0 else math.inf),
+        "nodes": nodes,
+        "stopped": stopped,
+        "point_boxes": tiny,
+        "certified": (not stopped) and gap <= opts.gap_tolerance(inc.value),
+    }
+
+
 def search(
     prob: Problem, opts: GlobalOptions, starts: list[np.ndarray], deadline: float | None = None
 ) -> tuple[Incumbent, dict]:
@@ -102,86 +215,39 @@ def search(
     lo, hi, extremes = root
     inc = local_searches(prob, lo, hi, extremes, starts, opts.minimum_tol, t_end)
     width = np.maximum(hi - lo, 1e-12)
-
-    def tol() -> float:
-        return opts.gap_tolerance(inc.value)
-
-    heap: list[tuple[float, int, np.ndarray, np.ndarray]] = [(-math.inf, 0, lo, hi)]
+    # best first: (the parent's bound, a tie-breaker in creation order, the box)
+    heap: list[tuple[float, int, Box]] = [(-math.inf, 0, (lo, hi))]
     closed_min, nodes, counter, tiny = math.inf, 0, 1, 0
     stopped = False
     while heap:
-        key, _, blo, bhi = heapq.heappop(heap)
-        if key >= inc.value - 0.5 * tol():  # every open box is bounded by key
+        key, _, box = heapq.heappop(heap)
+        if key >= _cutoff(inc, opts):  # every open box is bounded by key
             closed_min = min(closed_min, key)
             heap = []
             break
         if nodes >= opts.max_nodes or time.perf_counter() > t_end:
-            heapq.heappush(heap, (key, 0, blo, bhi))
+            heapq.heappush(heap, (key, 0, box))
             stopped = True
             break
         nodes += 1
-        box = tighten(prob, blo, bhi)
-        if box is None:
+        bounded = _bound_box(prob, opts, inc, key, box, (lo, hi))
+        if bounded is None:
             continue
-        blo, bhi, f_lo, f_hi = box
-        ranges = [
-            law.derivative_ranges(a, b) for law, a, b in zip(prob.laws, f_lo, f_hi, strict=True)
-        ]
-        env = envelope_bound(prob, blo, bhi, f_lo, f_hi, ranges)
-        if env is None and is_empty(prob, blo, bhi):
-            continue
-        lb, a_rel = (key, 0.5 * (blo + bhi)) if env is None else env
-        lb = max(lb, key)
-        if env is not None:
-            value = prob.objective(a_rel)
-            if value < inc.value - 0.5 * tol():
-                out = local_sqp(prob, a_rel, lo, hi)
-                if out is not None and out[1] < value:
-                    inc.offer(prob, out[0], out[1], opts.minimum_tol)
-                elif np.all(prob.C @ a_rel <= prob.h + 1e-12 * (1 + prob.scale)):
-                    inc.offer(prob, a_rel, value, opts.minimum_tol, minimum=False)
-        if lb < inc.value - 0.5 * tol():
-            floor = hessian_floor(prob, blo, bhi, f_lo, f_hi, ranges)
-            gamma = max(0.0, -floor)
-            if gamma * float(((bhi - blo) ** 2).sum()) / 8 < inc.value - lb:
-                out = local_sqp(prob, a_rel, blo, bhi, gamma)
-                if out is not None:
-                    a_hat, val, g, lam = out
-                    lb = max(lb, val + linear_dual_bound(prob, g, a_hat, lam, blo, bhi))
-                    true_val = prob.objective(a_hat)
-                    if true_val < inc.value:
-                        inc.offer(prob, a_hat, true_val, opts.minimum_tol)
-        if lb >= inc.value - 0.5 * tol():
+        lb, box = bounded
+        if lb >= _cutoff(inc, opts):
             closed_min = min(closed_min, lb)
             continue
-        scaled = (bhi - blo) / width
+        scaled = (box[1] - box[0]) / width
         j = int(np.argmax(scaled))
         if scaled[j] < 1e-9:  # numerically a point: J at the centre, less its first order
             tiny += 1
-            centre, radius = 0.5 * (blo + bhi), 0.5 * (bhi - blo)
-            J_c, g_c, H_c = prob.derivatives(centre)
-            curv = float(np.linalg.norm(H_c, 2)) * float(radius @ radius)
-            closed_min = min(closed_min, max(lb, J_c - float(np.abs(g_c) @ radius) - curv))
+            closed_min = min(closed_min, _point_bound(prob, lb, box))
             continue
-        mid = 0.5 * (blo[j] + bhi[j])
-        left_hi, right_lo = bhi.copy(), blo.copy()
-        left_hi[j], right_lo[j] = mid, mid
-        heapq.heappush(heap, (lb, counter, blo, left_hi))
-        heapq.heappush(heap, (lb, counter + 1, right_lo, bhi))
-        counter += 2
+        for half in _halves(box, j):
+            heapq.heappush(heap, (lb, counter, half))
+            counter += 1
     open_min = min((k for k, *_ in heap), default=math.inf)
-    lower = min(closed_min, open_min, inc.value)
-    gap = inc.value - lower
-    info = {
-        "lower_bound": lower,
-        "gap": gap,
-        "rel_gap": gap / abs(inc.value) if inc.value != 0 else (0.0 if gap == 0 else math.inf),
-        "nodes": nodes,
-        "stopped": stopped,
-        "point_boxes": tiny,
-        "certified": (not stopped) and gap <= tol(),
-    }
-    return inc, info
+    return inc, _certificate(inc, opts, min(closed_min, open_min), nodes, stopped, tiny)
 
 
 @register(
