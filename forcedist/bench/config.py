@@ -178,36 +178,32 @@ def _runs(data: dict[str, Any]) -> tuple[tuple[str, tuple[str, ...]], ...]:
     )
 
 
-def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
-    """Read and check a benchmark configuration file.
-
-    Examples:
-        >>> from forcedist import load_config
-        >>> config = load_config()  # the default, benchmarks/suites.toml
-        >>> config.recommend_suite, config.budget_us("1kHz")
-        ('random', 1000.0)
-    """
-    path = Path(path)
+def _read(path: Path) -> dict[str, Any]:
+    """The configuration file's TOML table; a file that cannot be read or parsed is a
+    UsageError naming it."""
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as e:
         raise UsageError(f"cannot read benchmark configuration {path}: {e.strerror}") from e
     except UnicodeDecodeError as e:
         raise UsageError(f"{path}: not UTF-8 text (byte {e.start}), as TOML must be") from e
     except tomllib.TOMLDecodeError as e:
         raise UsageError(f"{path}: invalid TOML: {e}") from e
-    if _get(data, "seed", int, "") < 0:
-        raise FieldError("seed", "must be >= 0 (a NumPy seed)", str(path))
-    timing = _get(data, "timing", dict, "")
-    success = _get(data, "success", dict, "")
-    recommend = _get(data, "recommend", dict, "")
-    solvers = _get(data, "solvers", dict, "")
-    budgets = _get(timing, "budgets_us", dict, "timing")
+
+
+def _limits(solvers: dict[str, Any]) -> dict[str, dict[str, int]]:
+    """``[solvers.limits]``: per profile (its key, label or solver:formulation), a table
+    suite = the most requests of that suite it runs."""
     limits: dict[str, dict[str, int]] = {}
     for key, caps in _get(solvers, "limits", dict, "solvers").items():
         if not isinstance(caps, dict):
             raise FieldError(f"solvers.limits.{key}", "must be a table suite = count")
         limits[key] = {s: _get(caps, s, int, f"solvers.limits.{key}") for s in caps}
+    return limits
+
+
+def _profiles(solvers: dict[str, Any]) -> list[Profile]:
+    """``[[solvers.profiles]]``: a label for a solver, formulation and options."""
     profiles = []
     for i, p in enumerate(solvers.get("profiles", [])):
         where = f"solvers.profiles[{i}]"
@@ -219,6 +215,29 @@ def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
                 options=dict(p.get("options", {})),
             )
         )
+    return profiles
+
+
+def load_config(path: Path | str = DEFAULT_CONFIG) -> BenchConfig:
+    """Read and check a benchmark configuration file.
+
+    Examples:
+        >>> from forcedist import load_config
+        >>> config = load_config()  # the default, benchmarks/suites.toml
+        >>> config.recommend_suite, config.budget_us("1kHz")
+        ('random', 1000.0)
+    """
+    path = Path(path)
+    data = _read(path)
+    if _get(data, "seed", int, "") < 0:
+        raise FieldError("seed", "must be >= 0 (a NumPy seed)", str(path))
+    timing = _get(data, "timing", dict, "")
+    success = _get(data, "success", dict, "")
+    recommend = _get(data, "recommend", dict, "")
+    solvers = _get(data, "solvers", dict, "")
+    budgets = _get(timing, "budgets_us", dict, "timing")
+    limits = _limits(solvers)
+    profiles = _profiles(solvers)
     suites = _get(data, "suites", dict, "")
     config = BenchConfig(
         source=str(path),

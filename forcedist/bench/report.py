@@ -266,73 +266,89 @@ def metric_tables(
     return out
 
 
+def _count(t: dict[str, Any], key: str) -> str:
+    x = t.get(f"instructions_{key}")
+    return "—" if x is None or not math.isfinite(x) else f"{x:,.0f}"
+
+
+def _pair(t: dict[str, Any], key: str) -> str:
+    return f"{_count(t, key + '_median')} / {_count(t, key + '_max')}"
+
+
+def _compiled_row(name: str, t: dict[str, Any]) -> list[str]:
+    """A row of the compiled C latency table: the timing record ``t`` of solver ``name``."""
+    # an anchor's answers at the certified optimum (forcedist's: its Python-call rows)
+    optimum = f"{t['at_optimum']} / {t['optima_known']}" if "at_optimum" in t else "—"
+    return [
+        f"`{name}`",
+        _us(t["median_us"]),
+        _us(t["p99_us"]),
+        _us(t["max_us"]),
+        f"{_count(t, 'median')} / {_count(t, 'max')}",
+        _pair(t, "infeasible"),
+        _pair(t, "warm"),
+        _count(t, "worst_case"),
+        _count(t, "bound"),
+        optimum,
+        str(t.get("cpu", "")),
+    ]
+
+
+_COMPILED_COLUMNS = [
+    "solver",
+    "median us",
+    "p99 us",
+    "max us",
+    "instructions median / max",
+    "infeasible torques median / max",
+    "warm-started median / max",
+    "worst case measured",
+    "bound",
+    "at the optimum",
+    "cpu",
+]
+_COMPILED_NOTE = (
+    "Measured in C (clock_gettime) by the generated package's timing program on the "
+    "suite's feasible requests, cold: no interpreter overhead. These are the real-time "
+    "figures. Instructions (callgrind, per solve, deterministic): the same requests; the "
+    "suite's infeasible torques (closest-torque fallback); the suite's requests each "
+    "warm-started from the previous answer (a trajectory suite only); the worst case of a "
+    "build that runs every iteration of both caps, over these and adversarial requests, "
+    "and the documented bound (that times forcedist.codegen.timing.WORST_CASE_MARGIN). "
+    "The `anchor:` rows are reference solvers of (7.6) in C, not forcedist's, built and "
+    "timed the same way (forcedist.codegen.anchors): CasADi's generated sqpmethod + qrqp "
+    "with a Gauss-Newton Hessian, and a Gauss-Newton SQP on DAQP's C source; at the "
+    "optimum: how many of their judged answers meet the bench's test against the certified "
+    "optimum, of the requests with one."
+)
+
+
 def compiled_table(
     timings: dict[str, dict[str, Any]],
     aggregates: list[dict[str, Any]],
     cfg: BenchConfig,
     model: str,
 ) -> str:
-    def count(t: dict[str, Any], key: str) -> str:
-        x = t.get(f"instructions_{key}")
-        return "—" if x is None or not math.isfinite(x) else f"{x:,.0f}"
-
-    def pair(t: dict[str, Any], key: str) -> str:
-        return f"{count(t, key + '_median')} / {count(t, key + '_max')}"
-
-    def optimum(t: dict[str, Any]) -> str:
-        # an anchor's answers at the certified optimum (forcedist's: its Python-call rows)
-        if "at_optimum" not in t:
-            return "—"
-        return f"{t['at_optimum']} / {t['optima_known']}"
-
-    rows = [
-        [
-            f"`{name}`",
-            _us(t["median_us"]),
-            _us(t["p99_us"]),
-            _us(t["max_us"]),
-            f"{count(t, 'median')} / {count(t, 'max')}",
-            pair(t, "infeasible"),
-            pair(t, "warm"),
-            count(t, "worst_case"),
-            count(t, "bound"),
-            optimum(t),
-            str(t.get("cpu", "")),
-        ]
-        for name, t in sorted(timings.items())
-    ]
     text = table(
         f"Compiled C latency ({model})",
-        [
-            "solver",
-            "median us",
-            "p99 us",
-            "max us",
-            "instructions median / max",
-            "infeasible torques median / max",
-            "warm-started median / max",
-            "worst case measured",
-            "bound",
-            "at the optimum",
-            "cpu",
-        ],
-        rows,
-        "Measured in C (clock_gettime) by the generated package's timing program on the "
-        "suite's feasible requests, cold: no interpreter overhead. These are the real-time "
-        "figures. Instructions (callgrind, per solve, deterministic): the same requests; the "
-        "suite's infeasible torques (closest-torque fallback); the suite's requests each "
-        "warm-started from the previous answer (a trajectory suite only); the worst case of a "
-        "build that runs every iteration of both caps, over these and adversarial requests, "
-        "and the documented bound (that times forcedist.codegen.timing.WORST_CASE_MARGIN). "
-        "The `anchor:` rows are reference solvers of (7.6) in C, not forcedist's, built and "
-        "timed the same way (forcedist.codegen.anchors): CasADi's generated sqpmethod + qrqp "
-        "with a Gauss-Newton Hessian, and a Gauss-Newton SQP on DAQP's C source; at the "
-        "optimum: how many of their judged answers meet the bench's test against the certified "
-        "optimum, of the requests with one.",
+        _COMPILED_COLUMNS,
+        [_compiled_row(name, t) for name, t in sorted(timings.items())],
+        _COMPILED_NOTE,
     )
+    return text + _speedups(timings, aggregates, cfg, model)
+
+
+def _speedups(
+    timings: dict[str, dict[str, Any]],
+    aggregates: list[dict[str, Any]],
+    cfg: BenchConfig,
+    model: str,
+) -> str:
+    """The compiled exact solver's median against IPOPT's and the fastest QP backend's Python
+    calls, as list lines under the table ("" when there is nothing to compare)."""
     exact = timings.get(cfg.compiled["exact"])
     if exact is None:
-        return text
+        return ""
     aggs = [s for s in aggregates if s["model"] == model]
     ipopt = [s for s in aggs if s["solver"] == "ipopt" and s["formulation"] == "7.6"]
     qps = [s for s in aggs if any(s["solver"].startswith(p) for p in cfg.compiled["qp_prefixes"])]
@@ -350,7 +366,7 @@ def compiled_table(
             f"- fastest QP backend `{best['solver']}` ({best['formulation']}), Python call, "
             f"median / compiled median: {ratio:.0f}x"
         )
-    return text + ("\n" + "\n".join(lines) + "\n" if lines else "")
+    return "\n" + "\n".join(lines) + "\n" if lines else ""
 
 
 def throughput_table(entries: list[dict[str, Any]], model: str) -> str:

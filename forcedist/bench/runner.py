@@ -26,7 +26,7 @@ from forcedist.bench.suites import Case, Suite, make_suite
 from forcedist.codegen import c_timing
 from forcedist.errors import UsageError
 from forcedist.model import HandModel
-from forcedist.problem import Result
+from forcedist.problem import Request, Result
 from forcedist.serialize import to_json
 
 #: show a progress bar only when a run lasts longer than this (s)
@@ -207,17 +207,25 @@ def _assemble(
         sections[model.name]["reference_max_force_step"] = max_step(path)
     sections[model.name]["multimodality"] = multimodality(rows, best, cfg, model.name)
     if suite.name == cfg.recommend_suite:
-        known = {p.key: p for p in harness.profiles(cfg)[0]}
-        for m, sec in sections.items():
-            rec, sec["ranking"] = recommend(rows, cfg, m)
-            if rec is not None:  # what to build it with: the registry name and options
-                p = known.get(f"{rec['solver']}:{rec['formulation']}")
-                rec["registry_solver"] = p.solver if p else rec["solver"]
-                rec["options"] = p.options if p else {}
-            sec["recommendation"] = rec
+        _recommend(rows, cfg, sections)
     run.recommendation = sections[model.name].get("recommendation")
     run.ranking = sections[model.name].get("ranking", [])
     return sections
+
+
+def _recommend(
+    rows: list[dict[str, Any]], cfg: BenchConfig, sections: dict[str, dict[str, Any]]
+) -> None:
+    """Each model's recommendation and ranking into its section, the recommendation with what
+    to build it with: the registry name and options of its profile."""
+    known = {p.key: p for p in harness.profiles(cfg)[0]}
+    for m, sec in sections.items():
+        rec, sec["ranking"] = recommend(rows, cfg, m)
+        if rec is not None:
+            p = known.get(f"{rec['solver']}:{rec['formulation']}")
+            rec["registry_solver"] = p.solver if p else rec["solver"]
+            rec["options"] = p.options if p else {}
+        sec["recommendation"] = rec
 
 
 def _write(
@@ -342,6 +350,34 @@ def _previous_summary(path: Path) -> tuple[dict[str, dict[str, Any]], list[str]]
     return sections, summary["notes"]
 
 
+def _compiled_latency(
+    model: HandModel, suite: Suite, cfg: BenchConfig, requests: list[Request], notes: list[str]
+) -> dict[str, dict[str, Any]]:
+    """The compiled C latency of each of ``cfg.compiled["solvers"]`` on the suite's feasible
+    ``requests`` (its infeasible ones for the fallback's instruction counts); a solver that
+    cannot be built is noted in ``notes`` instead."""
+    compiled = {}
+    labelled = {p.label: p for p in cfg.profiles}
+    for solver in cfg.compiled["solvers"]:
+        # a profile's label: its solver with its options (e.g. the single start)
+        profile = labelled.get(solver)
+        try:
+            compiled[solver] = c_timing(
+                model,
+                profile.solver if profile else solver,
+                requests,
+                int(cfg.compiled["repeats"]),
+                options=profile.options if profile else None,
+                infeasible=[c.request for c in suite.cases if not c.feasible],
+                warm=suite.chained,
+            )
+        # a solver the code generator does not export, no C compiler, a failed build:
+        # noted, so that the rest of the report is still written
+        except (UsageError, OSError, subprocess.CalledProcessError) as e:
+            notes.append(f"compiled C latency: compiled `{solver}`: {e}")
+    return compiled
+
+
 def _optional_sections(
     model: HandModel,
     suite: Suite,
@@ -355,25 +391,7 @@ def _optional_sections(
     sec: dict[str, Any] = {}
     requests = [c.request for c in suite.cases if c.feasible]
     if suite.name in cfg.compiled["suites"]:
-        compiled = {}
-        labelled = {p.label: p for p in cfg.profiles}
-        for solver in cfg.compiled["solvers"]:
-            # a profile's label: its solver with its options (e.g. the single start)
-            profile = labelled.get(solver)
-            try:
-                compiled[solver] = c_timing(
-                    model,
-                    profile.solver if profile else solver,
-                    requests,
-                    int(cfg.compiled["repeats"]),
-                    options=profile.options if profile else None,
-                    infeasible=[c.request for c in suite.cases if not c.feasible],
-                    warm=suite.chained,
-                )
-            # a solver the code generator does not export, no C compiler, a failed build:
-            # noted, so that the rest of the report is still written
-            except (UsageError, OSError, subprocess.CalledProcessError) as e:
-                notes.append(f"compiled C latency: compiled `{solver}`: {e}")
+        compiled = _compiled_latency(model, suite, cfg, requests, notes)
         compiled |= anchor_rows(model, suite, cfg, best, notes)
         if compiled:
             sec["compiled"] = compiled
@@ -416,28 +434,40 @@ def _plots(
                 folder / f"convergence_{m}.png",
             )
         if suite.chained and m == model.name:
-            keys = list(cfg.plots["trajectory_configs"])
-            rec = sections[m].get("recommendation")
-            if rec is not None:
-                keys.append(f"{rec['solver']}:{rec['formulation']}")
-            series = {}
-            for key in dict.fromkeys(keys):
-                chosen = sorted(
-                    (r for r in mine if f"{r['solver']}:{r['formulation']}" == key),
-                    key=lambda r: r["index"],
-                )
-                if chosen:
-                    series[key] = chosen
-            if series:
-                plots.forces(
-                    series,
-                    suite.rate_hz or 1.0,
-                    model.f_min,
-                    model.f_max,
-                    f"Tendon forces over the grasp and release, {m}",
-                    folder / f"forces_{m}.png",
-                    model.tendons,
-                )
+            _forces_plot(folder, mine, sec.get("recommendation"), suite, model, cfg)
+
+
+def _forces_plot(
+    folder: Path,
+    rows: list[dict[str, Any]],
+    rec: dict[str, Any] | None,
+    suite: Suite,
+    model: HandModel,
+    cfg: BenchConfig,
+) -> None:
+    """The tendon forces over a chained suite (this model's ``rows``) of the configurations
+    ``cfg.plots["trajectory_configs"]`` and the recommended one ``rec``."""
+    keys = list(cfg.plots["trajectory_configs"])
+    if rec is not None:
+        keys.append(f"{rec['solver']}:{rec['formulation']}")
+    series = {}
+    for key in dict.fromkeys(keys):
+        chosen = sorted(
+            (r for r in rows if f"{r['solver']}:{r['formulation']}" == key),
+            key=lambda r: r["index"],
+        )
+        if chosen:
+            series[key] = chosen
+    if series:
+        plots.forces(
+            series,
+            suite.rate_hz or 1.0,
+            model.f_min,
+            model.f_max,
+            f"Tendon forces over the grasp and release, {model.name}",
+            folder / f"forces_{model.name}.png",
+            model.tendons,
+        )
 
 
 def _write_report(

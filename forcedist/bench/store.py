@@ -67,29 +67,30 @@ def parse_row(text: Mapping[str, str | None]) -> dict[str, Any] | None:
     if any(text.get(k) is None for k in COLUMNS) or None in text:
         return None
     try:
-        f = json.loads(str(text["f"]))
-        row: dict[str, Any] = {}
-        for key in COLUMNS:
-            v = str(text[key])
-            if key == "f":
-                if not isinstance(f, list):
-                    return None
-                row[key] = [math.nan if x is None else _number(x) for x in f]
-            elif key in _TEXT:
-                if any(c < " " for c in v):  # control characters: a corrupted cell
-                    return None
-                row[key] = v
-            elif key in ("success", "achievable"):
-                if v not in ("", "true", "false"):
-                    return None
-                row[key] = None if v == "" else v == "true"
-            elif key in _INT:
-                row[key] = int(v)
-            else:
-                row[key] = float(v) if v != "" else math.nan
+        return {key: _cell(key, str(text[key])) for key in COLUMNS}
     except (ValueError, TypeError, RecursionError):
         return None
-    return row
+
+
+def _cell(key: str, v: str) -> Any:
+    """The cell ``v`` of column ``key`` as the column's type; ValueError or TypeError when it
+    does not parse as that."""
+    if key == "f":
+        f = json.loads(v)
+        if not isinstance(f, list):
+            raise TypeError("the forces are not a list")
+        return [math.nan if x is None else _number(x) for x in f]
+    if key in _TEXT:
+        if any(c < " " for c in v):  # control characters: a corrupted cell
+            raise ValueError("a control character")
+        return v
+    if key in ("success", "achievable"):
+        if v not in ("", "true", "false"):
+            raise ValueError("not a boolean")
+        return None if v == "" else v == "true"
+    if key in _INT:
+        return int(v)
+    return float(v) if v != "" else math.nan
 
 
 def _number(x: Any) -> float:

@@ -24,6 +24,7 @@ from forcedist.models import get_model
 DEFAULT_MODEL = "awiwi-index"
 
 
+# over 60 lines by design: the command's flags as one flat list, in the order --help prints them
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "bench",

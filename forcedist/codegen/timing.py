@@ -128,6 +128,72 @@ def adversarial_requests(model: HandModel, count: int = 64, seed: int = 0) -> li
     return out
 
 
+def timing_record(solver: str, model: HandModel, stats: dict[str, Any]) -> dict[str, Any]:
+    """The keys a timing record starts with: solver, model, cpu, requests, repeats, and the
+    latencies median_us, p99_us, max_us, min_us, mean_us of the timing program's statistics
+    (nanoseconds: median_ns, ...)."""
+    return {
+        "solver": solver,
+        "model": model.name,
+        "cpu": cpu_name(),
+        "requests": stats["requests"],
+        "repeats": stats["repeats"],
+        **{k: stats[f"{k[:-3]}_ns"] / 1e3 for k in ("median_us", "p99_us", "max_us", "min_us")},
+        "mean_us": stats["mean_ns"] / 1e3,
+    }
+
+
+def _worst_case(pkg: Package, model: HandModel, suite: Path, work: Path, counts: list[int]) -> int:
+    """The largest instruction count of the forced worst-case build over the timed requests
+    (``suite``) and :func:`adversarial_requests`, never below the timed ``counts``."""
+    hard = work / "adversarial.txt"
+    write_vectors(hard, pkg.functions, [(r, None) for r in adversarial_requests(model)], False)
+    forced = _make(pkg, "timing_worst")
+    return max(
+        *callgrind_counts(forced, suite, work),
+        *callgrind_counts(forced, hard, work),
+        *counts,
+    )
+
+
+def _instruction_record(
+    pkg: Package,
+    model: HandModel,
+    suite: Path,
+    work: Path,
+    infeasible: Sequence[Request],
+    warm: list[Request],
+) -> dict[str, Any]:
+    """The instruction counts of :func:`c_timing` (its docstring) on the timed requests
+    (``suite``), the ``infeasible`` ones and the trajectory ``warm`` (none: None); all None
+    without valgrind."""
+    counts: list[int] = []
+    worst = bound = None
+    extra: dict[str, float | int | None] = {
+        f"instructions_{k}_{q}": None for k in ("infeasible", "warm") for q in ("median", "max")
+    }
+    if shutil.which("valgrind"):
+        counts = callgrind_counts(_make(pkg, "timing_callgrind"), suite, work)
+        worst = _worst_case(pkg, model, suite, work, counts)
+        bound = math.ceil(WORST_CASE_MARGIN * worst)
+        for key, pairs in (
+            ("infeasible", [(r, None) for r in infeasible]),
+            ("warm", _chained(pkg, warm) if warm else []),
+        ):
+            if pairs:
+                (work / key).mkdir()
+                more = instruction_counts(pkg, pairs, work / key)
+                extra[f"instructions_{key}_median"] = float(np.median(more))
+                extra[f"instructions_{key}_max"] = max(more)
+    return {
+        "instructions_max": max(counts) if counts else None,
+        "instructions_median": float(np.median(counts)) if counts else None,
+        "instructions_worst_case": worst,
+        "instructions_bound": bound,
+        **extra,
+    }
+
+
 def c_timing(
     model: HandModel,
     solver_name: str,
@@ -166,48 +232,14 @@ def c_timing(
             text=True,
         )
         stats = json.loads(run.stdout)
-        counts: list[int] = []
-        worst = bound = None
-        extra: dict[str, float | int | None] = {
-            f"instructions_{k}_{q}": None for k in ("infeasible", "warm") for q in ("median", "max")
-        }
-        if shutil.which("valgrind"):
-            counts = callgrind_counts(_make(pkg, "timing_callgrind"), suite, work)
-            hard = work / "adversarial.txt"
-            write_vectors(
-                hard, pkg.functions, [(r, None) for r in adversarial_requests(model)], False
-            )
-            forced = _make(pkg, "timing_worst")
-            worst = max(
-                *callgrind_counts(forced, suite, work),
-                *callgrind_counts(forced, hard, work),
-                *counts,
-            )
-            bound = math.ceil(WORST_CASE_MARGIN * worst)
-            for key, pairs in (
-                ("infeasible", [(r, None) for r in infeasible]),
-                ("warm", _chained(pkg, requests) if warm else []),
-            ):
-                if pairs:
-                    (work / key).mkdir()
-                    more = instruction_counts(pkg, pairs, work / key)
-                    extra[f"instructions_{key}_median"] = float(np.median(more))
-                    extra[f"instructions_{key}_max"] = max(more)
+        instructions = _instruction_record(
+            pkg, model, suite, work, infeasible, requests if warm else []
+        )
     return {
-        "solver": f"c:{r.key}",
-        "model": model.name,
-        "cpu": cpu_name(),
-        "requests": stats["requests"],
-        "repeats": stats["repeats"],
-        **{k: stats[f"{k[:-3]}_ns"] / 1e3 for k in ("median_us", "p99_us", "max_us", "min_us")},
-        "mean_us": stats["mean_ns"] / 1e3,
+        **timing_record(f"c:{r.key}", model, stats),
         "iterations_max": stats["iterations_max"],
         "max_iter": pkg.functions.max_iter,
-        "instructions_max": max(counts) if counts else None,
-        "instructions_median": float(np.median(counts)) if counts else None,
-        "instructions_worst_case": worst,
-        "instructions_bound": bound,
-        **extra,
+        **instructions,
         "cflags": "-std=c99 -O2",
     }
 
@@ -216,5 +248,6 @@ __all__ = [
     "c_timing",
     "callgrind_counts",
     "instruction_counts",
+    "timing_record",
     "vector_timing",
 ]

@@ -46,6 +46,7 @@ from forcedist.control.report import Row, joint_label, legend_outside, plt, writ
 from forcedist.control.stiffness import ImpedanceGuard
 from forcedist.errors import UsageError
 from forcedist.machine import cpu_name
+from forcedist.model import HandModel
 from forcedist.problem import Request
 from forcedist.sampling import closure
 from forcedist.solve import BoundSolver, make_solver
@@ -343,6 +344,16 @@ def closed_loop_study(
 
 def closed_loop_figures(study: ClosedLoopStudy) -> dict[str, Figure]:
     """The table as bars (one quantity per axis) and the runs over time."""
+    model = planning_model(study.params.model, 0.0)
+    return {
+        "closed_loop": _table_figure(study, model),
+        "closed_loop_runs": _runs_figure(study, model),
+    }
+
+
+def _table_figure(study: ClosedLoopStudy, model: HandModel) -> Figure:
+    """The table's quantities as bars, one per axis, one bar per distribution (the solver
+    time in orange where it is the Python call's, not C's)."""
     rows, labels = study.rows, [r["distribution"] for r in study.rows]
     y = np.arange(len(rows))
     panels = [
@@ -383,13 +394,17 @@ def closed_loop_figures(study: ClosedLoopStudy) -> dict[str, Figure]:
         bbox_to_anchor=(1.01, 1),
     )
     axes[0].invert_yaxis()
-    model = planning_model(study.params.model, 0.0)
     fig.suptitle(
         f"Closed loop on {model.name}, plant: {study.params.plant}, "
         f"{study.params.loop.duration:g} s grasp and release, {study.params.stiffness} K_eff,des"
     )
     fig.tight_layout()
+    return fig
 
+
+def _runs_figure(study: ClosedLoopStudy, model: HandModel) -> Figure:
+    """The runs over time: the load, the delivered torque error at the most loaded joint and
+    the smallest true tendon force, one line per distribution."""
     fig2, axes2 = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
     first = next(iter(study.runs.values()))
     axes2[0].plot(first.t, first.tau_ext, lw=1)
@@ -414,7 +429,7 @@ def closed_loop_figures(study: ClosedLoopStudy) -> dict[str, Figure]:
     for ax in axes2:
         ax.grid(alpha=0.3)
     fig2.tight_layout()
-    return {"closed_loop": fig, "closed_loop_runs": fig2}
+    return fig2
 
 
 def _summary(study: ClosedLoopStudy) -> dict[str, Any]:

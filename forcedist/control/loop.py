@@ -105,6 +105,9 @@ class LoopRun:
         return np.linalg.norm(self.K_eff - K_eff_des, axis=(1, 2)) / np.linalg.norm(K_eff_des)
 
 
+# over 60 lines by design: one pass per control tick in the order the hardware runs it (sense,
+# control, distribute, actuate, record); split, its dozen per-tick quantities would travel as
+# arguments
 def simulate_loop(
     finger: Finger,
     params: LoopSettings,

@@ -109,19 +109,7 @@ class GradientFunctions(Exported):
         C = objective(CASADI, formulation.terms(CASADI, rd.hand, alpha, params, fopts), fopts.norm)
         cost_grad = function(f"{prefix}_cost", [alpha, d], [C, ca.gradient(C, alpha)])
 
-        f_start = (
-            rd.f_start
-            if options.start == "midrange"
-            else ca.if_else(rd.prev_ok, rd.f_prev, params.f0)
-        )
-        a0 = params.basis.T @ (f_start - params.f0)
-        self.start = function(  # one start: the start index of the protocol is unused
-            f"{prefix}_start",
-            [d, rd.f_prev, rd.have_prev, ca.SX.sym("index")],
-            [ca.vertcat(a0, ca.DM.zeros(r), options.step, ca.inf)],
-            ["data", "f_prev", "have_prev", "index"],
-            ["state"],
-        )
+        self.start = self._start_function(rd, prefix)
         state = ca.SX.sym("state", self.state_size)
         st = SearchState(state[:r], state[r : 2 * r], state[2 * r], state[2 * r + 1])
         new = search_step(_CASADI_XP, lambda a: cost_grad(a, d), options, st)
@@ -151,6 +139,25 @@ class GradientFunctions(Exported):
         )
         self.certify = certify_function(prefix)
         self.fallback = rd.fallback(fallback or RealtimeOptions())
+
+    def _start_function(self, rd: RequestData, prefix: str) -> ca.Function:
+        """``<prefix>_start``: the state [alpha_0, 0, step, inf] from the mid-range forces
+        (``start="midrange"``) or the warm start, else the torque-exact f0; one start, so
+        the protocol's start index is unused."""
+        options, params = self.options, rd.params
+        f_start = (
+            rd.f_start
+            if options.start == "midrange"
+            else ca.if_else(rd.prev_ok, rd.f_prev, params.f0)
+        )
+        a0 = params.basis.T @ (f_start - params.f0)
+        return function(
+            f"{prefix}_start",
+            [rd.d, rd.f_prev, rd.have_prev, ca.SX.sym("index")],
+            [ca.vertcat(a0, ca.DM.zeros(self.model.kernel_dim), options.step, ca.inf)],
+            ["data", "f_prev", "have_prev", "index"],
+            ["state"],
+        )
 
 
 __all__ = [

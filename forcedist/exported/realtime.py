@@ -181,31 +181,7 @@ class RealtimeFunctions(Exported):
         self.state_size, self.data_size = self.iteration.size, rd.size
         d, params, lo, hi = rd.d, rd.params, rd.lo, rd.hi
         self.setup = rd.setup
-
-        index = ca.SX.sym("index")
-        a_first = params.basis.T @ (rd.f_start - params.f0)
-        a_mid = params.basis.T @ (rd.f_mid - params.f0)
-        # start j >= 1: from the torque-exact mid-range point START_FRAC of the way to the
-        # polytope's boundary along +-e_i of the kernel coordinates (i = (j - 1) // 2)
-        axis, sign = ca.floor((index - 1) / 2), 1 - 2 * ca.fmod(index - 1, 2)
-        direction = ca.vertcat(*[sign * (axis == i) for i in range(r)])
-        reach = ray_length(rd.forces(a_mid), params.basis @ direction, lo, hi) * direction
-        a0 = ca.if_else(index == 0, a_first, a_mid + START_FRAC * reach)
-        g0 = rd.forces(a0)
-        warm = (index == 0) * rd.prev_ok
-        # the tendons expected on their bounds: the previous tick's (warm), or those that bound
-        # the ray of a further start (where it meets the polytope's boundary)
-        edge = ca.if_else(
-            index == 0, ca.if_else(warm, rd.f_prev, rd.f_mid), rd.forces(a_mid + reach)
-        )
-        held = (edge >= hi - PRIMAL_TOL) - (edge <= lo + PRIMAL_TOL)
-        self.start = function(
-            f"{prefix}_start",
-            [d, rd.f_prev, rd.have_prev, index],
-            [self.iteration.start(a0, g0, lo, hi, warm, held, a_mid, rd.forces(a_mid))],
-            ["data", "f_prev", "have_prev", "index"],
-            ["state"],
-        )
+        self.start = self._start_function(rd, prefix)
         state = ca.SX.sym("state", self.iteration.size)
         residual, local = stiffness_residual(rd.hand, formulation, fopts, params)
         self.step = function(
@@ -232,6 +208,35 @@ class RealtimeFunctions(Exported):
             self.step, self.max_iter, self.state_size, r, self.starts, self.join_tol
         )
         self._block: ca.Function | None = None  # built on the first batch
+
+    def _start_function(self, rd: RequestData, prefix: str) -> ca.Function:
+        """``<prefix>_start``: the first state of start ``index``. Start 0 from the warm start
+        or the first forces, start j >= 1 from the torque-exact mid-range point START_FRAC of
+        the way to the polytope's boundary along +-e_i of the kernel coordinates (i = (j - 1)
+        // 2); the tendons expected on their bounds held there."""
+        params, lo, hi = rd.params, rd.lo, rd.hi
+        index = ca.SX.sym("index")
+        a_first = params.basis.T @ (rd.f_start - params.f0)
+        a_mid = params.basis.T @ (rd.f_mid - params.f0)
+        axis, sign = ca.floor((index - 1) / 2), 1 - 2 * ca.fmod(index - 1, 2)
+        direction = ca.vertcat(*[sign * (axis == i) for i in range(self.model.kernel_dim)])
+        reach = ray_length(rd.forces(a_mid), params.basis @ direction, lo, hi) * direction
+        a0 = ca.if_else(index == 0, a_first, a_mid + START_FRAC * reach)
+        g0 = rd.forces(a0)
+        warm = (index == 0) * rd.prev_ok
+        # the tendons expected on their bounds: the previous tick's (warm), or those that bound
+        # the ray of a further start (where it meets the polytope's boundary)
+        edge = ca.if_else(
+            index == 0, ca.if_else(warm, rd.f_prev, rd.f_mid), rd.forces(a_mid + reach)
+        )
+        held = (edge >= hi - PRIMAL_TOL) - (edge <= lo + PRIMAL_TOL)
+        return function(
+            f"{prefix}_start",
+            [rd.d, rd.f_prev, rd.have_prev, index],
+            [self.iteration.start(a0, g0, lo, hi, warm, held, a_mid, rd.forces(a_mid))],
+            ["data", "f_prev", "have_prev", "index"],
+            ["state"],
+        )
 
     def _fold(self, n_calls: int) -> ca.Function:
         """At least ``n_calls`` applications of :attr:`iterate` on one request: an MX fold of

@@ -113,12 +113,7 @@ def model_from_dict(
             )
             coupling = ConstantCoupling(P)
     n, m = len(joints), len(tendons)
-    f_min = _per_tendon(_require(data, "f_min", src), m, "f_min", src)
-    f_max = _per_tendon(_require(data, "f_max", src), m, "f_max", src)
-    if np.any(f_min < 0):
-        raise FieldError("f_min", "must be >= 0 for every tendon (a tendon only pulls)", src)
-    if np.any(f_min >= f_max):
-        raise FieldError("f_max", "must be greater than f_min for every tendon", src)
+    f_min, f_max = _force_limits(data, m, src)
     if "q_nominal" in data:
         q_nominal = _per_tendon(data["q_nominal"], n, "q_nominal", src, scalar=False)
     springs = _springs(data.get("springs"), tendons, src, base)
@@ -137,24 +132,43 @@ def model_from_dict(
         q_range=q_range,
         mjcf=mjcf,
     )
-    P = model.P(q_nominal)
+    _check_coupling(model, rank_field, src)
+    return model
+
+
+def _force_limits(data: dict[str, Any], m: int, src: str) -> tuple[np.ndarray, np.ndarray]:
+    """``f_min`` and ``f_max``, each one number or one per tendon: 0 <= f_min < f_max."""
+    f_min = _per_tendon(_require(data, "f_min", src), m, "f_min", src)
+    f_max = _per_tendon(_require(data, "f_max", src), m, "f_max", src)
+    if np.any(f_min < 0):
+        raise FieldError("f_min", "must be >= 0 for every tendon (a tendon only pulls)", src)
+    if np.any(f_min >= f_max):
+        raise FieldError("f_max", "must be greater than f_min for every tendon", src)
+    return f_min, f_max
+
+
+def _check_coupling(model: HandModel, field: str, src: str) -> None:
+    """P at q_nominal is finite (every tendon has a moment arm there) and of rank n (every
+    joint torque can be produced); a problem names ``field`` (the coupling, routing or mjcf;
+    ``routing.<tendon>`` for a routed tendon without a moment arm)."""
+    P = model.P(model.q_nominal)
     broken = np.flatnonzero(~np.isfinite(P).all(axis=1))
     if broken.size:  # sqrt(0) has no derivative: coinciding via points or sites
-        tendon = tendons[int(broken[0])]
+        tendon = model.tendons[int(broken[0])]
         raise FieldError(
-            f"routing.{tendon}" if rank_field == "routing" else rank_field,
+            f"routing.{tendon}" if field == "routing" else field,
             f"tendon {tendon!r} has no moment arm at q_nominal (a segment of zero length there: "
             "via points or sites that coincide)",
             src,
         )
     rank = np.linalg.matrix_rank(P)
-    if rank < n:
+    if rank < model.n:
         raise FieldError(
-            rank_field,
-            f"rank of P at q_nominal is {rank} < {n} joints: some joint torque cannot be produced",
+            field,
+            f"rank of P at q_nominal is {rank} < {model.n} joints: some joint torque cannot be "
+            "produced",
             src,
         )
-    return model
 
 
 def _mjcf(data: dict[str, Any], src: str, base: Path) -> MjcfHand:
@@ -315,21 +329,24 @@ def _table_points(spec: dict[str, Any], field: str, src: str, base: Path) -> np.
     if "points" in spec:
         pts = _numbers(spec["points"], f"{field}.points", src)
     elif "file" in spec:
-        path = inside(base, spec["file"], f"{field}.file", src)
-        text = read_text(path, f"{field}.file", src)
-        rows = [[c.strip() for c in r.split(",")] for r in text.splitlines() if r.strip()]
-        if rows and not _is_number(rows[0][0]):
-            rows = rows[1:]  # header line
-        if not rows or not all(len(r) == 2 and all(map(_is_number, r)) for r in rows):
-            raise FieldError(
-                f"{field}.file", "every row must be two decimal numbers h,f (as 0.001,2.5e1)", src
-            )
-        pts = _numbers([[float(c) for c in r] for r in rows], f"{field}.file", src)
+        pts = _csv_points(spec["file"], f"{field}.file", src, base)
     else:
         raise FieldError(field, "a table law needs 'points' or 'file'", src)
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise FieldError(field, "points must be (h, f) pairs", src)
     return pts
+
+
+def _csv_points(name: Any, field: str, src: str, base: Path) -> np.ndarray:
+    """The (h, f) rows of the CSV file ``name`` (inside ``base``), a header line allowed."""
+    path = inside(base, name, field, src)
+    text = read_text(path, field, src)
+    rows = [[c.strip() for c in r.split(",")] for r in text.splitlines() if r.strip()]
+    if rows and not _is_number(rows[0][0]):
+        rows = rows[1:]  # header line
+    if not rows or not all(len(r) == 2 and all(map(_is_number, r)) for r in rows):
+        raise FieldError(field, "every row must be two decimal numbers h,f (as 0.001,2.5e1)", src)
+    return _numbers([[float(c) for c in r] for r in rows], field, src)
 
 
 #: a CSV cell: a plain decimal number (no Python syntax such as 1_0), or a non-finite word

@@ -17,13 +17,14 @@ table) laws are refused: SCIP has no piecewise-cubic expression (use ``global``)
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from forcedist.errors import UsageError
 from forcedist.feasibility import closest_torque_forces
 from forcedist.formulations.base import Formulation, StiffnessOptions
-from forcedist.kernel import KernelForm, root_box
+from forcedist.kernel import KernelForm, Problem, root_box
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
@@ -69,13 +70,47 @@ class Scip:
         return Output(f=f, status=Status.INFEASIBLE_TORQUE, info={"certified": False})
 
     def solve(self, request: Request, warm_start: np.ndarray | None) -> Output:
-        import pyscipopt  # imported here: the registry lists the solver without loading SCIP
-
         prob = self.data.problem(request)
         root = root_box(prob)
         if root is None:
             return self._infeasible(request)
-        lo, hi, _ = root
+        scip, alpha = self._program(prob, root[0], root[1])
+        scip.optimize()
+        status = scip.getStatus()
+        if scip.getNSols() == 0:
+            if status == "infeasible":  # SCIP's proof that no in-bounds forces give the torque
+                return self._infeasible(request)
+            return Output(
+                f=np.full(self.model.m, np.nan),
+                status=Status.NUMERICAL_FAILURE,
+                info={"scip_status": status},
+            )
+        sol = scip.getBestSol()
+        a = np.array([scip.getSolVal(sol, v) for v in alpha])
+        f = np.clip(prob.forces(a), prob.f_min, prob.f_max)
+        upper = prob.objective(a)
+        lower = float(scip.getDualbound())
+        gap = upper - lower
+        certified = status == "optimal" or status == "gaplimit"
+        opts = self.options
+        return Output(
+            f=f,
+            status=Status.SOLVED if certified else Status.ITERATION_LIMIT,
+            iterations=int(scip.getNNodes()),
+            info={
+                "scip_status": status,
+                "lower_bound": lower,
+                "gap": gap,
+                "rel_gap": gap / abs(upper) if upper else 0.0,
+                "certified": certified and gap <= max(opts.rel_gap * abs(upper), opts.abs_gap),
+            },
+        )
+
+    def _program(self, prob: Problem, lo: np.ndarray, hi: np.ndarray) -> tuple[Any, list[Any]]:
+        """The SCIP model of the module docstring's program over the box [lo, hi] of alpha,
+        with the options' limits, and its alpha variables."""
+        import pyscipopt  # imported here: the registry lists the solver without loading SCIP
+
         opts = self.options
         scip = pyscipopt.Model()
         scip.hideOutput()
@@ -107,35 +142,7 @@ class Scip:
         z = scip.addVar(lb=0.0)
         scip.addCons(z >= 0.5 * pyscipopt.quicksum(e * e for e in res))
         scip.setObjective(z, "minimize")
-        scip.optimize()
-        status = scip.getStatus()
-        if scip.getNSols() == 0:
-            if status == "infeasible":  # SCIP's proof that no in-bounds forces give the torque
-                return self._infeasible(request)
-            return Output(
-                f=np.full(self.model.m, np.nan),
-                status=Status.NUMERICAL_FAILURE,
-                info={"scip_status": status},
-            )
-        sol = scip.getBestSol()
-        a = np.array([scip.getSolVal(sol, v) for v in alpha])
-        f = np.clip(prob.forces(a), prob.f_min, prob.f_max)
-        upper = prob.objective(a)
-        lower = float(scip.getDualbound())
-        gap = upper - lower
-        certified = status == "optimal" or status == "gaplimit"
-        return Output(
-            f=f,
-            status=Status.SOLVED if certified else Status.ITERATION_LIMIT,
-            iterations=int(scip.getNNodes()),
-            info={
-                "scip_status": status,
-                "lower_bound": lower,
-                "gap": gap,
-                "rel_gap": gap / abs(upper) if upper else 0.0,
-                "certified": certified and gap <= max(opts.rel_gap * abs(upper), opts.abs_gap),
-            },
-        )
+        return scip, alpha
 
 
 __all__ = ["Scip", "ScipOptions"]

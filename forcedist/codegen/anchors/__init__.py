@@ -35,7 +35,7 @@ import numpy as np
 
 from forcedist.backend import CASADI
 from forcedist.codegen.build import compiler
-from forcedist.codegen.timing import callgrind_counts
+from forcedist.codegen.timing import callgrind_counts, timing_record
 from forcedist.errors import UsageError
 from forcedist.exported.realtime import stiffness_residual
 from forcedist.exported.request import RequestData
@@ -43,7 +43,6 @@ from forcedist.exported.sx import kernel_basis
 from forcedist.formulations import get_formulation
 from forcedist.formulations.base import StiffnessOptions
 from forcedist.judging import judge
-from forcedist.machine import cpu_name
 from forcedist.model import ConstantCoupling, HandModel
 from forcedist.problem import Metrics, Request
 from forcedist.symbolic import casadi_params
@@ -237,6 +236,33 @@ def anchor_timing(
     ``objective_excess_max`` (the largest J - J*)."""
     if not requests:
         raise UsageError("anchor_timing needs at least one request")
+    iterations, forces, stats, counts = _run(model, name, requests, repeats)
+    metrics = [judge(model, req, f) for req, f in zip(requests, forces, strict=True)]
+    reports_iterations = name == DAQP_GN_SQP
+    none = ("worst_case", "bound", "infeasible_median", "infeasible_max", "warm_median", "warm_max")
+    out: dict[str, Any] = {
+        **timing_record(name, model, stats),
+        "iterations_max": int(iterations.max()) if reports_iterations else None,
+        "iterations_median": float(np.median(iterations)) if reports_iterations else None,
+        "instructions_max": max(counts) if counts else None,
+        "instructions_median": float(np.median(counts)) if counts else None,
+        **{f"instructions_{k}": None for k in none},
+        "failures": int(np.sum(iterations < 0)),
+        "tau_error_max": max(x.tau_error for x in metrics),
+        "bound_violation_max": max(x.bound_violation for x in metrics),
+        "cflags": " ".join(CFLAGS),
+    }
+    if optima is not None and reached is not None:
+        out.update(_at_optimum(iterations, metrics, optima, reached))
+    return out
+
+
+def _run(
+    model: HandModel, name: str, requests: list[Request], repeats: int
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any], list[int]]:
+    """Anchor ``name`` built and run on ``requests``: its iterations (-1: failed) and forces
+    per request, the timing program's statistics over ``repeats`` solves of each, and the
+    instructions of each solve (none without valgrind)."""
     counting = shutil.which("valgrind") is not None
     with tempfile.TemporaryDirectory(prefix="fd-anchor-") as tmp:
         work = Path(tmp)
@@ -249,37 +275,25 @@ def anchor_timing(
         )
         stats = json.loads(run.stdout)
         counts = callgrind_counts(solving, suite, work) if counting else []
-    metrics = [judge(model, req, f) for req, f in zip(requests, forces, strict=True)]
-    reports_iterations = name == DAQP_GN_SQP
-    none = ("worst_case", "bound", "infeasible_median", "infeasible_max", "warm_median", "warm_max")
-    out: dict[str, Any] = {
-        "solver": name,
-        "model": model.name,
-        "cpu": cpu_name(),
-        "requests": stats["requests"],
-        "repeats": stats["repeats"],
-        **{k: stats[f"{k[:-3]}_ns"] / 1e3 for k in ("median_us", "p99_us", "max_us", "min_us")},
-        "mean_us": stats["mean_ns"] / 1e3,
-        "iterations_max": int(iterations.max()) if reports_iterations else None,
-        "iterations_median": float(np.median(iterations)) if reports_iterations else None,
-        "instructions_max": max(counts) if counts else None,
-        "instructions_median": float(np.median(counts)) if counts else None,
-        **{f"instructions_{k}": None for k in none},
-        "failures": int(np.sum(iterations < 0)),
-        "tau_error_max": max(x.tau_error for x in metrics),
-        "bound_violation_max": max(x.bound_violation for x in metrics),
-        "cflags": " ".join(CFLAGS),
+    return iterations, forces, stats, counts
+
+
+def _at_optimum(
+    iterations: np.ndarray,
+    metrics: list[Metrics],
+    optima: Sequence[float],
+    reached: Callable[[Metrics, float], bool],
+) -> dict[str, Any]:
+    """optima_known, at_optimum and objective_excess_max of :func:`anchor_timing` over the
+    requests whose certified optimum is known (finite)."""
+    known = [
+        (it, x, j) for it, x, j in zip(iterations, metrics, optima, strict=True) if math.isfinite(j)
+    ]
+    return {
+        "optima_known": len(known),
+        "at_optimum": sum(bool(it >= 0 and reached(x, j)) for it, x, j in known),
+        "objective_excess_max": max((x.objective - j for _, x, j in known), default=None),
     }
-    if optima is not None and reached is not None:
-        known = [
-            (it, x, j)
-            for it, x, j in zip(iterations, metrics, optima, strict=True)
-            if math.isfinite(j)
-        ]
-        out["optima_known"] = len(known)
-        out["at_optimum"] = sum(bool(it >= 0 and reached(x, j)) for it, x, j in known)
-        out["objective_excess_max"] = max((x.objective - j for _, x, j in known), default=None)
-    return out
 
 
 ANCHORS = (CASADI_SQP, DAQP_GN_SQP)
