@@ -181,10 +181,12 @@ class Evaluator:
             buf, local.trigger = fn.buffer()
             local.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
             local.res = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
+            # CasADi's stub lists a size argument that its binding takes from the buffer itself
+            bind: Any = buf
             for i, a in enumerate(local.args):
-                buf.set_arg(i, memoryview(a))
+                bind.set_arg(i, a.data)
             for i, r in enumerate(local.res):
-                buf.set_res(i, memoryview(r))
+                bind.set_res(i, r.data)
             local.buf = buf  # kept alive: the trigger evaluates into it
         return local.trigger, local.args, local.res
 
