@@ -183,6 +183,12 @@ class HandModel:
             ["P", "tau", "K_q"],
         )
 
+    @cached_property
+    def _numeric_P(self) -> ca.Function:
+        # P alone: without the derivative term, whose second derivatives are most of the cost
+        q = ca.SX.sym("q", self.n)
+        return ca.Function("coupling", [q], [self.coupling_matrix(CASADI, q)], ["q"], ["P"])
+
     def evaluate(self, f: np.ndarray, q: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
         """(P, tau, K_q) at forces f and joint position q (default ``q_nominal``), as numpy."""
         q = self.q_nominal if q is None else q
@@ -190,23 +196,32 @@ class HandModel:
         return np.asarray(P), np.asarray(tau).ravel(), np.asarray(K)
 
     def P(self, q: np.ndarray | None = None) -> np.ndarray:
-        """The numeric coupling matrix at q."""
+        """The numeric coupling matrix at q (default ``q_nominal``: computed once)."""
         if isinstance(self.coupling, ConstantCoupling):
             return self.coupling.P
-        return self.evaluate(np.zeros(self.m), q)[0]
+        if q is None:
+            return self._nominal_P
+        return np.asarray(self._numeric_P(np.asarray(q, float)))
 
     def torque_basis(self, q: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(pinv(P^T), W)`` at q: f = pinv(P^T) tau + W alpha gives the torque tau exactly for
         any alpha (7.7). W is an orthonormal basis of ker(P^T), of dimension m - rank(P)
-        (errata 2). Computed once for a constant coupling."""
-        if isinstance(self.coupling, ConstantCoupling):
-            return self._constant_basis
+        (errata 2). Computed once for a constant coupling, and at ``q_nominal`` (q None)."""
+        if isinstance(self.coupling, ConstantCoupling) or q is None:
+            return self._nominal_basis
         return _basis(self.P(q))
 
+    # at q_nominal, once per model: a request without q (a closed loop's every tick) would
+    # otherwise evaluate a wrapped hand's geometry for P again at each call
     @cached_property
-    def _constant_basis(self) -> tuple[np.ndarray, np.ndarray]:
-        assert isinstance(self.coupling, ConstantCoupling)  # only called for one
-        return _basis(self.coupling.P)
+    def _nominal_P(self) -> np.ndarray:
+        P = np.asarray(self._numeric_P(np.asarray(self.q_nominal, float)))
+        P.flags.writeable = False
+        return P
+
+    @cached_property
+    def _nominal_basis(self) -> tuple[np.ndarray, np.ndarray]:
+        return _basis(self.P())
 
     @property
     def kernel_dim(self) -> int:

@@ -117,8 +117,8 @@ def numeric_params(
     model: HandModel, tau_des: np.ndarray, K_des: np.ndarray, q: np.ndarray | None
 ) -> Params:
     """Params as numpy arrays for one request (f0 and the basis at q)."""
+    pinv, basis = model.torque_basis(q)  # q None: the basis at q_nominal, computed once
     q = model.q_nominal if q is None else q
-    pinv, basis = model.torque_basis(q)
     return Params(tau_des=tau_des, K_des=K_des, q=q, f0=pinv @ tau_des, basis=basis)
 
 

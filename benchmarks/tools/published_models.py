@@ -2,8 +2,10 @@
 issue 21): random postures over the joint ranges, random forces in bounds giving the torque, the
 stiffness they give times ``--scale`` as K_des (1.2: unreachable, so the optimum is not 0).
 Per model: the share the certified global solver certifies, the share of `realtime` answers at
-the certified optimum (within its gap), and the largest torque error of the global answers by
-MuJoCo's own tendon Jacobian (MuJoCo compiling the same file, meshes replaced by placeholders).
+the certified optimum (within its gap) and its answers' optimality labels, the requests the
+global solver did not certify (its node count and remaining gap), and the largest torque error
+of the global answers by MuJoCo's own tendon Jacobian (MuJoCo compiling the same file, meshes
+replaced by placeholders).
 
     .venv/bin/python benchmarks/tools/published_models.py [--model finger|elbow]
         [--requests 100] [--scale 1.2] [--seed 7]
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -48,35 +51,57 @@ def measure(name: str, requests: int, scale: float, seed: int) -> dict:
     rng = np.random.default_rng(seed)
     certified = at_optimum = 0
     torque_error = 0.0
+    labels: Counter[str] = Counter()
+    wrongly_certified = 0
+    uncertified: list[dict[str, Any]] = []
     start = time.perf_counter()
     for i in range(requests):
         q = rng.uniform(model.q_range[:, 0], model.q_range[:, 1])
         _, tau, K = model.evaluate(rng.uniform(model.f_min + 1, model.f_max - 1), q)
         request = Request(tau_des=tau, K_des=scale * K, q=q, id=f"{name}-{i}")
+        t0 = time.perf_counter()
         ref = glob.run(request)
+        seconds = time.perf_counter() - t0
         data.qpos[:] = mj.qpos0
         data.qpos[dofs] = q
         mujoco.mj_fwdPosition(mj, data)
         J = np.zeros((mj.ntendon, mj.nv))
         mujoco.mju_sparse2dense(J, data.ten_J, mj.ten_J_rownnz, mj.ten_J_rowadr, mj.ten_J_colind)
         torque_error = max(torque_error, float(np.abs(J[:, dofs].T @ ref.f - tau).max()))
+        answer = realtime.run(request)
+        labels[str(answer.optimality)] += 1
         if not (ref.success and ref.info.get("certified")):
+            # why the certified solver stopped short: its tree and the gap it had left
+            uncertified.append(
+                {
+                    "id": request.id,
+                    "status": str(ref.status),
+                    "seconds": round(seconds, 1),
+                    **{k: ref.info.get(k) for k in ("nodes", "gap", "rel_gap")},
+                    "realtime": str(answer.optimality),
+                }
+            )
             continue
         certified += 1
-        answer = realtime.run(request)
         assert ref.metrics is not None  # a certified answer is judged
         J_ref = ref.metrics.objective  # the global solver's certificate tolerance
-        at_optimum += (
+        optimal = (
             answer.success
             and answer.metrics is not None
             and answer.metrics.objective <= J_ref + max(1e-6 * J_ref, 1e-9)
         )
+        at_optimum += optimal
+        wrongly_certified += not optimal and str(answer.optimality) == "certified"
     return {
         "model": name,
         "requests": requests,
         "scale": scale,
         "certified": certified,
         "realtime_at_optimum": at_optimum,
+        # over every request; a realtime answer off the optimum must not be labelled certified
+        "realtime_labels": dict(labels),
+        "realtime_certified_off_optimum": wrongly_certified,
+        "uncertified": uncertified,
         "max_torque_error_by_mujoco": torque_error,
         "seconds": round(time.perf_counter() - start, 1),
     }

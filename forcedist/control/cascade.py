@@ -8,6 +8,7 @@ holding it at its :func:`posture`, and as the plant its own MJCF file where it h
 
 from __future__ import annotations
 
+import functools
 from collections import Counter
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -162,7 +163,13 @@ def posture(model: HandModel) -> FloatArray:
 def planning_model(name: str | HandModel, margin: float) -> HandModel:
     """The model ``name`` with its force limits moved inwards by ``margin`` (N), at its
     :func:`posture`: what the distribution plans with."""
-    model = get_model(name) if isinstance(name, str) else name
+    return _planning(get_model(name) if isinstance(name, str) else name, float(margin))
+
+
+# one planning model per (model, margin): its numeric functions and its coupling at the posture
+# are built once (a wrapped hand's take seconds), not at every call of a study
+@functools.lru_cache(maxsize=16)
+def _planning(model: HandModel, margin: float) -> HandModel:
     if not 0.0 <= 2 * margin < float(np.min(model.f_max - model.f_min)):
         raise UsageError(f"force_margin = {margin} N leaves no force range on {model.name}")
     return replace(

@@ -27,12 +27,14 @@ from __future__ import annotations
 
 import datetime
 import platform
+import tempfile
 from dataclasses import dataclass, field, replace
 from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
@@ -216,18 +218,25 @@ def _solver(params: ClosedLoopParams, dist: Distribution) -> BoundSolver:
 
 
 def _c_time(params: ClosedLoopParams, dist: Distribution, requests: list) -> dict[str, float]:
-    """The C timing program's median and max over requests of the run (cold starts)."""
-    from forcedist.codegen.timing import c_timing  # builds the C package once, cached
+    """The C timing program's median, p99 and max over requests of the run (cold starts). The
+    timing program only: the instruction counts of :func:`~forcedist.codegen.timing.c_timing`
+    (three more builds, callgrind runs) are not part of the report."""
+    # the C package is built once per model and cached
+    from forcedist.codegen.build import compiled_package
+    from forcedist.codegen.timing import vector_timing
+    from forcedist.exported import resolve_export
 
-    sample = requests[:: params.c_timing_every]
-    stats = c_timing(
+    export = resolve_export(dist.c_export or "", dist.options)
+    pkg = compiled_package(
         planning_model(params.model, params.force_margin),
-        dist.c_export or "",
-        sample,
-        repeats=params.c_timing_repeats,
-        options=dist.options,
+        export.key,
+        export.formulation_options,
+        export.options,
     )
-    return {"median": stats["median_us"], "max": stats["max_us"], "p99": stats["p99_us"]}
+    sample = [(request, None) for request in requests[:: params.c_timing_every]]
+    with tempfile.TemporaryDirectory(prefix="fd-loop-timing-") as work:
+        stats = vector_timing(pkg, sample, Path(work), params.c_timing_repeats)
+    return {k: stats[f"{k}_ns"] / 1e3 for k in ("median", "p99", "max")}
 
 
 def _run(
@@ -417,6 +426,28 @@ def closed_loop_figures(study: ClosedLoopStudy) -> dict[str, Figure]:
     return {"closed_loop": fig, "closed_loop_runs": fig2}
 
 
+def joint_modes(
+    M: FloatArray, K_mech: FloatArray, damping: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """(frequencies in Hz, damping ratios) of the joint modes of M q_dd + D q_d + K_mech q = 0,
+    D = diag(``damping``), lowest first. On a plant at the start of a run (its M(q), K_mech of
+    the true forces with the motors held, its joints' viscous damping), an undamped mode near
+    the tendon force loops' bandwidth (omega / 2 pi of (10.9)) is one they cannot hold: the
+    loops assume links that move slowly against their rate."""
+    lam, V = scipy.linalg.eigh(K_mech, M)  # V^T M V = I
+    omega = np.sqrt(np.maximum(lam, 0.0))
+    zeta = np.einsum("ik,i,ik->k", V, damping, V) / (2.0 * np.where(omega > 0, omega, np.nan))
+    return omega / (2.0 * np.pi), zeta
+
+
+def _plant_damping(study: ClosedLoopStudy) -> FloatArray:
+    if study.params.plant == "mujoco":
+        from forcedist.control.mujoco_finger import joint_damping
+
+        return joint_damping(study.finger)
+    return np.asarray(study.finger.link_damping, dtype=float)
+
+
 def _summary(study: ClosedLoopStudy) -> dict[str, Any]:
     p = study.params
     summary: dict[str, Any] = {
@@ -431,6 +462,13 @@ def _summary(study: ClosedLoopStudy) -> dict[str, Any]:
     }
     if study.not_installed:
         summary["not run (solver not installed)"] = ", ".join(study.not_installed)
+    first = next(iter(study.runs.values()))
+    hz, zeta = joint_modes(first.M[0], first.K_mech[0], _plant_damping(study))
+    summary["tendon force loops' bandwidth omega / 2 pi (Hz)"] = p.loop.controller.omega / (
+        2.0 * np.pi
+    )
+    summary["plant's joint modes at the start, motors held (Hz)"] = [float(v) for v in hz]
+    summary["their damping ratios"] = [float(v) for v in zeta]
     if study.cross_check:
         ok = all(r["within"] is True for r in study.cross_check if r["within"] != "reported")
         summary[f"cross-check {p.plant} vs {p.cross_check_plant}"] = (
@@ -500,5 +538,6 @@ __all__ = [
     "closed_loop_figures",
     "closed_loop_study",
     "default_distributions",
+    "joint_modes",
     "run_closed_loop_simulation",
 ]

@@ -108,6 +108,18 @@ def finger_mjcf(finger: Finger, timestep: float, name: str = "finger") -> str:
     return "\n".join(lines)
 
 
+def joint_damping(finger: Finger) -> FloatArray:
+    """The viscous damping (N m s/rad) of the model's joints in the MuJoCo plant: the file's own
+    (``dof_damping``), or the finger's link damping in the generated file."""
+    if finger.mjcf is None:
+        return np.asarray(finger.link_damping, dtype=float)
+    from forcedist.models.mjcf import compiled
+
+    model = compiled(finger.mjcf)[0]
+    joints = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in finger.joint_names]
+    return np.array([model.dof_damping[model.jnt_dofadr[j]] for j in joints])
+
+
 class MujocoFinger:
     """MuJoCo integrates the links (the file's integrator; Euler, joint damping implicit, for the
     generated finger) and computes the tendon path; the tendon drives (10.1) advance in step
@@ -210,4 +222,5 @@ __all__ = [
     "PHALANX_LENGTHS",
     "MujocoFinger",
     "finger_mjcf",
+    "joint_damping",
 ]

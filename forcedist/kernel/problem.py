@@ -135,7 +135,7 @@ class KernelForm:
         P, Dj = (np.asarray(x) for x in self.geometry(q))
         n = model.n
         A = (P[:, self.rows] * P[:, self.cols]).T
-        pinv, W = model.torque_basis(q)
+        pinv, W = model.torque_basis(request.q)  # None: at q_nominal, computed once
         return Problem(
             A=A,
             B=Dj[self.cols * n + self.rows],

@@ -9,7 +9,8 @@ the forces leave [f_min, f_max] by up to ~1e-6 N).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import casadi as ca
@@ -18,9 +19,10 @@ import numpy as np
 from forcedist import interrupt
 from forcedist.backend import CASADI
 from forcedist.errors import UsageError
+from forcedist.exported.request import RequestCoupling, varying_entries
 from forcedist.feasibility import midrange_forces
 from forcedist.formulations.base import Formulation, StiffnessOptions, numeric_params, objective
-from forcedist.model import HandModel
+from forcedist.model import ConstantCoupling, HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
 from forcedist.symbolic import casadi_params, pack_params
@@ -69,11 +71,18 @@ class Ipopt:
         if options.linear_solver != "mumps":
             _check_linear_solver(options.linear_solver)
         params, p = casadi_params(model)
+        hand, self.geometry = model, None
+        geometry = _request_geometry(model)
+        if geometry is not None:
+            coupling_of, self.geometry = geometry
+            values = ca.SX.sym("geometry", self.geometry.numel_out(0))
+            p = ca.vertcat(p, values)
+            hand = replace(model, coupling=coupling_of(values))
         x = ca.SX.sym("x", formulation.variable_size(model))
-        terms = formulation.terms(CASADI, model, x, params, fopts)
+        terms = formulation.terms(CASADI, hand, x, params, fopts)
         g, lbg, ubg = [], [], []
         if terms.torque_equality:
-            g.append(model.joint_torque(CASADI, terms.forces, params.q) - params.tau_des)
+            g.append(hand.joint_torque(CASADI, terms.forces, params.q) - params.tau_des)
             lbg += [0.0] * model.n
             ubg += [0.0] * model.n
         if fopts.norm == "max":
@@ -123,9 +132,10 @@ class Ipopt:
         f_start = np.clip(f_start, model.f_min, model.f_max)
         x0 = f_start if self.form.variable == "f" else params.basis.T @ (f_start - params.f0)
         x0 = np.concatenate([x0, np.ones(self.n_extra)])
-        sol = self.solver(
-            x0=x0, p=pack_params(params), lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg
-        )
+        p = pack_params(params)
+        if self.geometry is not None:  # the tendon geometry at q, once per request
+            p = np.concatenate([p, np.asarray(self.geometry(params.q)).ravel()])
+        sol = self.solver(x0=x0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
         stats = self.solver.stats()
         interrupt.check()  # CasADi turns Ctrl-C into a stopped solve
         x = np.asarray(sol["x"]).ravel()[: x0.size - self.n_extra]
@@ -137,6 +147,29 @@ class Ipopt:
             iterations=max(0, int(stats.get("iter_count", 0))),
             info={"return_status": stats["return_status"], "objective": float(sol["f"])},
         )
+
+
+def _request_geometry(
+    model: HandModel,
+) -> tuple[Callable[[ca.SX], RequestCoupling], ca.Function] | None:
+    """For a position-dependent coupling: (the coupling read from a column of geometry
+    parameters, the function q -> that column: the varying entries of P(q) and of the
+    derivative-term matrix S(q) of (7.1)), so that the NLP holds the geometry as numbers per
+    request and IPOPT's iterations evaluate no tangent points, as the exported solvers' ``setup``
+    does (:mod:`forcedist.exported.request`). None for a constant coupling."""
+    coupling = model.coupling
+    if isinstance(coupling, ConstantCoupling):
+        return None
+    f, q = ca.SX.sym("f", model.m), ca.SX.sym("q", model.n)
+    P_q = coupling.matrix(CASADI, q)
+    S_q = ca.jacobian(ca.vec(coupling.derivative_term(CASADI, f, q)), f)
+    (P_values, P_of), (S_values, S_of) = varying_entries(P_q), varying_entries(S_q)
+    size = P_values.numel()
+
+    def read(values: ca.SX) -> RequestCoupling:
+        return RequestCoupling(P_of(values[:size]), S_of(values[size:]))
+
+    return read, ca.Function("geometry", [q], [ca.vertcat(P_values, S_values)])
 
 
 def _check_linear_solver(name: str) -> None:
