@@ -138,7 +138,7 @@ class KernelForm:
         P, Dj = self.geometry(q)
         P, Dj = np.reshape(P, (m, n), order="F"), np.reshape(Dj, (n * n, m), order="F")
         A = (P[:, self.rows] * P[:, self.cols]).T
-        pinv, W = model.torque_basis(q)
+        pinv, W = model.torque_basis(request.q)  # None: at q_nominal, computed once
         return Problem(
             A=A,
             B=Dj[self.cols * n + self.rows],
