@@ -42,10 +42,17 @@ bench: $(VENV)/.installed
 # four simulations (the per-row CSVs are not committed; see .gitignore)
 MODELS := awiwi-index awiwi-thumb
 SIMULATIONS := stiffness observer tendon cascade closed-loop
+# the cascade and the closed loop on hands of their own MJCF files (results/simulations/NAME/<model>)
+CASCADE_MODELS := examples/mjcf-finger/finger.toml examples/mjcf-thumb/thumb.toml
+CLOSED_LOOP_MODELS := examples/mjcf-finger/finger.toml examples/mjcf-wrapped-finger/finger.toml \
+	tests/data/published/myosuite/finger.toml
 results: $(VENV)/.installed
 	$(BIN)/forcedist bench
 	for m in $(MODELS); do $(BIN)/forcedist atlas --model $$m || exit 1; done
 	for s in $(SIMULATIONS); do $(BIN)/forcedist simulate $$s || exit 1; done
+	for m in $(CASCADE_MODELS); do $(BIN)/forcedist simulate cascade --model $$m || exit 1; done
+	for m in $(CLOSED_LOOP_MODELS); do \
+		$(BIN)/forcedist simulate closed-loop --model $$m || exit 1; done
 
 test: $(VENV)/.installed
 	$(BIN)/ruff check .
