@@ -202,23 +202,42 @@ class RealtimeFunctions(Exported):
             ["state", "data"],
             ["next", "flag", "measures"],
         )
-        f_raw = rd.forces(self.iteration.split(state)[0])
-        f_out = clip(f_raw, lo, hi)
-        r_out = residual(f_out)
-        bound = dual_bound(rd.hand, formulation, fopts, params, f_out)
-        self.finish = function(
-            f"{prefix}_finish",
-            [state, d],
-            [f_out, 1 - in_box(f_raw, lo, hi, PRIMAL_TOL), 0, 0.5 * ca.dot(r_out, r_out), bound],
-            ["state", "data"],
-            ["f", "need_fallback", "solved", "objective", "lower_bound"],
-        )
+        self.finish = self._finish_function(rd, state, residual, formulation, fopts, prefix)
         self.certify = certify_function(prefix)
         self.fallback = rd.fallback(options)
         self.iterate = stepper(
             self.step, self.max_iter, self.state_size, r, self.starts, self.join_tol
         )
         self._block: ca.Function | None = None  # built on the first batch
+
+    def _finish_function(
+        self,
+        rd: RequestData,
+        state: ca.SX,
+        residual: Callable[[ca.SX], ca.SX],
+        formulation: Formulation,
+        fopts: StiffnessOptions,
+        prefix: str,
+    ) -> ca.Function:
+        """``<prefix>_finish``: a start's forces clipped to the box, whether they need the
+        fallback, their (7.6) objective and the certificate's lower bound at them."""
+        f_raw = rd.forces(self.iteration.split(state)[0])
+        f_out = clip(f_raw, rd.lo, rd.hi)
+        r_out = residual(f_out)
+        bound = dual_bound(rd.hand, formulation, fopts, rd.params, f_out)
+        return function(
+            f"{prefix}_finish",
+            [state, rd.d],
+            [
+                f_out,
+                1 - in_box(f_raw, rd.lo, rd.hi, PRIMAL_TOL),
+                0,
+                0.5 * ca.dot(r_out, r_out),
+                bound,
+            ],
+            ["state", "data"],
+            ["f", "need_fallback", "solved", "objective", "lower_bound"],
+        )
 
     def _start_function(self, rd: RequestData, prefix: str) -> ca.Function:
         """``<prefix>_start``: the first state of start ``index``. Start 0 from the warm start

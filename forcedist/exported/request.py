@@ -91,6 +91,24 @@ def varying_entries(expr: ca.SX) -> tuple[ca.SX, Callable[[ca.SX], ca.SX]]:
     return ca.vertcat(ca.SX(0, 1), *(entries[i] for i in varying)), rebuild
 
 
+def _coupling_parts(
+    model: HandModel, tau: ca.SX, q: ca.SX
+) -> tuple[list[ca.SX], ca.SX | ca.DM, list[tuple[ca.SX, Callable[[ca.SX], ca.SX]]]]:
+    """The data's entries that depend on the coupling, W, and the geometry's (values, reader)
+    pairs: f_0 = pinv(P^T) tau (7.7); for a position-dependent coupling also vec W and the
+    varying entries of P(q) and of the derivative-term matrix S(q) of (7.1)."""
+    coupling = model.coupling
+    if isinstance(coupling, ConstantCoupling):
+        W: ca.SX | ca.DM = ca.DM(model.torque_basis()[1])
+        return [ca.DM(model.torque_basis()[0]) @ tau], W, []
+    P_q = model.coupling_matrix(CASADI, q)
+    pinv_q, W_q = kernel_basis(P_q, coupling.block_structure)
+    f = ca.SX.sym("f", model.m)
+    S_q = ca.jacobian(ca.vec(coupling.derivative_term(CASADI, f, q)), f)
+    geometry = [varying_entries(P_q), varying_entries(S_q)]
+    return [pinv_q @ tau, ca.vec(W_q), *(values for values, _ in geometry)], W_q, geometry
+
+
 class RequestData:
     """What every exported solver shares: the ``setup`` function (input check, the per-call
     data [tau, vec K_des (symmetrised), q, f_0, for a position-dependent coupling vec W and
@@ -110,7 +128,7 @@ class RequestData:
 
     def __init__(self, model: HandModel, prefix: str, prove_infeasible: bool = False) -> None:
         self.model, self.prefix = model, prefix
-        n, m, r = model.n, model.m, model.kernel_dim
+        n, m = model.n, model.m
         self.lo, self.hi = ca.DM(model.f_min), ca.DM(model.f_max)
         self.f_mid = ca.DM(0.5 * (model.f_min + model.f_max))
         tau, K, q = ca.SX.sym("tau", n), ca.SX.sym("K_des", n * n), ca.SX.sym("q", n)
@@ -120,20 +138,8 @@ class RequestData:
         valid = within(ca.vertcat(tau, K, q), INPUT_LIMIT) * symmetric
         #: the previous forces are used (warm start, safe output) only when in bounds
         self.prev_ok = (self.have_prev != 0) * in_box(self.f_prev, self.lo, self.hi, 0.0)
-        parts = [tau, ca.vec(0.5 * (Km + Km.T)), q]
-        coupling = model.coupling
-        geometry: list[tuple[ca.SX, Callable[[ca.SX], ca.SX]]] = []
-        if isinstance(coupling, ConstantCoupling):
-            W: ca.SX | ca.DM = ca.DM(model.torque_basis()[1])
-            parts.append(ca.DM(model.torque_basis()[0]) @ tau)
-        else:
-            P_q = model.coupling_matrix(CASADI, q)
-            pinv_q, W_q = kernel_basis(P_q, coupling.block_structure)
-            f = ca.SX.sym("f", m)
-            S_q = ca.jacobian(ca.vec(coupling.derivative_term(CASADI, f, q)), f)
-            geometry = [varying_entries(P_q), varying_entries(S_q)]
-            W = W_q
-            parts += [pinv_q @ tau, ca.vec(W_q), *(values for values, _ in geometry)]
+        coupling_parts, W, geometry = _coupling_parts(model, tau, q)
+        parts = [tau, ca.vec(0.5 * (Km + Km.T)), q, *coupling_parts]
         f0 = parts[3]
         a = f0 + W @ (W.T @ self.f_mid)
         y = clip(a, self.lo, self.hi) - a
@@ -149,6 +155,15 @@ class RequestData:
             ["data", "valid", "f_safe"],
         )
         self.d = ca.SX.sym("data", self.size)
+        self._read_data(geometry)
+        #: the start forces: the previous ones when in bounds, else mid-range (projected onto
+        #: the torque by the callers: midrange_forces of :mod:`forcedist.feasibility`)
+        self.f_start = ca.if_else(self.prev_ok, self.f_prev, self.f_mid)
+
+    def _read_data(self, geometry: list[tuple[ca.SX, Callable[[ca.SX], ca.SX]]]) -> None:
+        """``params``, ``infeasible`` and ``hand`` read back from the data vector ``d``."""
+        model = self.model
+        n, m, r = model.n, model.m, model.kernel_dim
         sizes = [n, n * n, n, m, *([] if model.constant_coupling else [m * r])]
         split = np.cumsum([0, *sizes, *(values.numel() for values, _ in geometry), 1])
         p = ca.vertsplit(self.d, split.tolist())
@@ -170,9 +185,6 @@ class RequestData:
             (_, P_of), (_, S_of) = geometry
             P_d, S_d = P_of(p[len(sizes)]), S_of(p[len(sizes) + 1])
             self.hand = replace(model, coupling=RequestCoupling(P_d, S_d))
-        #: the start forces: the previous ones when in bounds, else mid-range (projected onto
-        #: the torque by the callers: midrange_forces of :mod:`forcedist.feasibility`)
-        self.f_start = ca.if_else(self.prev_ok, self.f_prev, self.f_mid)
 
     def forces(self, alpha: ca.SX) -> ca.SX:
         """f = f_0 + W alpha (7.7)."""

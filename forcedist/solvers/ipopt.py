@@ -103,24 +103,7 @@ class Ipopt:
         if terms.hard_bounds:
             self.lbx[: model.m], self.ubx[: model.m] = model.f_min, model.f_max
         nlp = {"x": x_all, "p": p, "f": J, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
-        self.solver = ca.nlpsol(
-            "ipopt",
-            "ipopt",
-            nlp,
-            {
-                "print_time": False,
-                "ipopt": {
-                    "print_level": 0,
-                    "sb": "yes",
-                    "max_iter": options.max_iter,
-                    "tol": options.tol,
-                    "constr_viol_tol": 1e-12,
-                    "bound_relax_factor": 0.0,
-                    "honor_original_bounds": "yes",
-                    "linear_solver": options.linear_solver,
-                },
-            },
-        )
+        self.solver = ca.nlpsol("ipopt", "ipopt", nlp, _nlpsol_options(options))
 
     def solve(self, request: Request, warm_start: np.ndarray | None) -> Output:
         model = self.model
@@ -147,6 +130,23 @@ class Ipopt:
             iterations=max(0, int(stats.get("iter_count", 0))),
             info={"return_status": stats["return_status"], "objective": float(sol["f"])},
         )
+
+
+def _nlpsol_options(options: IpoptOptions) -> dict:
+    """CasADi's ``nlpsol`` options: silent, the bounds held exactly (no relaxation)."""
+    return {
+        "print_time": False,
+        "ipopt": {
+            "print_level": 0,
+            "sb": "yes",
+            "max_iter": options.max_iter,
+            "tol": options.tol,
+            "constr_viol_tol": 1e-12,
+            "bound_relax_factor": 0.0,
+            "honor_original_bounds": "yes",
+            "linear_solver": options.linear_solver,
+        },
+    }
 
 
 def _request_geometry(
