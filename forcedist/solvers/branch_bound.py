@@ -32,7 +32,10 @@ Certificate: UB - LB <= max(rel_gap |UB|, abs_gap) with LB the smallest bound of
 explored further; the bounds are exact computations without directed rounding (ranges widened
 by 1e-12 relative), and it is stated for the forces returned (clipped to the bounds).
 Stopping at ``max_nodes`` or ``time_limit`` (checked before each local search too) returns the
-incumbent with status ``iteration_limit`` and the bound and gap reached. The max-norm (7.10) is
+incumbent with status ``iteration_limit`` and the bound and gap reached, the larger of the tree's
+bound and the real-time solver's dual bound at the answer (:func:`.certificate.certify`, sound
+for every feasible f); where that dual bound alone closes the gap, the answer is certified and
+``solved`` though the tree stopped (``info["stopped"]`` says so). The max-norm (7.10) is
 not handled.
 """
 
@@ -63,7 +66,7 @@ from forcedist.kernel import (
     root_box,
     tighten,
 )
-from forcedist.kernel.certificate import ABS_GAP, REL_GAP
+from forcedist.kernel.certificate import ABS_GAP, REL_GAP, certify
 from forcedist.model import HandModel
 from forcedist.problem import Request, Status
 from forcedist.solvers.registry import Output, register
@@ -310,7 +313,16 @@ class BranchAndBound:
             return Output(f=f_close, status=status, info={"certified": False})
         f = np.clip(prob.forces(inc.alpha), model.f_min, model.f_max)
         objective = judge(model, request, f, self.weight).objective
+        tol = self.options.gap_tolerance(objective)
         lower = min(info["lower_bound"], objective)
+        certified = not info["stopped"] and objective - lower <= tol
+        if not certified:
+            # a stopped tree: the real-time solver's dual bound at the answer is sound too
+            # (it holds for every feasible f, whatever the tree reached) and may close the gap
+            dual = certify(prob, f, objective).lower_bound
+            info["dual_bound"] = dual
+            lower = max(lower, dual)
+            certified = objective - dual <= tol
         gap = objective - lower
         info.update(
             objective=objective,
@@ -318,9 +330,9 @@ class BranchAndBound:
             gap=gap,
             rel_gap=gap / objective if objective else (0.0 if gap == 0 else math.inf),
             minima=sorted(v for v, _ in inc.minima),
-            certified=not info["stopped"] and gap <= self.options.gap_tolerance(objective),
+            certified=certified,
         )
-        status = Status.ITERATION_LIMIT if info["stopped"] else Status.SOLVED
+        status = Status.SOLVED if certified or not info["stopped"] else Status.ITERATION_LIMIT
         return Output(f=f, status=status, iterations=info["nodes"], info=info)
 
 

@@ -327,9 +327,10 @@ def test_minima_and_objective_are_reported(finger, two_minima):
 
 def test_stopping_early_is_labelled(finger):
     """At the node limit or the time limit: iteration_limit, not certified, the bound
-    below the answer."""
+    below the answer. Request 3 (two minima): the dual bound at the answer does not close its
+    gap either (request 1, which this test used before, it closes: certified at one node)."""
     model, _ = finger
-    req = random_requests(model, 4, seed=0)[1]
+    req = random_requests(model, 4, seed=0)[3]
     for options, nodes in (({"max_nodes": 1}, 1), ({"time_limit": 1e-9}, 0)):
         result = make_solver("global", model, options=options).run(req)
         assert result.status == Status.ITERATION_LIMIT, options

@@ -211,6 +211,33 @@ def test_stop_at_the_node_limit_is_labelled():
     assert result.info["gap"] > 0
 
 
+def test_a_stopped_tree_is_certified_where_the_dual_bound_closes_the_gap():
+    """Requests 2 and 3 of seed 3 stopped after one node: the real-time solver's dual bound at
+    the answer certifies request 2 (the full tree needs 45 nodes), with the full search's
+    optimum; request 3 it does not (its dual bound is 0), which stays `iteration_limit`. Both
+    bounds are below the full search's optimum."""
+    model = get_model("awiwi-index")
+    reqs = random_requests(model, 4, seed=3)
+    stopped = make_solver("global", model, options={"max_nodes": 1})
+    full = make_solver("global", model)
+    for i, closes in ((2, True), (3, False)):
+        result, reference = stopped.run(reqs[i]), full.run(reqs[i])
+        assert reference.info["certified"] and reference.info["nodes"] > 1
+        info = result.info
+        assert info["stopped"] is True and info["nodes"] == 1
+        assert info["certified"] is closes
+        assert result.status == (Status.SOLVED if closes else Status.ITERATION_LIMIT)
+        assert info["lower_bound"] == max(info["dual_bound"], info["lower_bound"])
+        assert info["dual_bound"] <= reference.metrics.objective
+        assert info["lower_bound"] <= reference.metrics.objective
+        if closes:
+            assert info["lower_bound"] == info["dual_bound"]
+            assert certified_within(result)
+            assert result.metrics.objective <= reference.metrics.objective + info["gap"]
+        else:
+            assert info["gap"] > max(1e-6 * info["objective"], 1e-9)
+
+
 @pytest.mark.parametrize(("name", "q_range"), [("awiwi-index", 0.0), ("awiwi-thumb", 0.3)])
 def test_scip_agrees_with_the_branch_and_bound(name, q_range):
     """Two independent certificates: each solver's lower bound is below the other's objective,
