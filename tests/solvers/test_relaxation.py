@@ -99,7 +99,10 @@ def test_qp_on_quadratic_springs(which, request) -> None:
     for req, ref, base in zip(requests, best, baseline, strict=True):
         result = solver.run(req)
         assert_exact(result)
-        assert result.metrics.objective == judge(model, req, result.f).objective
+        # the front judges the validated request (K_des symmetrised: 0.5 (K + K^T), which moves
+        # a random K_des that is symmetric only to rounding by an ulp)
+        judged = judge(model, req.validated(model.n), result.f).objective
+        assert result.metrics.objective == judged
         assert result.metrics.objective != result.info["relaxed_objective"]
         assert ref * (1 - 1e-7) <= result.metrics.objective
         assert result.metrics.objective - ref <= 0.1 * (base.objective - ref), req.id
