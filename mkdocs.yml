@@ -85,6 +85,7 @@ nav:
       - "Metrics: the cascade, mjcf-thumb": results/simulations/cascade/mjcf-thumb/metrics.md
       - "Metrics: closed loop, mjcf-finger": results/simulations/closed-loop/mjcf-finger/metrics.md
       - "Metrics: closed loop, mjcf-wrapped-finger": results/simulations/closed-loop/mjcf-wrapped-finger/metrics.md
+      - "Metrics: closed loop, MyoSuite finger": results/simulations/closed-loop/myofinger/metrics.md
   - Errata of the source: errata.md
   - Conventions and layout: conventions.md
   - Reference:
