@@ -91,22 +91,41 @@ def varying_entries(expr: ca.SX) -> tuple[ca.SX, Callable[[ca.SX], ca.SX]]:
     return ca.vertcat(ca.SX(0, 1), *(entries[i] for i in varying)), rebuild
 
 
+def request_geometry(
+    model: HandModel, q: ca.SX
+) -> tuple[ca.SX, ca.SX, Callable[[ca.SX], RequestCoupling]]:
+    """For a position-dependent coupling: (P(q); the column of the varying entries of P(q)
+    and then of the derivative-term matrix S(q) of (7.1); the :class:`RequestCoupling` read
+    from a column of their values), so that a solver holds the geometry as numbers per request
+    and its iterations evaluate no tangent points (the exported solvers' data, IPOPT's
+    parameters)."""
+    f = ca.SX.sym("f", model.m)
+    P_q = model.coupling_matrix(CASADI, q)
+    D = model.coupling.derivative_term(CASADI, f, q)
+    n = model.n
+    S_q = ca.jacobian(ca.vec(ca.SX.zeros(n, n) if D is None else D), f)
+    (P_values, P_of), (S_values, S_of) = varying_entries(P_q), varying_entries(S_q)
+    size = P_values.numel()
+
+    def read(values: ca.SX) -> RequestCoupling:
+        return RequestCoupling(P_of(values[:size]), S_of(values[size:]))
+
+    return P_q, ca.vertcat(P_values, S_values), read
+
+
 def _coupling_parts(
     model: HandModel, tau: ca.SX, q: ca.SX
-) -> tuple[list[ca.SX], ca.SX | ca.DM, list[tuple[ca.SX, Callable[[ca.SX], ca.SX]]]]:
-    """The data's entries that depend on the coupling, W, and the geometry's (values, reader)
-    pairs: f_0 = pinv(P^T) tau (7.7); for a position-dependent coupling also vec W and the
-    varying entries of P(q) and of the derivative-term matrix S(q) of (7.1)."""
+) -> tuple[list[ca.SX], ca.SX | ca.DM, Callable[[ca.SX], RequestCoupling] | None]:
+    """The data's entries that depend on the coupling, W, and the geometry's reader:
+    f_0 = pinv(P^T) tau (7.7); for a position-dependent coupling also vec W and the geometry
+    (:func:`request_geometry`)."""
     coupling = model.coupling
     if isinstance(coupling, ConstantCoupling):
         W: ca.SX | ca.DM = ca.DM(model.torque_basis()[1])
-        return [ca.DM(model.torque_basis()[0]) @ tau], W, []
-    P_q = model.coupling_matrix(CASADI, q)
+        return [ca.DM(model.torque_basis()[0]) @ tau], W, None
+    P_q, values, read = request_geometry(model, q)
     pinv_q, W_q = kernel_basis(P_q, coupling.block_structure)
-    f = ca.SX.sym("f", model.m)
-    S_q = ca.jacobian(ca.vec(coupling.derivative_term(CASADI, f, q)), f)
-    geometry = [varying_entries(P_q), varying_entries(S_q)]
-    return [pinv_q @ tau, ca.vec(W_q), *(values for values, _ in geometry)], W_q, geometry
+    return [pinv_q @ tau, ca.vec(W_q), values], W_q, read
 
 
 class RequestData:
@@ -138,7 +157,7 @@ class RequestData:
         valid = within(ca.vertcat(tau, K, q), INPUT_LIMIT) * symmetric
         #: the previous forces are used (warm start, safe output) only when in bounds
         self.prev_ok = (self.have_prev != 0) * in_box(self.f_prev, self.lo, self.hi, 0.0)
-        coupling_parts, W, geometry = _coupling_parts(model, tau, q)
+        coupling_parts, W, read_geometry = _coupling_parts(model, tau, q)
         parts = [tau, ca.vec(0.5 * (Km + Km.T)), q, *coupling_parts]
         f0 = parts[3]
         a = f0 + W @ (W.T @ self.f_mid)
@@ -155,18 +174,21 @@ class RequestData:
             ["data", "valid", "f_safe"],
         )
         self.d = ca.SX.sym("data", self.size)
-        self._read_data(geometry)
+        self._read_data(read_geometry)
         #: the start forces: the previous ones when in bounds, else mid-range (projected onto
         #: the torque by the callers: midrange_forces of :mod:`forcedist.feasibility`)
         self.f_start = ca.if_else(self.prev_ok, self.f_prev, self.f_mid)
 
-    def _read_data(self, geometry: list[tuple[ca.SX, Callable[[ca.SX], ca.SX]]]) -> None:
-        """``params``, ``infeasible`` and ``hand`` read back from the data vector ``d``."""
+    def _read_data(self, read_geometry: Callable[[ca.SX], RequestCoupling] | None) -> None:
+        """``params``, ``infeasible`` and ``hand`` read back from the data vector ``d``
+        (its last entry ``infeasible``, the geometry's values before it)."""
         model = self.model
         n, m, r = model.n, model.m, model.kernel_dim
         sizes = [n, n * n, n, m, *([] if model.constant_coupling else [m * r])]
-        split = np.cumsum([0, *sizes, *(values.numel() for values, _ in geometry), 1])
-        p = ca.vertsplit(self.d, split.tolist())
+        offsets = np.cumsum([0, *sizes]).tolist()
+        if read_geometry is not None:
+            offsets.append(self.size - 1)
+        p = ca.vertsplit(self.d, [*offsets, self.size])
         #: 1 when setup proved the torque infeasible: no start can be primal feasible
         self.infeasible = p[-1]
         self.params = Params(
@@ -181,10 +203,8 @@ class RequestData:
         #: the model the iteration functions evaluate: for a position-dependent coupling, P(q)
         #: and S(q) read from ``d`` (numbers per request, not expressions of q)
         self.hand = model
-        if geometry:
-            (_, P_of), (_, S_of) = geometry
-            P_d, S_d = P_of(p[len(sizes)]), S_of(p[len(sizes) + 1])
-            self.hand = replace(model, coupling=RequestCoupling(P_d, S_d))
+        if read_geometry is not None:
+            self.hand = replace(model, coupling=read_geometry(p[len(sizes)]))
 
     def forces(self, alpha: ca.SX) -> ca.SX:
         """f = f_0 + W alpha (7.7)."""
@@ -203,5 +223,6 @@ __all__ = [
     "RequestCoupling",
     "RequestData",
     "proves_infeasible",
+    "request_geometry",
     "varying_entries",
 ]

@@ -19,7 +19,7 @@ import numpy as np
 from forcedist import interrupt
 from forcedist.backend import CASADI
 from forcedist.errors import UsageError
-from forcedist.exported.request import RequestCoupling, varying_entries
+from forcedist.exported.request import RequestCoupling, request_geometry
 from forcedist.feasibility import midrange_forces
 from forcedist.formulations.base import Formulation, StiffnessOptions, numeric_params, objective
 from forcedist.model import ConstantCoupling, HandModel
@@ -153,23 +153,13 @@ def _request_geometry(
     model: HandModel,
 ) -> tuple[Callable[[ca.SX], RequestCoupling], ca.Function] | None:
     """For a position-dependent coupling: (the coupling read from a column of geometry
-    parameters, the function q -> that column: the varying entries of P(q) and of the
-    derivative-term matrix S(q) of (7.1)), so that the NLP holds the geometry as numbers per
-    request and IPOPT's iterations evaluate no tangent points, as the exported solvers' ``setup``
-    does (:mod:`forcedist.exported.request`). None for a constant coupling."""
-    coupling = model.coupling
-    if isinstance(coupling, ConstantCoupling):
+    parameters, the function q -> that column), as the exported solvers' ``setup`` holds it
+    (:func:`forcedist.exported.request.request_geometry`). None for a constant coupling."""
+    if isinstance(model.coupling, ConstantCoupling):
         return None
-    f, q = ca.SX.sym("f", model.m), ca.SX.sym("q", model.n)
-    P_q = coupling.matrix(CASADI, q)
-    S_q = ca.jacobian(ca.vec(coupling.derivative_term(CASADI, f, q)), f)
-    (P_values, P_of), (S_values, S_of) = varying_entries(P_q), varying_entries(S_q)
-    size = P_values.numel()
-
-    def read(values: ca.SX) -> RequestCoupling:
-        return RequestCoupling(P_of(values[:size]), S_of(values[size:]))
-
-    return read, ca.Function("geometry", [q], [ca.vertcat(P_values, S_values)])
+    q = ca.SX.sym("q", model.n)
+    _, values, read = request_geometry(model, q)
+    return read, ca.Function("geometry", [q], [values])
 
 
 def _check_linear_solver(name: str) -> None:
