@@ -138,8 +138,7 @@ def timing_record(solver: str, model: HandModel, stats: dict[str, Any]) -> dict[
         "cpu": cpu_name(),
         "requests": stats["requests"],
         "repeats": stats["repeats"],
-        **{k: stats[f"{k[:-3]}_ns"] / 1e3 for k in ("median_us", "p99_us", "max_us", "min_us")},
-        "mean_us": stats["mean_ns"] / 1e3,
+        **{f"{k}_us": stats[f"{k}_ns"] / 1e3 for k in ("median", "p99", "max", "min", "mean")},
     }
 
 
