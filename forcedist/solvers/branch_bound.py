@@ -187,6 +187,11 @@ def _halves(box: Box, j: int) -> tuple[Box, Box]:
     return (blo, left_hi), (right_lo, bhi)
 
 
+def _rel_gap(gap: float, value: float) -> float:
+    """gap / |value|; at value 0: 0 for a zero gap, else inf."""
+    return gap / abs(value) if value != 0 else (0.0 if gap == 0 else math.inf)
+
+
 def _certificate(
     inc: Incumbent, opts: GlobalOptions, lower: float, nodes: int, stopped: bool, tiny: int
 ) -> dict:
@@ -198,7 +203,7 @@ def _certificate(
     return {
         "lower_bound": lower,
         "gap": gap,
-        "rel_gap": gap / abs(inc.value) if inc.value != 0 else (0.0 if gap == 0 else math.inf),
+        "rel_gap": _rel_gap(gap, inc.value),
         "nodes": nodes,
         "stopped": stopped,
         "point_boxes": tiny,
@@ -328,7 +333,7 @@ class BranchAndBound:
             objective=objective,
             lower_bound=lower,
             gap=gap,
-            rel_gap=gap / objective if objective else (0.0 if gap == 0 else math.inf),
+            rel_gap=_rel_gap(gap, objective),
             minima=sorted(v for v, _ in inc.minima),
             certified=certified,
         )
