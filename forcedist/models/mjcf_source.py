@@ -4,7 +4,9 @@ needs, bounded, and compiled from a string, so that MuJoCo opens no file and wri
 Before MuJoCo sees the file (:func:`clean_mjcf`):
 
 - it is parsed with the standard library's expat, DOCTYPE and entity declarations refused (no
-  entity expansion, no external entity), nesting at most :data:`DEPTH_LIMIT` levels;
+  entity expansion, no external entity), nesting at most :data:`DEPTH_LIMIT` levels; comments
+  are removed first as MuJoCo's parser reads them (:func:`_without_comments`), so that a ``--``
+  inside one, which MuJoCo accepts and XML 1.0 does not, does not refuse a published file;
 - each ``<include file=...>`` is replaced by that file's elements, as MuJoCo does, when the file
   is a regular file inside the model's folder (the TOML model's, or the MJCF file's own when it
   is loaded alone: no absolute path, no ``..`` or symbolic link out of it, no FIFO or device),
@@ -87,6 +89,12 @@ _NAMES = re.compile(
     r"|(joint|site|geom|body|tendon|mesh|material|hfield|texture|actuator|objname|refname"
     r"|instance|plugin|model)\d?"
 )
+#: what MuJoCo's parser (TinyXML-2) reads at a ``<``, in the order it decides: a CDATA section, a
+#: comment (from ``<!--`` to the first ``-->``, ``--`` inside allowed), a tag (quoted attribute
+#: values skipped, so a ``<!--`` inside one is not taken for a comment)
+_MARKUP = re.compile(
+    r"<!\[CDATA\[.*?\]\]>|(<!--.*?-->)|<(?:[^>\"']|\"[^\"]*\"|'[^']*')*>", re.DOTALL
+)
 _HEX = re.compile(r"[+-]?0[xX][0-9a-fA-F.]+([pP][+-]?\d+)?")
 
 
@@ -162,7 +170,7 @@ def _read(
     """The root element (one of ``roots``) of one file (a regular UTF-8 file of at most
     1 MiB), each element's file and line recorded in ``origins`` (by ``id``); DOCTYPE and
     entity declarations are refused before anything is expanded."""
-    text = read_text(path, field, src)
+    text = _without_comments(read_text(path, field, src))
     parser = expat.ParserCreate()
     builder = ET.TreeBuilder()
 
@@ -190,6 +198,18 @@ def _read(
         expected = " or ".join(f"<{r}>" for r in roots)
         raise FieldError(field, f"{label}: the root element is <{root.tag}>, not {expected}", src)
     return root
+
+
+def _without_comments(text: str) -> str:
+    """``text`` with each comment replaced by its line breaks (a space where it has none, so no
+    two tokens join), so that expat's line numbers stay the file's. The scan stops at the first
+    ``<`` that opens nothing complete, leaving the rest as it is for expat to report (and so
+    each character is read a bounded number of times, however the file is made)."""
+    parts, done = [], 0
+    while (at := text.find("<", done)) >= 0 and (m := _MARKUP.match(text, at)):
+        parts += [text[done:at], m[0] if m[1] is None else "\n" * m[1].count("\n") or " "]
+        done = m.end()
+    return "".join(parts) + text[done:]
 
 
 def _include(

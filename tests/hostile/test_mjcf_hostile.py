@@ -14,6 +14,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import mujoco
+import numpy as np
 import pytest
 
 from forcedist.cli import main
@@ -315,6 +317,30 @@ def test_an_include_that_leaves_the_folder_is_refused(name, message, tmp_path, c
 )
 def test_doctype_and_entities_are_refused(doctype, tmp_path, capsys):
     _refused(tmp_path, doctype + "\n" + _hand(), "DOCTYPE and entity declarations", capsys)
+
+
+#: comments as published files have them: ``--`` inside (XML 1.0 refuses it, MuJoCo does not),
+#: ``--->``, markup inside, and over several lines
+COMMENTS = (
+    "<!-- ---------- tendons -- routing ---------- -->",
+    '<!-- <include file="../outside.xml"/> <body name="x"> --->',
+    "<!--\n  two lines\n-->",
+)
+
+
+def test_comments_are_read_as_mujoco_reads_them(tmp_path):
+    """A file whose comments MuJoCo accepts loads, to the same model as without them; what a
+    comment holds is not read (no include followed); line numbers stay the file's."""
+    plain = load_toml(_files(tmp_path / "plain", _hand()))
+    xml = _hand(top="\n".join(COMMENTS), body=COMMENTS[0], tendon=COMMENTS[1])
+    mujoco.MjModel.from_xml_string(xml)  # MuJoCo's own parser takes the file
+    commented = load_toml(_files(tmp_path / "commented", xml))
+    assert commented.tendons == plain.tendons and commented.joints == plain.joints
+    q = np.full(plain.n, 0.3)
+    np.testing.assert_array_equal(commented.P(q), plain.P(q))
+    refused = _hand(top="\n".join(COMMENTS), extra="<asset><hfield name='h' file='x.png'/></asset>")
+    with pytest.raises(FieldError, match=r"hand\.xml line 21\b"):  # 17 + the 4 line breaks
+        load_mjcf(_files(tmp_path / "refused", refused).parent / "hand.xml")
 
 
 # -- D2, D6: the compile is bounded ------------------------------------------------------------
