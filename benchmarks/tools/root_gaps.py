@@ -2,10 +2,12 @@
 feasible request, the relative gap (J - bound) / J of the certificate at the ``realtime``
 answer (:func:`forcedist.kernel.certificate.certify`, the Lagrangian bound of the separable
 hull relaxation), the tendons whose terms leave a gap (those inside their range whose law bends
-against the residual), and the nodes the certified ``global`` solver needs for the same request
-(its envelope and convexity bounds, a QP per node). A real-time proof within one further local
-solve needs a root gap near the certificate's tolerance (1e-6 relative); one line per request,
-then the summary.
+against the residual), the linearised bound's certificate at the same answer
+(:func:`forcedist.kernel.linearized.linearized_certify`: certified or not, its gap and its LPs),
+and the nodes the certified ``global`` solver's tree needs for the same request (its envelope
+and convexity bounds, a QP per node; without the linearised bound, which would answer at the
+root). A real-time proof within one further local solve needs a root gap near the
+certificate's tolerance (1e-6 relative); one line per request, then the summary.
 
     .venv/bin/python benchmarks/tools/root_gaps.py --model awiwi-index --suite random --count 40
 """
@@ -21,9 +23,9 @@ from forcedist.bench.config import load_config, resolve_model
 from forcedist.bench.suites import make_suite
 from forcedist.formulations.base import StiffnessOptions
 from forcedist.kernel.certificate import certify, dual_bound, multipliers
+from forcedist.kernel.linearized import linearized_certify
 from forcedist.kernel.problem import KernelForm, Problem
 from forcedist.models import get_model
-from forcedist.problem import Optimality
 from forcedist.solve import make_solver
 
 
@@ -52,7 +54,8 @@ def main() -> int:
     model = get_model(resolve_model(args.model))
     suite = make_suite(args.suite, model, dict(cfg.suite(args.suite)), cfg.seed)
     form = KernelForm(model, StiffnessOptions())
-    realtime, exact = make_solver("realtime", model), make_solver("global", model)
+    realtime = make_solver("realtime", model)
+    tree = make_solver("global", model, options={"linearized": False})
     rows = []
     for case in [c for c in suite.cases if c.feasible][: args.count]:
         res = realtime.run(case.request)
@@ -60,27 +63,45 @@ def main() -> int:
         f = np.clip(res.f, model.f_min, model.f_max)
         objective = prob.objective(prob.W.T @ (f - prob.f0))
         cert = certify(prob, f, objective)
-        ref = exact.run(case.request)
+        lin = linearized_certify(prob, f, objective)
+        ref = tree.run(case.request)
         nodes = (ref.info or {}).get("nodes")
-        gap = cert.gap / max(objective, 1e-300)
+        gap, lin_gap = cert.gap / max(objective, 1e-300), lin.gap / max(objective, 1e-300)
         tendons = gapped_tendons(prob, f) if not cert.certified else 0
-        rows.append((cert.certified, gap, tendons, nodes, ref.optimality == Optimality.CERTIFIED))
+        rows.append((cert.certified, gap, tendons, nodes, lin.certified, lin_gap, lin.lps))
         print(
             f"{case.request.id}: certified {cert.certified}, root gap {gap:.2e} J, tendons "
-            f"with a gap {tendons}, global nodes {nodes} ({ref.optimality.value})",
+            f"with a gap {tendons}; linearised: certified {lin.certified}, gap {lin_gap:.2e} J, "
+            f"{lin.lps} LPs; tree nodes {nodes} ({ref.optimality.value})",
             flush=True,
         )
     open_ = [r for r in rows if not r[0]]
     certified = len(rows) - len(open_)
-    print(f"{model.name} {args.suite}: {len(rows)} feasible requests, certified {certified}")
+    lin_certified = [r for r in rows if r[4]]
+    print(
+        f"{model.name} {args.suite}: {len(rows)} feasible requests, certified {certified}, by "
+        f"the linearised bound {len(lin_certified)}"
+    )
     if open_:
         gaps = np.array([r[1] for r in open_])
         nodes = np.array([r[3] for r in open_ if r[3] is not None])
         print(
             f"  not certified: root gap median {np.median(gaps):.2e} J (min {gaps.min():.2e}, max "
             f"{gaps.max():.2e}); tendons with a gap median {np.median([r[2] for r in open_]):g}; "
-            f"global nodes median {np.median(nodes):g} (min {nodes.min()}, max {nodes.max()})"
+            f"tree nodes median {np.median(nodes):g} (min {nodes.min()}, max {nodes.max()})"
         )
+    if rows:
+        lps = np.array([r[6] for r in rows])
+        print(f"  linearised bound: LPs median {np.median(lps):g}, max {lps.max()}")
+        if lin_certified:
+            lps = np.array([r[6] for r in lin_certified])
+            print(f"  linearised, certified ones: LPs median {np.median(lps):g}, max {lps.max()}")
+        still = np.array([r[5] for r in rows if not r[4]])
+        if still.size:
+            print(
+                f"  not certified by the linearised bound: gap median {np.median(still):.2e} J "
+                f"(min {still.min():.2e}, max {still.max():.2e})"
+            )
     return 0
 
 

@@ -17,7 +17,7 @@ import forcedist.solvers.branch_bound as bb
 from forcedist.feasibility import closest_torque_forces, midrange_forces
 from forcedist.judging import judge
 from forcedist.kernel import Incumbent, local_searches, root_box
-from forcedist.kernel.certificate import Certificate
+from forcedist.kernel.linearized import LinearizedCertificate
 from forcedist.models import get_model
 from forcedist.problem import Status
 from forcedist.sampling import random_requests
@@ -197,7 +197,9 @@ def test_the_certificate_is_for_the_weighted_clipped_forces(finger, monkeypatch)
         info = {"lower_bound": lower, "stopped": False, "nodes": 1, "certified": True}
         monkeypatch.setattr(bb, "search", Scripted((Incumbent(J, alpha), info)))
         # the dual bound at the answer, consulted where the tree does not certify: scripted 0
-        monkeypatch.setattr(bb, "certify", lambda *_: Certificate(0.0, J, False))
+        monkeypatch.setattr(
+            bb, "linearized_certify", lambda *_: LinearizedCertificate(0.0, J, False, 0)
+        )
         out = solver.impl.solve(req, None)
         assert np.all(out.f <= model.f_max) and np.all(out.f >= model.f_min)
         np.testing.assert_array_equal(out.f, f)
@@ -233,7 +235,9 @@ def test_a_zero_objective_in_the_solvers_certificate(finger, monkeypatch):
     info["lower_bound"] = -1.0
     monkeypatch.setattr(bb, "search", Scripted((inc, info)))
     # the dual bound at the answer (0 here, which certifies) scripted no better than the tree's
-    monkeypatch.setattr(bb, "certify", lambda *_: Certificate(-1.0, 1.0, False))
+    monkeypatch.setattr(
+        bb, "linearized_certify", lambda *_: LinearizedCertificate(-1.0, 1.0, False, 0)
+    )
     out = solver.impl.solve(req, None)
     assert out.info["objective"] == 0.0 and out.info["gap"] == 1.0
     assert out.info["rel_gap"] == math.inf and out.info["certified"] is False

@@ -286,8 +286,10 @@ def test_the_tree_finds_the_global_minimum_the_local_searches_miss(hand, index, 
 def test_without_the_envelope_bound_the_convexity_bound_certifies(finger, monkeypatch):
     """The envelope QP failing on every box (its bound None): each box is checked for
     feasible points (HiGHS) and bounded by the convexity bound alone, which still certifies
-    the optimum."""
-    model, solver = finger
+    the optimum (the tree's: without the linearised bound, which certifies this one at the
+    root)."""
+    model, _ = finger
+    solver = make_solver("global", model, options={"linearized": False})
     req = random_requests(model, 4, seed=0)[1]
     ref = solver.run(req)
     monkeypatch.setattr(bb, "envelope_bound", lambda *a: None)

@@ -204,7 +204,8 @@ def test_lower_bound_never_above_a_feasible_objective(name, count, q_range):
 def test_stop_at_the_node_limit_is_labelled():
     model = get_model("awiwi-index")
     req = random_requests(model, 1, seed=3)[0]
-    result = make_solver("global", model, options={"max_nodes": 2}).run(req)
+    options = {"max_nodes": 2, "linearized": False}  # the tree alone: it certifies this one
+    result = make_solver("global", model, options=options).run(req)
     assert result.status == Status.ITERATION_LIMIT
     assert result.info["certified"] is False
     assert result.info["lower_bound"] <= result.metrics.objective
@@ -212,14 +213,14 @@ def test_stop_at_the_node_limit_is_labelled():
 
 
 def test_a_stopped_tree_is_certified_where_the_dual_bound_closes_the_gap():
-    """Requests 2 and 3 of seed 3 stopped after one node: the real-time solver's dual bound at
-    the answer certifies request 2 (the full tree needs 45 nodes), with the full search's
-    optimum; request 3 it does not (its dual bound is 0), which stays `iteration_limit`. Both
-    bounds are below the full search's optimum."""
+    """Requests 2 and 3 of seed 3 stopped after one node, without the linearised bound: the
+    real-time solver's dual bound at the answer certifies request 2 (the full tree needs 45
+    nodes), with the full search's optimum; request 3 it does not (its dual bound is 0), which
+    stays `iteration_limit`. Both bounds are below the full search's optimum."""
     model = get_model("awiwi-index")
     reqs = random_requests(model, 4, seed=3)
-    stopped = make_solver("global", model, options={"max_nodes": 1})
-    full = make_solver("global", model)
+    stopped = make_solver("global", model, options={"max_nodes": 1, "linearized": False})
+    full = make_solver("global", model, options={"linearized": False})
     for i, closes in ((2, True), (3, False)):
         result, reference = stopped.run(reqs[i]), full.run(reqs[i])
         assert reference.info["certified"] and reference.info["nodes"] > 1
@@ -238,17 +239,32 @@ def test_a_stopped_tree_is_certified_where_the_dual_bound_closes_the_gap():
             assert info["gap"] > max(1e-6 * info["objective"], 1e-9)
 
 
+def torque_exact_objective(model, req, f):
+    """The objective at f moved onto the torque's plane by the least-norm correction of the
+    tendons off their bounds: SCIP's forces meet the torque only to its feasibility tolerance
+    (2.5e-10 N m measured on awiwi-index), which put its objective 1.3e-8 below the optimum that
+    a tree at gap 1e-12 certifies, and below the linearised bound. The moved forces must stay in
+    bounds."""
+    P = model.P(req.q)
+    free = (f > model.f_min + 1e-6) & (f < model.f_max - 1e-6)
+    moved = f.copy()
+    moved[free] += np.linalg.lstsq(P[free].T, req.tau_des - P.T @ f, rcond=None)[0]
+    assert np.all((moved >= model.f_min) & (moved <= model.f_max))
+    assert np.allclose(P.T @ moved, req.tau_des, rtol=0, atol=1e-13)
+    return judge(model, req.validated(model.n), moved).objective
+
+
 @pytest.mark.parametrize(("name", "q_range"), [("awiwi-index", 0.0), ("awiwi-thumb", 0.3)])
 def test_scip_agrees_with_the_branch_and_bound(name, q_range):
-    """Two independent certificates: each solver's lower bound is below the other's objective,
-    and the objectives agree to the gap tolerance."""
+    """Two independent certificates: each solver's lower bound is below the other's objective
+    (SCIP's at its forces made torque-exact), and the objectives agree to the gap tolerance."""
     model = get_model(name)
     ours, scip = make_solver("global", model), make_solver("scip", model)
     for req in random_requests(model, 2, seed=3, q_range=q_range):
         a, b = ours.run(req), scip.run(req)
         assert a.success and b.success and b.info["certified"]
         Ja, Jb = a.metrics.objective, b.metrics.objective
-        assert a.info["lower_bound"] <= Jb + 1e-9
+        assert a.info["lower_bound"] <= torque_exact_objective(model, req, b.f) + 1e-9
         assert b.info["lower_bound"] <= Ja + 1e-9
         assert abs(Ja - Jb) <= 1e-6 * Ja
 

@@ -84,7 +84,8 @@ def test_a_node_limit_reports_the_bound_reached():
     """At `iteration_limit` the result line carries the lower bound and gap reached."""
     model = get_model("awiwi-index")
     req = random_requests(model, 1, seed=3)[0]
-    result = make_solver("global", model, options={"max_nodes": 2}).run(req)
+    options = {"max_nodes": 2, "linearized": False}  # the tree alone: it certifies this one
+    result = make_solver("global", model, options=options).run(req)
     record = result_record(req.id, 1, result)
     assert record["status"] == "iteration_limit"
     assert record["lower_bound"] is not None and record["gap"] is not None
@@ -105,6 +106,8 @@ def test_the_time_limit_stops_the_local_searches(monkeypatch):
         return sqp(*args, **kwargs)
 
     monkeypatch.setattr(kernel_local, "local_sqp", counted)
-    result = make_solver("global", model, options={"time_limit": 1e-9}).run(req)
+    # the tree alone: the linearised bound at the answer would certify it
+    options = {"time_limit": 1e-9, "linearized": False}
+    result = make_solver("global", model, options=options).run(req)
     assert result.status == Status.ITERATION_LIMIT and result.iterations == 0
     assert len(calls) == 1

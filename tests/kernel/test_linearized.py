@@ -1,0 +1,135 @@
+"""The linearised bound (:mod:`forcedist.kernel.linearized`): its bound on min phi is never
+above phi at a feasible point, its bound on the (7.6) optimum never above the certified
+optimum (at every local minimum of two-minimum requests, and at arbitrary feasible points), a
+worse minimum is never certified, and it certifies the single-start real-time answers on
+awiwi-index that the Lagrangian bound leaves open."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from forcedist.kernel import KernelForm, local_searches, root_box
+from forcedist.kernel.certificate import certify, gap_tolerance
+from forcedist.kernel.linearized import _Terms, linearized_certify, phi_minimum
+from forcedist.models import get_model
+from forcedist.problem import Status
+from forcedist.sampling import random_requests
+from forcedist.solve import make_solver
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+FINGER = str(EXAMPLES / "finger-3t" / "hand.toml")
+SHEATH = str(EXAMPLES / "sheath-hand" / "hand.toml")
+
+
+def kernel_form(model):
+    return KernelForm(model, make_solver("global", model).formulation_options)
+
+
+def feasible_points(prob, rng, count):
+    """Random points of the polytope: convex combinations of its axis extreme points."""
+    box = root_box(prob)
+    assert box is not None
+    extremes = np.array(box[2])
+    return [prob.forces(rng.dirichlet(np.ones(len(extremes))) @ extremes) for _ in range(count)]
+
+
+def terms_at(prob, f):
+    k, _, _ = prob.stiffness(f)
+    nu = prob.Aw @ k + prob.Bw @ f - prob.w * prob.kd
+    return _Terms(list(prob.laws), prob.Aw.T @ nu, prob.Bw.T @ nu)
+
+
+@pytest.mark.parametrize(("name", "count"), [(FINGER, 12), ("awiwi-index", 6), ("awiwi-thumb", 4)])
+def test_the_phi_bound_is_below_phi_at_feasible_points(name, count):
+    """min_F phi >= the bound, checked at 200 feasible points per request, for the terms at a
+    random feasible point (the bound holds for any f^), with the target unreachable (so the
+    search runs to its LP limit) and reachable; the bound must also be finite."""
+    model = get_model(name)
+    form = kernel_form(model)
+    rng = np.random.default_rng(5)
+    for request in random_requests(model, count, seed=4, q_range=0.3):
+        prob = form.problem(request.validated(model.n))
+        f_hat = feasible_points(prob, rng, 1)[0]
+        terms = terms_at(prob, f_hat)
+        phi = [float(terms.value(f).sum()) for f in feasible_points(prob, rng, 200)]
+        for target in (np.inf, float(terms.value(f_hat).sum())):
+            low, lps = phi_minimum(prob, terms, f_hat, target, 40)
+            assert np.isfinite(low) and lps >= 1
+            assert low <= min(phi) + 1e-9 * (1 + abs(min(phi)))
+
+
+@pytest.mark.parametrize(("name", "count", "q_range"), [(FINGER, 40, 0.4), (SHEATH, 20, 0.4)])
+def test_never_above_the_certified_optimum_and_a_worse_minimum_is_not_certified(
+    name, count, q_range
+):
+    """At every local minimum the global solver's starts find on two-minimum requests, and at
+    random feasible points, the bound is at most J* (certified by ``global``); a certified
+    minimum is within its gap of J*, so the worse minimum is never certified. At least two
+    two-minimum requests occur, and the better minimum is certified on some of them."""
+    model = get_model(name)
+    form, best = kernel_form(model), make_solver("global", model)
+    rng = np.random.default_rng(3)
+    two_minima, better_certified = 0, 0
+    for request in random_requests(model, count, seed=1, q_range=q_range):
+        prob = form.problem(request.validated(model.n))
+        lo, hi, extremes = root_box(prob)
+        found = sorted(local_searches(prob, lo, hi, extremes, [], 1e-5).minima, key=lambda m: m[0])
+        if len(found) < 2:
+            continue
+        two_minima += 1
+        ref = best.run(request)
+        assert ref.status == Status.SOLVED and ref.info["certified"] and ref.metrics
+        J_star = ref.metrics.objective
+        for value, f in found:
+            cert = linearized_certify(prob, f, value)
+            assert cert.lower_bound <= J_star + 1e-9 * (1 + J_star)
+            if cert.certified:
+                assert value - J_star <= gap_tolerance(value) + 1e-12
+            if value > J_star + 1e-3 * (1 + J_star):
+                assert not cert.certified
+        better_certified += linearized_certify(prob, found[0][1], found[0][0]).certified
+        for f in feasible_points(prob, rng, 5):
+            J = prob.objective(prob.W.T @ (f - prob.f0))
+            assert linearized_certify(prob, f, J).lower_bound <= J_star + 1e-9 * (1 + J_star)
+    assert two_minima >= 2 and better_certified >= 1
+
+
+def test_it_certifies_the_answers_the_lagrangian_bound_leaves_open():
+    """The single-start real-time answers on 30 awiwi-index requests: every one certified by
+    the linearised bound (measured: 60 of 60 random requests of the bench's suite, 7 LPs
+    median), at least 10 of them not by the Lagrangian bound, and its bound never below the
+    Lagrangian one."""
+    model = get_model("awiwi-index")
+    solver = make_solver("realtime", model, options={"multistart": False})
+    form = kernel_form(model)
+    opened = 0
+    for request in random_requests(model, 30, seed=0):
+        res = solver.run(request)
+        assert res.status == Status.SOLVED and res.metrics is not None
+        prob = form.problem(request.validated(model.n))
+        base = certify(prob, res.f, res.metrics.objective)
+        cert = linearized_certify(prob, res.f, res.metrics.objective)
+        assert cert.certified and cert.lower_bound >= base.lower_bound
+        opened += not base.certified
+    assert opened >= 10
+
+
+def test_the_global_solver_certifies_at_the_root():
+    """Where the linearised bound closes the gap, ``global`` answers with no tree (0 nodes),
+    certified, and no worse than the real-time solver's multi-start answer; it must happen on
+    at least half of 8 random requests (measured: 60 of 60 of the bench's suite)."""
+    model = get_model("awiwi-index")
+    best, rt = make_solver("global", model), make_solver("realtime", model)
+    roots = 0
+    for request in random_requests(model, 8, seed=6):
+        ref, local = best.run(request), rt.run(request)
+        assert ref.status == Status.SOLVED and ref.info["certified"] and ref.metrics
+        assert local.metrics is not None
+        assert ref.metrics.objective <= local.metrics.objective + gap_tolerance(
+            ref.metrics.objective
+        )
+        roots += ref.info["nodes"] == 0 and ref.info["lps"] >= 1
+    assert roots >= 4
