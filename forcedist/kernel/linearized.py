@@ -47,8 +47,8 @@ from forcedist.kernel.certificate import ABS_GAP, REL_GAP, Certificate, certify,
 from forcedist.kernel.problem import Problem
 from forcedist.spring_bounds import LawBounds
 
-#: LPs per certificate at most (measured: <= 35 on every certified request of the bench's
-#: suites, benchmarks/tools/certified_share.py)
+#: LPs per certificate at most (measured: at most 35 on every request it certified, 40 each of
+#: the random and stress suites of awiwi-index and awiwi-thumb, benchmarks/tools/root_gaps.py)
 MAX_LPS = 64
 #: tangent-cut rounds per box before it is split
 CUT_ROUNDS = 6

@@ -34,7 +34,8 @@ by 1e-12 relative), and it is stated for the forces returned (clipped to the bou
 Before the tree, the linearised bound at the incumbent (:func:`.linearized.linearized_certify`:
 J >= J(f^) + phi(f) - phi(f^) with phi separable, minimised over the polytope by a few LPs)
 certifies it where it closes the gap: no tree then (``nodes`` 0, ``info["lps"]`` the LPs;
-measured on 60 awiwi-index random requests: all of them, 7 LPs median). Stopping at
+measured at the real-time answers, benchmarks/tools/root_gaps.py: 40 of 40 awiwi-index random
+requests, 7 LPs median; 16 of 40 on awiwi-thumb). Stopping at
 ``max_nodes`` or ``time_limit`` (checked before each local search too) returns the incumbent
 with status ``iteration_limit`` and the bound and gap reached, the larger of the tree's bound
 and the linearised bound at the answer (sound for every feasible f, ``info["dual_bound"]``);

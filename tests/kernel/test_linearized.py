@@ -13,7 +13,7 @@ import pytest
 
 from forcedist.kernel import KernelForm, local_searches, root_box
 from forcedist.kernel.certificate import certify, gap_tolerance
-from forcedist.kernel.linearized import _Terms, linearized_certify, phi_minimum
+from forcedist.kernel.linearized import MAX_LPS, _Terms, linearized_certify, phi_minimum
 from forcedist.models import get_model
 from forcedist.problem import Status
 from forcedist.sampling import random_requests
@@ -44,21 +44,51 @@ def terms_at(prob, f):
 
 @pytest.mark.parametrize(("name", "count"), [(FINGER, 12), ("awiwi-index", 6), ("awiwi-thumb", 4)])
 def test_the_phi_bound_is_below_phi_at_feasible_points(name, count):
-    """min_F phi >= the bound, checked at 200 feasible points per request, for the terms at a
-    random feasible point (the bound holds for any f^), with the target unreachable (so the
-    search runs to its LP limit) and reachable; the bound must also be finite."""
+    """min_F phi >= the bound, checked at 200 feasible points per request: for the terms at a
+    random feasible point (the bound holds for any f^) with the target unreachable (the first
+    LP point is below it), and for the terms at a local minimum with its certificate's target,
+    stopped at 2 LPs (open boxes left: the bound is theirs) and at 40; finite every time."""
     model = get_model(name)
     form = kernel_form(model)
     rng = np.random.default_rng(5)
     for request in random_requests(model, count, seed=4, q_range=0.3):
         prob = form.problem(request.validated(model.n))
-        f_hat = feasible_points(prob, rng, 1)[0]
-        terms = terms_at(prob, f_hat)
-        phi = [float(terms.value(f).sum()) for f in feasible_points(prob, rng, 200)]
-        for target in (np.inf, float(terms.value(f_hat).sum())):
-            low, lps = phi_minimum(prob, terms, f_hat, target, 40)
-            assert np.isfinite(low) and lps >= 1
-            assert low <= min(phi) + 1e-9 * (1 + abs(min(phi)))
+        lo, hi, extremes = root_box(prob)
+        f_min = min(local_searches(prob, lo, hi, extremes, [], 1e-5).minima, key=lambda m: m[0])[1]
+        for f_hat, targets in (
+            (feasible_points(prob, rng, 1)[0], [(np.inf, 40)]),
+            (f_min, [(None, 2), (None, 40)]),
+        ):
+            terms = terms_at(prob, f_hat)
+            phi = [float(terms.value(f).sum()) for f in feasible_points(prob, rng, 200)]
+            phi_hat = float(terms.value(f_hat).sum())
+            phi.append(phi_hat)
+            for target, max_lps in targets:
+                J = prob.objective(prob.W.T @ (f_hat - prob.f0))
+                target = phi_hat - gap_tolerance(J) if target is None else target
+                low, lps = phi_minimum(prob, terms, f_hat, target, max_lps)
+                assert np.isfinite(low) and 1 <= lps <= max_lps
+                assert low <= min(phi) + 1e-9 * (1 + abs(min(phi)))
+
+
+def test_the_floor_is_below_each_term():
+    """e_i(s) <= h_i(x) - s x over the range, on 2,000 points, for slopes and rho of both
+    signs and rho = 0, on the three spring laws of awiwi-index, awiwi-thumb and the sheath
+    hand's table; and within 1e-6 of the sampled minimum (the floor is not just low)."""
+    for name in ("awiwi-index", "awiwi-thumb", SHEATH):
+        model = get_model(name)
+        prob = kernel_form(model).problem(random_requests(model, 1, seed=0)[0].validated(model.n))
+        rng = np.random.default_rng(2)
+        for rho in (-3.0, 0.0, 2.5):
+            terms = _Terms(list(prob.laws), np.full(prob.m, rho), rng.normal(size=prob.m))
+            for i in range(prob.m):
+                lo, hi = np.sort(rng.uniform(prob.f_min[i], prob.f_max[i], 2))
+                x = np.linspace(lo, hi, 2000)
+                for s in rng.normal(scale=5.0, size=3):
+                    h = np.array([terms.at(i, v) for v in x]) - s * x
+                    e = terms.floor(i, lo, hi, s)
+                    assert e <= h.min() + 1e-9 * (1 + abs(h.min()))
+                    assert e >= h.min() - 1e-6 * (1 + abs(h.min()))
 
 
 @pytest.mark.parametrize(("name", "count", "q_range"), [(FINGER, 40, 0.4), (SHEATH, 20, 0.4)])
@@ -88,8 +118,8 @@ def test_never_above_the_certified_optimum_and_a_worse_minimum_is_not_certified(
             assert cert.lower_bound <= J_star + 1e-9 * (1 + J_star)
             if cert.certified:
                 assert value - J_star <= gap_tolerance(value) + 1e-12
-            if value > J_star + 1e-3 * (1 + J_star):
-                assert not cert.certified
+            if value > J_star + 1e-3 * (1 + J_star):  # stopped at an LP point below
+                assert not cert.certified and cert.lps < MAX_LPS
         better_certified += linearized_certify(prob, found[0][1], found[0][0]).certified
         for f in feasible_points(prob, rng, 5):
             J = prob.objective(prob.W.T @ (f - prob.f0))
@@ -99,9 +129,9 @@ def test_never_above_the_certified_optimum_and_a_worse_minimum_is_not_certified(
 
 def test_it_certifies_the_answers_the_lagrangian_bound_leaves_open():
     """The single-start real-time answers on 30 awiwi-index requests: every one certified by
-    the linearised bound (measured: 60 of 60 random requests of the bench's suite, 7 LPs
-    median), at least 10 of them not by the Lagrangian bound, and its bound never below the
-    Lagrangian one."""
+    the linearised bound (measured on the multi-start answers of the bench's random suite: 40
+    of 40, 7 LPs median, benchmarks/tools/root_gaps.py), at least 10 of them not by the
+    Lagrangian bound, and its bound never below the Lagrangian one."""
     model = get_model("awiwi-index")
     solver = make_solver("realtime", model, options={"multistart": False})
     form = kernel_form(model)
@@ -120,7 +150,7 @@ def test_it_certifies_the_answers_the_lagrangian_bound_leaves_open():
 def test_the_global_solver_certifies_at_the_root():
     """Where the linearised bound closes the gap, ``global`` answers with no tree (0 nodes),
     certified, and no worse than the real-time solver's multi-start answer; it must happen on
-    at least half of 8 random requests (measured: 60 of 60 of the bench's suite)."""
+    at least half of 8 random requests (measured: 40 of 40 of the bench's random suite)."""
     model = get_model("awiwi-index")
     best, rt = make_solver("global", model), make_solver("realtime", model)
     roots = 0
