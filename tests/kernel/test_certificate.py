@@ -7,38 +7,16 @@ by the files before it in its worker)."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from kernel_cases import FINGER, SHEATH, feasible_points, kernel_form, minima
 
 from forcedist import Request
-from forcedist.kernel import KernelForm, local_searches, root_box
 from forcedist.kernel.certificate import certify, dual_bound, gap_tolerance, multipliers
 from forcedist.models import get_model
 from forcedist.problem import Status
 from forcedist.sampling import random_requests
 from forcedist.solve import make_solver
-
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
-FINGER = str(EXAMPLES / "finger-3t" / "hand.toml")
-SHEATH = str(EXAMPLES / "sheath-hand" / "hand.toml")
-
-
-def kernel_form(model):
-    return KernelForm(model, make_solver("global", model).formulation_options)
-
-
-def root(prob):
-    box = root_box(prob)
-    assert box is not None
-    return box
-
-
-def minima(prob):
-    """The distinct local minima (value, forces) that the global solver's starts reach."""
-    lo, hi, extremes = root(prob)
-    return local_searches(prob, lo, hi, extremes, [], 1e-5).minima
 
 
 @pytest.mark.parametrize(
@@ -70,10 +48,7 @@ def test_bound_never_above_the_certified_optimum(name, count, q_range):
                 assert value - J_star <= gap_tolerance(value) + 1e-12
             elif value > J_star + 1e-3 * (1 + J_star):
                 assert not cert.certified
-        extremes = root(prob)[2]
-        for _ in range(20):
-            w = rng.dirichlet(np.ones(len(extremes)))
-            f = prob.forces(w @ np.array(extremes))
+        for f in feasible_points(prob, rng, 20):
             lam = rng.normal(scale=0.1, size=prob.m)
             assert dual_bound(prob, f, lam) <= J_star + 1e-9 * (1 + J_star)
     assert checked > 0
@@ -89,7 +64,7 @@ def test_worse_minimum_is_not_certified_and_the_better_is_bounded():
     worse = 0
     for request in random_requests(model, 40, seed=1, q_range=0.4):
         prob = form.problem(request.validated(model.n))
-        found = sorted(minima(prob), key=lambda vf: vf[0])
+        found = minima(prob)
         if len(found) < 2 or found[1][0] - found[0][0] <= 1e-3 * (1 + found[0][0]):
             continue
         value, f = found[1]

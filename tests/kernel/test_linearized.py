@@ -6,34 +6,16 @@ awiwi-index that the Lagrangian bound leaves open."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from kernel_cases import FINGER, SHEATH, feasible_points, kernel_form, minima
 
-from forcedist.kernel import KernelForm, local_searches, root_box
 from forcedist.kernel.certificate import certify, gap_tolerance
 from forcedist.kernel.linearized import MAX_LPS, _Terms, linearized_certify, phi_minimum
 from forcedist.models import get_model
 from forcedist.problem import Status
 from forcedist.sampling import random_requests
 from forcedist.solve import make_solver
-
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
-FINGER = str(EXAMPLES / "finger-3t" / "hand.toml")
-SHEATH = str(EXAMPLES / "sheath-hand" / "hand.toml")
-
-
-def kernel_form(model):
-    return KernelForm(model, make_solver("global", model).formulation_options)
-
-
-def feasible_points(prob, rng, count):
-    """Random points of the polytope: convex combinations of its axis extreme points."""
-    box = root_box(prob)
-    assert box is not None
-    extremes = np.array(box[2])
-    return [prob.forces(rng.dirichlet(np.ones(len(extremes))) @ extremes) for _ in range(count)]
 
 
 def terms_at(prob, f):
@@ -53,8 +35,7 @@ def test_the_phi_bound_is_below_phi_at_feasible_points(name, count):
     rng = np.random.default_rng(5)
     for request in random_requests(model, count, seed=4, q_range=0.3):
         prob = form.problem(request.validated(model.n))
-        lo, hi, extremes = root_box(prob)
-        f_min = min(local_searches(prob, lo, hi, extremes, [], 1e-5).minima, key=lambda m: m[0])[1]
+        f_min = minima(prob)[0][1]
         for f_hat, targets in (
             (feasible_points(prob, rng, 1)[0], [(np.inf, 40)]),
             (f_min, [(None, 2), (None, 40)]),
@@ -105,8 +86,7 @@ def test_never_above_the_certified_optimum_and_a_worse_minimum_is_not_certified(
     two_minima, better_certified = 0, 0
     for request in random_requests(model, count, seed=1, q_range=q_range):
         prob = form.problem(request.validated(model.n))
-        lo, hi, extremes = root_box(prob)
-        found = sorted(local_searches(prob, lo, hi, extremes, [], 1e-5).minima, key=lambda m: m[0])
+        found = minima(prob)
         if len(found) < 2:
             continue
         two_minima += 1
