@@ -5,8 +5,9 @@ For each feasible request, ``global`` on (7.6) (exact torque, hard bounds, unit 
 returns the global optimum J* with a proven lower bound and the gap J* - lower bound
 (certified when the gap is at most max(1e-6 J*, 1e-9)), and the objective values of the
 distinct local minima its local searches met (each checked by second-order conditions): a
-request with more than one is multimodal. "At optimum" in the reports means within
-``subopt_tol`` of this certified J*.
+request with more than one is multimodal. It runs the tree (``linearized`` off), whose local
+searches meet the minima a proof at the root would not look for. "At optimum" in the reports
+means within ``subopt_tol`` of this certified J*.
 
 The cache file ``<model>-<suite>.json`` maps request ids to ``{hash, objective, f,
 lower_bound, gap, certified, minima}``; an entry is used only when its hash matches the request
@@ -105,7 +106,10 @@ _SOLVERS: dict[str, BoundSolver] = {}
 def global_optimum(key: str, request: Request) -> Optimum:
     """The certified optimum of one request (the solver is built once per worker process)."""
     if key not in _SOLVERS:
-        _SOLVERS[key] = make_solver("global", get_model(key), "7.6")
+        # the tree, not the linearised bound at the root: the minima its local searches meet
+        # make the multimodality table, and the bench's `global` row (the default) is then
+        # checked against a second proof
+        _SOLVERS[key] = make_solver("global", get_model(key), "7.6", {"linearized": False})
     result = _SOLVERS[key].run(request)
     if not result.success or result.metrics is None:
         return _FAILED
