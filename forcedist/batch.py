@@ -149,7 +149,7 @@ def solve_batch(
 PATHS: tuple[tuple[str, str, str, dict[str, Any]], ...] = (
     ("jax-vmap gradient (7.7, corrected)", "gradient-jax", "7.7", {"variant": "corrected"}),
     ("batched exact solver (7.6)", "realtime", "7.6", {}),
-    ("compiled C loop (7.6)", "c:realtime", "7.6", {}),
+    ("compiled C, two threads (7.6)", "c:realtime", "7.6", {}),
 )
 
 
