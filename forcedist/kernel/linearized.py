@@ -18,13 +18,14 @@ forces: in a box each term is bounded below by lines x -> e_i(s) + s x with e_i(
 min h_i(x) - s x over the box's range (:meth:`forcedist.spring_bounds.LawBounds.band`, exact up
 to its 1e-12 widening), for the slopes of the chord, of h_i at the range's ends and at f^, and of
 h_i at the LP points of the cutting rounds; the LP min sum_i t_i over (alpha, t) with t_i above
-those lines and f in the box is solved by HiGHS and bounded from below by its dual multipliers
-with the box treated exactly (valid whatever the LP's accuracy; an LP HiGHS calls infeasible is
-an empty box, as the global solver's :func:`.bounds.is_empty` takes it). Where the lines leave a
-gap at the LP point after ``CUT_ROUNDS`` rounds, the box is split across the force of the tendon
-with the largest gap (at the LP point's force, or the middle). Best first, at most ``max_lps``
-LPs; it stops early when an LP point (a feasible f) has phi below the target, which proves
-that this bound cannot certify f^.
+those lines and f in the box is solved by HiGHS (:func:`forcedist.qp.highs.solve_lp`) and
+bounded from below by its dual multipliers with the box treated exactly (valid whatever the
+LP's accuracy; an LP HiGHS calls infeasible is an empty box, as the global solver's
+:func:`.bounds.is_empty` takes it). Where the lines leave a gap at the LP point after
+``CUT_ROUNDS`` rounds, the box is split across the force of the tendon with the largest gap (at
+the LP point's force, or the middle). Best first, at most ``max_lps`` LPs; it stops early when
+an LP point (a feasible f) has phi below the target, which proves that this bound cannot
+certify f^.
 
 The result is a sound lower bound on the (7.6) optimum, at least the Lagrangian bound of
 :func:`.certificate.certify`; certified by the same rule (:func:`.certificate.gap_tolerance`).
@@ -41,10 +42,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linprog
 
 from forcedist.kernel.certificate import ABS_GAP, REL_GAP, Certificate, certify, gap_tolerance
 from forcedist.kernel.problem import Problem
+from forcedist.qp.highs import solve_lp
 from forcedist.spring_bounds import LawBounds
 
 #: LPs per certificate at most (measured: at most 35 on every request it certified, 40 each of
@@ -97,14 +98,14 @@ def _alpha_box(prob: Problem, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarra
     return np.minimum(a, b).sum(0), np.maximum(a, b).sum(0)
 
 
-def _node_lp(prob: Problem, terms: _Terms, lo, hi, slopes):
-    """The box's LP (module docstring): (its sound lower bound, the LP point's forces and t) or
-    None when HiGHS finds the box empty."""
+def _node_lp(prob: Problem, lo, hi, slopes, floors):
+    """The box's LP (module docstring) with the lines of ``slopes`` and their ``floors`` (per
+    tendon): (its sound lower bound, the LP point's forces and t) or None when HiGHS finds the
+    box empty."""
     m, r, W, f0 = prob.m, prob.r, prob.W, prob.f0
     rows, rhs, owner, cut_slope, cut_floor = [], [], [], [], []
     for i in range(m):
-        for s in slopes[i]:
-            e = terms.floor(i, lo[i], hi[i], s)
+        for s, e in zip(slopes[i], floors[i], strict=True):
             row = np.zeros(r + m)
             row[:r], row[r + i] = s * W[i], -1.0  # s f_i - t_i <= -e
             rows.append(row)
@@ -116,12 +117,12 @@ def _node_lp(prob: Problem, terms: _Terms, lo, hi, slopes):
     A = np.vstack([np.array(rows), Wz, -Wz])
     b = np.concatenate([rhs, hi - f0, f0 - lo])
     cost = np.concatenate([np.zeros(r), np.ones(m)])
-    res = linprog(cost, A_ub=A, b_ub=b, bounds=[(None, None)] * (r + m), method="highs")
-    if res.status == 2:
+    status, x, duals = solve_lp(cost, A, b)
+    if status == "infeasible":
         return None
-    if res.status != 0:
+    if x is None or duals is None:
         return -math.inf, None, None
-    mu = np.maximum(-res.ineqlin.marginals, 0.0)
+    mu = np.maximum(-duals, 0.0)
     n_cut = len(owner)
     owner_a, slope_a, floor_a = np.array(owner), np.array(cut_slope), np.array(cut_floor)
     # per tendon a convex combination of its lines: sum_i h_i(f_i) >= E + c^T f
@@ -138,8 +139,7 @@ def _node_lp(prob: Problem, terms: _Terms, lo, hi, slopes):
     g = W.T @ coef
     a_lo, a_hi = _alpha_box(prob, lo, hi)
     linear = float(coef @ f0 + lam_lo @ lo - lam_hi @ hi + np.minimum(g * a_lo, g * a_hi).sum())
-    alpha = res.x[:r]
-    return E + linear, f0 + W @ alpha, res.x[r:]
+    return E + linear, f0 + W @ x[:r], x[r:]
 
 
 def _split(lo, hi, f, j):
@@ -160,6 +160,15 @@ def phi_minimum(
     slopes = [
         [terms.slope(i, a) for a in (prob.f_min[i], prob.f_max[i], f_hat[i])] for i in range(prob.m)
     ]
+    # a split leaves the other tendons' ranges, so their lines' floors are met again
+    cache: dict[tuple[int, float, float, float], float] = {}
+
+    def floor(i: int, lo: float, hi: float, s: float) -> float:
+        key = (i, lo, hi, s)
+        if key not in cache:
+            cache[key] = terms.floor(i, lo, hi, s)
+        return cache[key]
+
     heap = [(-math.inf, 0, prob.f_min.copy(), prob.f_max.copy())]
     closed, lps, counter = math.inf, 0, 1
     while heap:
@@ -174,7 +183,8 @@ def phi_minimum(
         convex = np.array([terms.convex(i, lo[i], hi[i]) for i in range(prob.m)])
         bound, f, t = -math.inf, None, None
         for _ in range(CUT_ROUNDS):
-            out = _node_lp(prob, terms, lo, hi, node)
+            floors = [[floor(i, lo[i], hi[i], s) for s in node[i]] for i in range(prob.m)]
+            out = _node_lp(prob, lo, hi, node, floors)
             lps += 1
             if out is None:  # empty
                 bound = math.inf

@@ -3,16 +3,12 @@ settings."""
 
 from __future__ import annotations
 
-import functools
-import os
-import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
 
+from forcedist.qp.highs import highs_banner_to_stderr
 from forcedist.qp.problem import HessianQp, QpShape
 from forcedist.qp.proxsuite_qp import PROXQP_MAX_ITER
 
@@ -29,7 +25,7 @@ class QpsolversQp(HessianQp):
         self.sparse = name not in qpsolvers.dense_solvers
         self.lb, self.ub = shape.lb, shape.ub
         if name == "highs":
-            _highs_banner_to_stderr()
+            highs_banner_to_stderr()
 
     def solve_qp(
         self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray, x0: np.ndarray
@@ -89,31 +85,6 @@ QPSOLVERS: tuple[tuple[str, str, str, bool, dict[str, Any]], ...] = (
     ),
     ("scs", "scs", "scs", True, {"eps_abs": _TIGHT, "eps_rel": _TIGHT, "max_iters": 100_000}),
 )
-
-
-@contextmanager
-def _stdout_to_stderr() -> Iterator[None]:
-    """File descriptor 1 sent to 2 (what a C library writes to stdout goes to stderr)."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        os.dup2(2, 1)
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-
-
-@functools.cache
-def _highs_banner_to_stderr() -> None:
-    """HiGHS writes its banner to stdout (from C++, past sys.stdout) when a process builds its
-    first ``highspy.Highs``, whatever the options; qpsolvers builds one per solve. Building the
-    first one here with stdout sent to stderr keeps the banner off stdout (``forcedist solve``
-    writes result lines there)."""
-    import highspy
-
-    with _stdout_to_stderr():
-        highspy.Highs()
 
 
 __all__ = [

@@ -143,3 +143,27 @@ def test_the_global_solver_certifies_at_the_root():
         )
         roots += ref.info["nodes"] == 0 and ref.info["lps"] >= 1
     assert roots >= 4
+
+
+def test_the_lp_matches_linprog_and_reports_infeasible_rows():
+    """forcedist.qp.highs.solve_lp (the bound's LPs) on random bounded LPs: the optimum and the
+    rows' duals of scipy's linprog (the sign the bound's multipliers read), and 'infeasible'
+    for rows x_0 <= -1, -x_0 <= 0."""
+    from scipy.optimize import linprog
+
+    from forcedist.qp.highs import solve_lp
+
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        A = np.vstack([rng.normal(size=(30, 6)), np.eye(6), -np.eye(6)])
+        b = np.concatenate([rng.uniform(0.5, 2.0, 30), np.ones(12)])
+        cost = rng.normal(size=6)
+        status, x, duals = solve_lp(cost, A, b)
+        ref = linprog(cost, A_ub=A, b_ub=b, bounds=[(None, None)] * 6, method="highs")
+        assert status == "optimal" and x is not None and duals is not None
+        assert cost @ x == pytest.approx(ref.fun, abs=1e-9)
+        assert np.all(duals <= 1e-12) and np.allclose(duals, ref.ineqlin.marginals, atol=1e-9)
+        assert cost @ x == pytest.approx(duals @ b, abs=1e-9)  # strong duality
+    A = np.zeros((2, 3))
+    A[0, 0], A[1, 0] = 1.0, -1.0
+    assert solve_lp(np.ones(3), A, np.array([-1.0, 0.0]))[0] == "infeasible"
