@@ -37,6 +37,7 @@ version would have to fit.
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 from dataclasses import dataclass
@@ -161,14 +162,7 @@ def phi_minimum(
         [terms.slope(i, a) for a in (prob.f_min[i], prob.f_max[i], f_hat[i])] for i in range(prob.m)
     ]
     # a split leaves the other tendons' ranges, so their lines' floors are met again
-    cache: dict[tuple[int, float, float, float], float] = {}
-
-    def floor(i: int, lo: float, hi: float, s: float) -> float:
-        key = (i, lo, hi, s)
-        if key not in cache:
-            cache[key] = terms.floor(i, lo, hi, s)
-        return cache[key]
-
+    floor = functools.cache(terms.floor)
     heap = [(-math.inf, 0, prob.f_min.copy(), prob.f_max.copy())]
     closed, lps, counter = math.inf, 0, 1
     while heap:
