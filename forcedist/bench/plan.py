@@ -4,11 +4,13 @@ Before it starts, the CLI prints one line per model and suite: the requests, the
 (solver x formulation x profile, as :func:`forcedist.bench.harness.profiles` chooses them) and
 the rows (each configuration's requests after the caps of ``[solvers.limits]``), with an
 estimate. The estimate is measured, never guessed: ``<out>/timings.json`` keeps, per model and
-suite, the wall time of the last run that ran rows (suite construction, reference optima, the
-timed rows, compiled timing, figures and report), divided by the rows it ran, with the CPU and
-date; rows x that rate is the estimate, on the CPU named. A model and suite never measured in
-``<out>`` has no estimate, and the line says so. Resumed rows are not subtracted: the estimate
-is for the whole run, an upper bound when the CSV already holds rows.
+suite, from the last run that ran rows: the seconds per row of its timed rows alone, and its
+fixed seconds (the rest of its wall time: suite construction, reference optima, compiled
+timing, figures and report), with the CPU and date; rows x rate + fixed is the estimate, on the
+CPU named. (A resumed run's wall time divided by the few rows it ran would count its fixed
+costs once per row.) A model and suite never measured in ``<out>`` has no estimate, and the
+line says so. Resumed rows are not subtracted: the estimate is for the whole run, an upper
+bound when the CSV already holds rows.
 """
 
 from __future__ import annotations
@@ -79,14 +81,16 @@ def load_timings(out: Path) -> dict[str, dict[str, Any]]:
     return doc if isinstance(doc, dict) else {}
 
 
-def record_timing(out: Path, run: PlannedRun, rows_run: int, wall_s: float) -> None:
-    """Store the rate of a run that ran ``rows_run`` rows in ``wall_s`` seconds (a run that
-    ran none, all resumed, measures nothing and changes nothing)."""
+def record_timing(out: Path, run: PlannedRun, rows_run: int, rows_s: float, wall_s: float) -> None:
+    """Store the rate of a run that ran ``rows_run`` rows in ``rows_s`` seconds, in a wall
+    time of ``wall_s`` (a run that ran none, all resumed, measures nothing and changes
+    nothing)."""
     if rows_run <= 0:
         return
     doc = load_timings(out)
     doc[run.key] = {
-        "seconds_per_row": wall_s / rows_run,
+        "seconds_per_row": rows_s / rows_run,
+        "fixed_s": round(max(wall_s - rows_s, 0.0), 1),
         "rows": rows_run,
         "wall_s": round(wall_s, 1),
         "cpu": environment.machine()["cpu"],
@@ -109,10 +113,12 @@ def describe(runs: list[PlannedRun], timings: dict[str, dict[str, Any]]) -> list
     for r in runs:
         t = timings.get(r.key)
         rate = t.get("seconds_per_row") if isinstance(t, dict) else None
-        if isinstance(rate, int | float) and rate >= 0:
-            total += rate * r.rows
+        fixed = t.get("fixed_s", 0.0) if isinstance(t, dict) else None
+        if isinstance(rate, int | float) and rate >= 0 and isinstance(fixed, int | float):
+            seconds = rate * r.rows + max(fixed, 0.0)
+            total += seconds
             cpus.add(str(t.get("cpu", "an unnamed CPU")) if isinstance(t, dict) else "")
-            when = f"about {_minutes(rate * r.rows)}"
+            when = f"about {_minutes(seconds)}"
         else:
             unmeasured.append(r.key)
             when = "not measured yet"

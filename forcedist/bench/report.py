@@ -472,6 +472,7 @@ def header(suite: str, env: dict[str, Any], command: str, suite_params: dict[str
         f"- Date: {env['date']} (UTC)\n"
         f"- CPU: {env['cpu']}{_load(env.get('load'))}\n"
         f"- Python: {env['python']} ({env['platform']})\n"
+        f"- forcedist: {env.get('forcedist', 'unrecorded')}\n"
         f"- Backends: {versions}\n"
         f"- Suite parameters: {params}\n\n"
         "Latencies are Python call latencies: `time.perf_counter_ns` around the solver's "

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -45,6 +46,8 @@ class SuiteRun:
     notes: list[str] = field(default_factory=list)
     #: rows measured by this run (the others were resumed from the CSV)
     rows_run: int = 0
+    #: seconds spent measuring them (the rest of the run's wall time is fixed costs)
+    rows_s: float = 0.0
 
 
 def _plan(
@@ -121,6 +124,7 @@ def _measure(
             delay=PROGRESS_DELAY_S,
             disable=not progress,
         ) as bar:
+            t0 = time.monotonic()
             for profile in chosen:
                 todo, warm = plan[profile.key]
                 if todo:
@@ -128,6 +132,7 @@ def _measure(
                     _run_profile(
                         suite, model, cfg, profile, todo, warm, best, labels, store, run, bar
                     )
+            run.rows_s = time.monotonic() - t0
     finally:
         store.close()
     return store.rows, best

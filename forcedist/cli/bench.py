@@ -155,7 +155,7 @@ def run(args: argparse.Namespace) -> int:
                 progress=not args.no_progress,
             )
             started.add(suite)
-            record_timing(out, sizes[name, suite], r.rows_run, time.monotonic() - t0)
+            record_timing(out, sizes[name, suite], r.rows_run, r.rows_s, time.monotonic() - t0)
             print(f"{suite} on {name}: wrote {r.folder}/ (report.md, summary.json, results.csv)")
             if args.recommend and suite == cfg.recommend_suite:
                 _print_recommendation(r, model.name, cfg.recommend_budget, args.out)

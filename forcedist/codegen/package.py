@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import math
 import os
 import re
 import secrets
@@ -32,7 +33,7 @@ from forcedist.codegen import firmware, manifest
 from forcedist.codegen.manifest import BUILD_FLAGS, MANIFEST
 from forcedist.errors import FieldError, UsageError
 from forcedist.exported import EXPORTS, build_export, resolve_export
-from forcedist.exported.driver import KEEP_ABS, KEEP_REL, Exported
+from forcedist.exported.driver import FLAG_NAMES, KEPT_START, Exported
 from forcedist.exported.request import INPUT_LIMIT
 from forcedist.model import HandModel
 from forcedist.problem import Request
@@ -303,8 +304,8 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         + 2 * (fns.state_size + fns.fallback.size)
         + measures
         + model.m
-        + fns.starts * fns.join_size
-        + 1
+        + fns.starts * (fns.join_size + 1)
+        + len(KEPT_START)
     )
     pointers = sizes["arg"] + sizes["res"]
     mid = 0.5 * (model.f_min + model.f_max)
@@ -328,10 +329,10 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         "max_iter": fns.max_iter,
         "starts": fns.starts,
         "start_iter": fns.start_iter,
-        "keep_rel": repr(KEEP_REL),
-        "keep_abs": repr(KEEP_ABS),
-        "join_tol": repr(fns.join_tol),
         "join_size": fns.join_size,
+        "kept": len(KEPT_START),
+        "kept_start": ", ".join(_c_double(x) for x in KEPT_START),
+        "flag_enum": ", ".join(f"{prefix.upper()}_{n} = {v}" for v, n in enumerate(FLAG_NAMES)),
         "data_size": fns.data_size,
         "state_size": fns.state_size,
         "fallback_iter": fns.fallback.max_iter,
@@ -349,6 +350,11 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         + (", ..." if model.m > 3 else ""),
         "q_note": "" if not model.constant_coupling else " (unused: constant coupling)",
     }
+
+
+def _c_double(x: float) -> str:
+    """A C double literal (HUGE_VAL for an infinity)."""
+    return repr(float(x)) if math.isfinite(x) else ("HUGE_VAL" if x > 0 else "-HUGE_VAL")
 
 
 def _c_array(x: np.ndarray) -> str:

@@ -1,6 +1,9 @@
-"""The driver protocol of every exported solver (:class:`Exported`): the status codes, the loop
-:meth:`Exported.run` (the exported C driver is the same loop), its stopping rule as a CasADi
-function (:func:`stepper`, for fixed-count folds), and the batch inputs (:func:`batch_arrays`)."""
+"""The driver protocol of every exported solver (:class:`Exported`): the status codes, the
+drivers' rules written once as CasADi functions (when a start ends, :func:`advance_function`;
+which start's answer is kept, its certificate and when the search ends,
+:func:`choose_function`), which the loop :meth:`Exported.run`, the batch (:func:`stepper`, for
+fixed-count folds) and the exported C driver all call, and the batch inputs
+(:func:`batch_arrays`)."""
 
 from __future__ import annotations
 
@@ -46,7 +49,7 @@ JOIN_FRAC = 0.01
 
 def keep_score(objective: float, have_prev: float) -> float:
     """The first start's objective as the further starts must beat it (see :data:`KEEP_REL`);
-    the C driver computes the same."""
+    on floats or CasADi expressions (:func:`choose_function`)."""
     return objective - have_prev * (KEEP_REL * abs(objective) + KEEP_ABS)
 
 
@@ -54,8 +57,8 @@ def certify_function(prefix: str) -> ca.Function:
     """``certify(objective, bound) -> (lower_bound, gap, certified)``: the certificate of
     an answer of that objective from the best lower bound on the (7.6) optimum the starts
     reached (the bound clipped to at most the objective), certified when the gap is within
-    the global solver's tolerance max(REL_GAP |J|, ABS_GAP) (:mod:`forcedist.kernel.certificate`).
-    The rule of the drivers (Python, batch, C): no further start once the answer is certified."""
+    the global solver's tolerance max(REL_GAP |J|, ABS_GAP) (:mod:`forcedist.kernel.certificate`);
+    part of :func:`choose_function`."""
     objective, lower = ca.SX.sym("objective"), ca.SX.sym("bound")
     low = ca.fmin(lower, objective)
     gap = objective - low
@@ -66,6 +69,99 @@ def certify_function(prefix: str) -> ca.Function:
         [low, gap, ok],
         ["objective", "bound"],
         ["lower_bound", "gap", "certified"],
+    )
+
+
+#: the flags of :func:`advance_function`: running; converged (the state is the answer);
+#: stopped (a step not finite, a stall: the state is judged as at the cap); converged (the
+#: next state is the answer); the cap; joined a converged start (never judged)
+RUNNING, CONVERGED, STOPPED, SETTLED, AT_CAP, JOINED = range(6)
+#: their names, in order (the C driver's enum)
+FLAG_NAMES = ("RUNNING", "CONVERGED", "STOPPED", "SETTLED", "AT_CAP", "JOINED")
+#: what the drivers make of a start that ended with each flag (None: joined, not judged)
+OUTCOME = {
+    CONVERGED: SOLVED,
+    STOPPED: ITERATION_LIMIT,
+    SETTLED: SOLVED,
+    AT_CAP: ITERATION_LIMIT,
+    JOINED: None,
+}
+#: the choice's record before the first start (:func:`choose_function`): [score, objective,
+#: best lower bound, solved, need_fallback]
+KEPT_START = (math.inf, 0.0, -math.inf, 0.0, 0.0)
+
+
+def advance_function(prefix: str, size: int, r: int, starts: int, join_tol: float) -> ca.Function:
+    """``<prefix>_advance(raw, k, cap, next, known) -> (flag, move)``: the drivers' stopping
+    rule after one step (Python, the batch's :func:`stepper` and C call it; written once).
+    ``raw`` is the step's flag (0 go on, 1 converged at the state, 2 stop, 3 converged at
+    ``next``), ``k`` the iterations so far, ``cap`` the count at which this start stops,
+    ``next`` the step's state (its first ``r`` entries the kernel coordinates) and ``known``
+    the converged starts' coordinates (``starts`` columns [y (r); valid (1)], :func:`joins`).
+    ``move``: the state becomes ``next`` and k counts one more; ``flag``: :data:`RUNNING`, or
+    why this start ends (:data:`OUTCOME`). At the cap a step is not taken (unless it
+    converged at the state); a step that comes within ``join_tol`` of a converged start's
+    answer is taken, and the start ends there (it is converging to that answer)."""
+    raw, k, cap = ca.SX.sym("raw"), ca.SX.sym("k"), ca.SX.sym("cap")
+    nxt, known = ca.SX.sym("next", size), ca.SX.sym("known", starts * (r + 1))
+    limit = (raw != CONVERGED) * (k >= cap)
+    fail = (raw == STOPPED) * (1 - limit)
+    move = (raw != CONVERGED) * (1 - limit) * (1 - fail)
+    flag = ca.if_else(
+        raw == CONVERGED, CONVERGED, AT_CAP * limit + STOPPED * fail + SETTLED * (raw == 3) * move
+    )
+    if r > 0:
+        near = move * (raw == RUNNING) * joins(nxt[:r], known, r, join_tol)
+        flag = ca.if_else(near, JOINED, flag)
+    return function(
+        f"{prefix}_advance",
+        [raw, k, cap, nxt, known],
+        [flag, move],
+        ["raw", "k", "cap", "next", "known"],
+        ["flag", "move"],
+    )
+
+
+def choose_function(prefix: str) -> ca.Function:
+    """``<prefix>_choose(index, have_prev, candidate, kept) -> (take, kept_next, lower_bound,
+    gap, certified, done)``: the drivers' choice between starts (Python, the batch and C call
+    it; written once). ``candidate`` = [ran, converged, solved, need_fallback, objective,
+    bound] of start ``index`` (``ran`` 0: it joined a converged start or was skipped, and
+    changes nothing; ``converged``: the loop's flag said so; ``solved``: the solver's own final
+    test; ``bound``: its lower bound on the (7.6) optimum); ``kept`` the record of the answer
+    kept so far (:data:`KEPT_START` before the first start). The first start's answer is kept
+    (``take``) unless a later start converged (or passed its final test) to forces that need no
+    fallback, of an objective below the kept one's score (:func:`keep_score`: basin keeping
+    with a previous tick); the best bound of every start that ran certifies the kept answer
+    (:func:`certify_function`), certified only when it is solved and needs no fallback.
+    ``done``: no further start is to run: the kept answer needs the fallback (only the first
+    start's can: an infeasible torque, where no start can do better), or it is certified (no
+    start can be lower by more than the gap tolerance)."""
+    index, have = ca.SX.sym("index"), ca.SX.sym("have_prev")
+    cand, kept = ca.SX.sym("candidate", 6), ca.SX.sym("kept", len(KEPT_START))
+    ran, converged, final, need, objective, bound = (cand[i] for i in range(6))
+    score, best, lower, best_solved, best_need = (kept[i] for i in range(len(KEPT_START)))
+    first = index == 0
+    solved = ca.fmax(converged, final) != 0
+    take = ran * ca.if_else(first, 1, solved * (need == 0) * (objective < score))
+    first_score = ca.if_else(need != 0, ca.inf, keep_score(objective, have))
+    lower = ca.if_else(ran, ca.fmax(lower, bound), lower)
+    kept_next = ca.vertcat(
+        ca.if_else(take, ca.if_else(first, first_score, objective), score),
+        ca.if_else(take, objective, best),
+        lower,
+        ca.if_else(take, solved, best_solved),
+        ca.if_else(take, need != 0, best_need),
+    )
+    low, gap, ok = certify_function(prefix)(kept_next[1], lower)
+    certified = ok * kept_next[3] * (kept_next[4] == 0)
+    done = ca.fmax(kept_next[4], certified)
+    return function(
+        f"{prefix}_choose",
+        [index, have, cand, kept],
+        [take, kept_next, low, gap, certified, done],
+        ["index", "have_prev", "candidate", "kept"],
+        ["take", "kept_next", "lower_bound", "gap", "certified", "done"],
     )
 
 
@@ -92,62 +188,54 @@ def joins(x: ca.SX, known: ca.SX, r: int, tol: float) -> ca.SX:
     return out
 
 
-def stepper(
-    step: ca.Function, max_iter: int, size: int, r: int, starts: int, join_tol: float
-) -> ca.Function:
-    """The driver's stopping rule around ``step``: [state, flag, k], known -> the same, where flag
-    is 0 (running), 1 (converged), 2 (failed), 4 (k reached ``max_iter``) or 5 (joined a
-    converged start in ``known``, :func:`joins`), decided as :meth:`Exported.run` does; a
-    stopped state is a fixed point, so ``max_iter + 1`` applications equal the driver's loop
-    with early exit."""
+def stepper(step: ca.Function, advance: ca.Function, size: int) -> ca.Function:
+    """``iterate(aug, data, known, cap) -> next``: one step with the drivers' stopping rule
+    (``advance``, :func:`advance_function`) folded in, on aug = [state, flag, k]: flag is
+    :data:`RUNNING` until ``advance`` ends the start, and a stopped state is a fixed point,
+    so ``cap + 1`` applications equal the drivers' loop with early exit (the batch's fold)."""
     aug, d = ca.SX.sym("aug", size + 2), ca.SX.sym("data", step.size1_in(1))
-    known = ca.SX.sym("known", starts * (r + 1))
+    known, cap = ca.SX.sym("known", advance.size1_in(4)), ca.SX.sym("cap")
     state, flag, k = aug[:size], aug[size], aug[size + 1]
     nxt, raw, _ = step(state, d)
-    limit = (raw != 1) * (k >= max_iter)
-    fail = (raw == 2) * (1 - limit)
-    advance = (flag == 0) * (raw != 1) * (1 - limit) * (1 - fail)
-    new_flag = ca.if_else(raw == 1, 1, 4 * limit + 2 * fail + (raw == 3) * (1 - limit))
-    new_flag = ca.if_else(advance * (raw == 0) * joins(nxt[:r], known, r, join_tol), 5, new_flag)
+    new_flag, move = advance(raw, k, cap, nxt, known)
+    running = flag == RUNNING
     out = ca.vertcat(
-        ca.if_else(advance, nxt, state), ca.if_else(flag == 0, new_flag, flag), k + advance
+        ca.if_else(running * move, nxt, state),
+        ca.if_else(running, new_flag, flag),
+        k + running * move,
     )
-    return function("iterate", [aug, d, known], [out], ["aug", "data", "known"], ["next"])
-
-
-def _improves(candidate: tuple[np.ndarray, int, bool, float], score: float) -> bool:
-    """A further start's answer replaces the kept one when it converged to in-bounds forces
-    of a lower objective than the kept one's score."""
-    return candidate[1] == SOLVED and not candidate[2] and candidate[3] < score
+    return function(
+        "iterate", [aug, d, known, cap], [out], ["aug", "data", "known", "cap"], ["next"]
+    )
 
 
 class Exported:
     """The protocol of an exportable solver, and its driver :meth:`run` (the exported C driver
-    is the same loop). Subclasses set ``model``, ``options`` and ``formulation_options`` (the
-    option dataclasses they were built with), ``max_iter`` (the total iteration budget over
-    all starts: the bounded worst case), ``starts`` and ``start_iter`` (the budget each start
-    after the first adds, see :meth:`cap`), ``state_size``, ``data_size`` and the functions
-    ``setup``, ``start(data, f_prev, have_prev, index) -> state``,
+    is the same loop around the same functions). Subclasses set ``model``, ``options`` and
+    ``formulation_options`` (the option dataclasses they were built with), ``max_iter`` (the
+    total iteration budget over all starts: the bounded worst case), ``starts`` and
+    ``start_iter`` (the budget each start after the first adds, see :meth:`cap`),
+    ``state_size``, ``data_size`` and the functions ``setup``,
+    ``start(data, f_prev, have_prev, index) -> state``,
     ``step(state, data) -> (next, flag, ...)`` (flag 0 go on, 1 converged: ``state`` is the
     answer, 3 converged: ``next`` is the answer, 2 stop (``next`` not finite, or the method
-    cannot go on, e.g. the active set's stall): ``state`` is judged as
-    at the cap),
+    cannot go on, e.g. the active set's stall): ``state`` is judged as at the cap),
     ``finish(state, data) -> (f, need_fallback, solved, objective, lower_bound)``
     (``solved``: the solver's own final test, for solvers without an early convergence test;
     ``lower_bound``: a lower bound on the (7.6) optimum from this start's answer, -inf without
-    one), ``certify`` (:func:`certify_function`) and ``fallback``, the closest-torque forces
-    (a :class:`.ClosestTorque`: its functions ``start``, ``step``, ``post`` and the loop
-    :meth:`.ClosestTorque.run` around them, which the C driver repeats).
+    one), ``advance`` and ``choose`` (:func:`advance_function`, :func:`choose_function`: the
+    rules, which the loops here, in the batch and in C only apply) and ``fallback``, the
+    closest-torque forces (a :class:`.ClosestTorque`: its functions ``start``, ``step``,
+    ``post`` and the loop :meth:`.ClosestTorque.run` around them, which the C driver repeats).
 
-    The starts run one after the other, each to convergence or to its cap; the first start's
-    answer is kept unless a later start converged to in-bounds forces of a lower objective
-    (:func:`keep_score`). When the first start ends not primal feasible (an infeasible torque:
-    then no start can be), the further starts are skipped and the fallback runs. They are
-    skipped too once the chosen answer is certified by the best lower bound of the starts so
-    far (``certify``: no start can be lower by more than the gap tolerance), and a further
-    start stops when its iterate comes within ``join_tol`` of a converged start's answer
-    (:data:`JOIN_FRAC`: it is heading there). Certified is reported only for a solved answer
-    that needed no fallback."""
+    The starts run one after the other, each until ``advance`` ends it: converged, stopped, at
+    its cap, or within ``join_tol`` of a converged start's answer (:data:`JOIN_FRAC`: it is
+    heading there; not judged). ``choose`` keeps the first start's answer unless a later start
+    converged to in-bounds forces of a lower objective (:func:`keep_score`), certifies the kept
+    answer by the best lower bound of the starts so far, and ends the search once it is
+    certified (no start can be lower by more than the gap tolerance) or when the first start
+    ends not primal feasible (an infeasible torque: then no start can be); then the fallback
+    runs. Certified is reported only for a solved answer that needed no fallback."""
 
     model: HandModel
     options: Any  #: the solver's options dataclass
@@ -163,8 +251,17 @@ class Exported:
     start: ca.Function
     step: ca.Function
     finish: ca.Function
-    certify: ca.Function
+    advance: ca.Function
+    choose: ca.Function
     fallback: ClosestTorque
+
+    def _driver_functions(self, prefix: str) -> None:
+        """Set ``advance`` and ``choose`` (after ``state_size``, ``starts``, ``join_size`` and
+        ``join_tol``)."""
+        self.advance = advance_function(
+            prefix, self.state_size, self.join_size, self.starts, self.join_tol
+        )
+        self.choose = choose_function(prefix)
 
     def functions(self) -> list[ca.Function]:
         """The functions the C driver calls."""
@@ -172,15 +269,16 @@ class Exported:
             self.setup,
             self.start,
             self.step,
+            self.advance,
             self.finish,
-            self.certify,
+            self.choose,
             *self.fallback.functions(),
         ]
 
     @cached_property
     def evaluators(self) -> dict[str, Evaluator]:
         """The functions :meth:`run` calls, on NumPy values (:class:`.Evaluator`)."""
-        names = ("setup", "start", "step", "finish", "certify")
+        names = ("setup", "start", "step", "advance", "finish", "choose")
         return {name: Evaluator(getattr(self, name)) for name in names}
 
     def cap(self, j: int) -> int:
@@ -197,72 +295,45 @@ class Exported:
         data, valid, f_safe = ev["setup"](tau, np.ravel(K_des, order="F"), q, f_prev, have)
         if not valid:
             return Answer(f_safe, INVALID_INPUT, 0, -math.inf, math.inf, False)
-        k, score, best, lower = 0, math.inf, None, -math.inf
-        low, gap, certified = -math.inf, math.inf, False
-        known: list[np.ndarray] = []  # the kernel coordinates of the converged starts
+        r, k, f_best = self.join_size, 0, None
+        kept = np.array(KEPT_START)
+        low, gap, certified = -math.inf, math.inf, 0.0
+        known = np.zeros((self.starts, r + 1))  # per start: [kernel coordinates; converged]
         for j in range(self.starts):
-            if j > 0 and certified:
-                break
             state = ev["start"](data, f_prev, have, j)
-            state, code, k = self._iterate(state, data, j, k, known)
+            state, code, k = self._iterate(state, data, j, k, known.ravel())
             if code is None:  # joined a converged start's answer
                 continue
             if code == SOLVED:
-                known.append(state[: self.join_size])
-            candidate, bound = self._candidate(state, data, code)
-            lower = max(lower, bound)
-            if j == 0:
-                best = candidate
-                if candidate[2]:  # need_fallback: an infeasible torque (or no feasible
-                    break  # iterate): every start is
-                score = keep_score(candidate[3], have)
-            elif _improves(candidate, score):
-                best, score = candidate, candidate[3]
-            assert best is not None
-            low, gap, certified = self._certificate(best, lower)
-        assert best is not None
-        f, code = self._conclude(data, *best[:3], f_safe)
-        if best[2] or code not in (SOLVED, ITERATION_LIMIT):  # not the start's answer
-            low, gap, certified = -math.inf, math.inf, False
-        return Answer(f, code, k, low, gap, certified)  # certified: a SOLVED start, kept SOLVED
-
-    def _certificate(
-        self, best: tuple[np.ndarray, int, bool, float], lower: float
-    ) -> tuple[float, float, bool]:
-        """(lower bound, gap, certified) of the chosen answer by the best bound of the starts
-        so far (``certify``); certified only for a solved answer that needs no fallback."""
-        low, gap, ok = self.evaluators["certify"](best[3], lower)
-        return low, gap, bool(ok) and best[1] == SOLVED and not best[2]
-
-    def _candidate(
-        self, state: np.ndarray, data: np.ndarray, code: int
-    ) -> tuple[tuple[np.ndarray, int, bool, float], float]:
-        """A start's answer (forces, code, need_fallback, objective) and its lower bound; a
-        start the solver's own final test calls solved is SOLVED."""
-        f, need_fallback, solved, objective, bound = self.evaluators["finish"](state, data)
-        if solved and code == ITERATION_LIMIT:
-            code = SOLVED
-        return (f, code, bool(need_fallback), objective), bound
+                known[j] = [*state[:r], 1.0]
+            f, need_fallback, solved, objective, bound = ev["finish"](state, data)
+            candidate = [1.0, code == SOLVED, solved, need_fallback, objective, bound]
+            take, kept, low, gap, certified, done = ev["choose"](j, have, candidate, kept)
+            if take:
+                f_best = f
+            if done:
+                break
+        assert f_best is not None
+        code = SOLVED if kept[3] else ITERATION_LIMIT
+        f, code = self._conclude(data, f_best, code, bool(kept[4]), f_safe)
+        if kept[4] or code not in (SOLVED, ITERATION_LIMIT):  # not the start's answer
+            low, gap, certified = -math.inf, math.inf, 0.0
+        return Answer(f, code, k, low, gap, bool(certified))
 
     def _iterate(
-        self, state: np.ndarray, data: np.ndarray, j: int, k: int, known: list[np.ndarray]
+        self, state: np.ndarray, data: np.ndarray, j: int, k: int, known: np.ndarray
     ) -> tuple[np.ndarray, int | None, int]:
-        """Start ``j`` from ``state`` until it converges, stops or reaches its cap (the total
-        count ``k`` goes on over the starts): (its last iterate, SOLVED or ITERATION_LIMIT, or
-        None when it came within ``join_tol`` of a converged start's answer in ``known``, k)."""
-        r, tol2, step = self.join_size, self.join_tol**2, self.evaluators["step"]
+        """Start ``j`` from ``state`` until ``advance`` ends it (the total count ``k`` goes on
+        over the starts): (its last iterate, SOLVED or ITERATION_LIMIT, or None when it joined
+        a converged start's answer in ``known``, k)."""
+        step, advance, cap = self.evaluators["step"], self.evaluators["advance"], self.cap(j)
         while True:
-            nxt, flag = step(state, data)[:2]
-            if flag == 1:
-                return state, SOLVED, k
-            if k >= self.cap(j) or flag == 2:
-                # at the cap, or stopped (a step not finite, a stall): this iterate is judged
-                return state, ITERATION_LIMIT, k
-            state, k = nxt, k + 1
-            if flag == 3:
-                return state, SOLVED, k
-            if known and any(np.sum((state[:r] - y) ** 2) <= tol2 for y in known):
-                return state, None, k
+            nxt, raw = step(state, data)[:2]
+            flag, move = advance(raw, k, cap, nxt, known)
+            if move:
+                state, k = nxt, k + 1
+            if flag != RUNNING:
+                return state, OUTCOME[int(flag)], k
 
     def _conclude(
         self,
@@ -305,19 +376,30 @@ def batch_arrays(
 
 
 __all__ = [
+    "AT_CAP",
+    "CONVERGED",
+    "FLAG_NAMES",
     "INFEASIBLE",
     "INVALID_INPUT",
     "ITERATION_LIMIT",
+    "JOINED",
     "JOIN_FRAC",
     "KEEP_ABS",
     "KEEP_REL",
+    "KEPT_START",
     "NUMERICAL_FAILURE",
+    "OUTCOME",
+    "RUNNING",
+    "SETTLED",
     "SOLVED",
     "STATUS_CODES",
+    "STOPPED",
     "Answer",
     "Exported",
+    "advance_function",
     "batch_arrays",
     "certify_function",
+    "choose_function",
     "joins",
     "keep_score",
     "stepper",

@@ -27,7 +27,7 @@ from typing import Any, Literal, NamedTuple
 import casadi as ca
 
 from forcedist.backend import CASADI
-from forcedist.exported.driver import Exported, certify_function
+from forcedist.exported.driver import Exported
 from forcedist.exported.interior_point import PRIMAL_TOL
 from forcedist.exported.options import RealtimeOptions, check_iterations
 from forcedist.exported.request import RequestData
@@ -137,7 +137,7 @@ class GradientFunctions(Exported):
             ["state", "data"],
             ["f", "need_fallback", "solved", "objective", "lower_bound"],
         )
-        self.certify = certify_function(prefix)
+        self._driver_functions(prefix)
         self.fallback = rd.fallback(fallback or RealtimeOptions())
 
     def _start_function(self, rd: RequestData, prefix: str) -> ca.Function:

@@ -53,8 +53,9 @@ The iteration is written once, as CasADi SX functions built per model:
   (7.6) optimum from f (:func:`dual_bound`: the Lagrangian bound of
   :mod:`forcedist.kernel.certificate`, valid whatever f is, tight at a KKT point where no
   tendon inside its range has a law that bends against the residual).
-- ``certify(objective, bound) -> (lower_bound, gap, certified)``: the gap rule of the global
-  solver (:func:`.driver.certify_function`).
+- ``advance`` and ``choose``: the drivers' rules, when a start ends and which start's answer is
+  kept, certified by the gap rule of the global solver (:func:`.driver.advance_function`,
+  :func:`.driver.choose_function`).
 - ``fallback``: the in-bounds forces closest to the torque (2-norm), torque-exact when the
   torque is feasible, by an interior point on the box in f with an early stop and a fixed cap
   (:mod:`.closest_torque`: its functions start, step and post, the loop in the drivers).
@@ -73,8 +74,8 @@ gap tolerance), and one stops when its iterate comes within ``JOIN_FRAC`` of the
 range of a converged start's answer (it is converging there; :mod:`.driver`).
 ``multistart = False`` runs start 0 only (the single-start solver, certified or local too).
 The exported C driver of :mod:`forcedist.codegen` is the same loop around the same functions.
-``solve_batch`` maps, per start, a fixed-count ``fold`` of the same step with the driver's
-stopping rule folded in (:func:`.stepper`), then the same choice, so its answers
+``solve_batch`` maps, per start, a fixed-count ``fold`` of the same step with the drivers'
+stopping rule folded in (:func:`.stepper`), then the same ``choose``, so its answers
 are those of the loop.
 
 Guarantees: exact torque (to rounding) and hard bounds on every answer, in at most
@@ -108,9 +109,10 @@ from forcedist.exported.driver import (
     INVALID_INPUT,
     ITERATION_LIMIT,
     JOIN_FRAC,
+    KEPT_START,
+    OUTCOME,
     SOLVED,
     Exported,
-    certify_function,
     stepper,
 )
 from forcedist.exported.interior_point import PRIMAL_TOL, BoxIP, LocalResidual
@@ -203,11 +205,9 @@ class RealtimeFunctions(Exported):
             ["next", "flag", "measures"],
         )
         self.finish = self._finish_function(rd, state, residual, formulation, fopts, prefix)
-        self.certify = certify_function(prefix)
+        self._driver_functions(prefix)
         self.fallback = rd.fallback(options)
-        self.iterate = stepper(
-            self.step, self.max_iter, self.state_size, r, self.starts, self.join_tol
-        )
+        self.iterate = stepper(self.step, self.advance, self.state_size)
         self._block: ca.Function | None = None  # built on the first batch
 
     def _finish_function(
@@ -276,75 +276,70 @@ class RealtimeFunctions(Exported):
         known_size = self.iterate.size1_in(2)
         if self._block is None:
             aug, d = ca.SX.sym("aug", self.state_size + 2), ca.SX.sym("data", self.data_size)
-            known = ca.SX.sym("known", known_size)
+            known, cap = ca.SX.sym("known", known_size), ca.SX.sym("cap")
             out = aug
             for _ in range(BATCH_BLOCK):
-                out = self.iterate(out, d, known)
-            self._block = function("iterate_block", [aug, d, known], [out])
+                out = self.iterate(out, d, known, cap)
+            self._block = function("iterate_block", [aug, d, known, cap], [out])
         count = -(-n_calls // BATCH_BLOCK)
         aug, d = ca.MX.sym("aug", self.state_size + 2), ca.MX.sym("data", self.data_size)
-        known = ca.MX.sym("known", known_size)
-        final = self._block.fold(count)(aug, ca.repmat(d, 1, count), ca.repmat(known, 1, count))
-        return ca.Function("iterate_fold", [aug, d, known], [final])
+        known, cap = ca.MX.sym("known", known_size), ca.MX.sym("cap")
+        final = self._block.fold(count)(
+            aug, ca.repmat(d, 1, count), ca.repmat(known, 1, count), ca.repmat(cap, 1, count)
+        )
+        return ca.Function("iterate_fold", [aug, d, known, cap], [final])
 
     def run_batch(
         self, tau: np.ndarray, K_des: np.ndarray, q: np.ndarray, threads: int = 2
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Cold solves of B requests (tau, q: B x n; K_des: B x n x n) by mapped calls (CasADi
         ``map`` over ``threads`` threads): per start j, ``cap(j) + 1`` applications of
-        :attr:`iterate` (its count offset so that it stops at the total :meth:`cap`), then the
-        choice and the certificate of :meth:`Exported.run`: (F (B x m), codes, iterations,
-        lower bounds, gaps, certified), equal to :meth:`run` request by request."""
+        :attr:`iterate`, then ``finish`` and ``choose`` as in :meth:`Exported.run`:
+        (F (B x m), codes, iterations, lower bounds, gaps, certified), equal to :meth:`run`
+        request by request."""
         B, m, size, r = tau.shape[0], self.model.m, self.state_size, self.join_size
         K_cols = np.transpose(K_des, (0, 2, 1)).reshape(B, -1).T  # column-major per request
         zeros, no = np.zeros((m, B)), np.zeros((1, B))
         data, valid, f_safe = self.setup.map(B, "thread", threads)(tau.T, K_cols, q.T, zeros, no)
         finish = self.finish.map(B, "thread", threads)
-        certify = self.certify.map(B)
-        ks = np.zeros(B)
-        score, lower, best_J = np.full(B, np.inf), np.full(B, -np.inf), np.zeros(B)
-        low, gap, certified = np.full(B, -np.inf), np.full(B, np.inf), np.zeros(B, bool)
-        F, codes, need = np.zeros((B, m)), np.full(B, ITERATION_LIMIT), np.zeros(B, bool)
+        choose = self.choose.map(B)
+        ks = np.zeros((1, B))
+        kept = np.tile(np.array(KEPT_START)[:, None], (1, B))
+        F, done = np.zeros((B, m)), np.zeros(B, bool)
         known = np.zeros((self.starts, r + 1, B))  # per start: [kernel coordinates; converged]
         for j in range(self.starts):
             state = self.start.map(B, "thread", threads)(data, zeros, no, np.full((1, B), j))
-            offset = self.max_iter - self.cap(j)  # the stepper stops at max_iter
             fold = self._fold(self.cap(j) + 1).map(B, "thread", threads)
-            # flag 4 (stopped) where the further starts are skipped: the first start ended
-            # infeasible, or the answer is certified
-            skip = need | (j > 0) & certified
-            flag0 = np.where(skip, 4.0, 0.0)[None]
-            state = ca.vertcat(state, flag0, (ks + offset)[None])
-            aug = np.asarray(fold(state, data, known.reshape(-1, B)))
-            ks = aug[size + 1] - offset
-            # flag 2 (a step not finite) stopped at the last finite iterate, judged like the cap
-            code = np.where(aug[size] == 1, SOLVED, ITERATION_LIMIT)
-            known[j, :r], known[j, r] = aug[:r], code == SOLVED
-            f, nf, _, objective, bound = (np.asarray(a) for a in finish(aug[:size], data))
-            nf, objective = nf.ravel() != 0, objective.ravel()
-            # the starts that ran and were judged (not skipped, not joined: flag 5)
-            ran = ~skip & (aug[size] != 5) if j > 0 else np.ones(B, bool)
-            lower = np.where(ran, np.maximum(lower, bound.ravel()), lower)
-            take = (
-                np.ones(B, bool) if j == 0 else ran & (code == SOLVED) & ~nf & (objective < score)
+            # flag 4 (at the cap: no step) where the search is done
+            flag0 = np.where(done, 4.0, 0.0)[None]
+            aug = np.asarray(
+                fold(ca.vertcat(state, flag0, ks), data, known.reshape(-1, B), self.cap(j))
             )
-            F[take], codes[take], need[take] = f.T[take], code[take], nf[take]
-            best_J[take] = objective[take]
-            score[take] = np.where(nf[take], np.inf, objective[take])  # cold: no keep margin
-            now = ran & ~need
-            c_low, c_gap, c_ok = (np.asarray(a).ravel() for a in certify(best_J[None], lower[None]))
-            low[now], gap[now] = c_low[now], c_gap[now]
-            certified[now] = (c_ok[now] != 0) & (codes[now] == SOLVED)
-        ks = ks.astype(int)
+            flag, ks = aug[size], aug[size + 1 :]
+            outcome = np.array([OUTCOME.get(int(x)) for x in flag], dtype=object)
+            converged = outcome == SOLVED
+            known[j, :r], known[j, r] = aug[:r], converged
+            f, need, solved, objective, bound = (np.asarray(a) for a in finish(aug[:size], data))
+            ran = ~done & (outcome != None)  # noqa: E711 (not joined)
+            candidate = np.vstack([ran, converged, solved, need, objective, bound])
+            take, kept, low, gap, certified, now_done = (
+                np.asarray(a) for a in choose(np.full((1, B), j), no, candidate, kept)
+            )
+            take = take.ravel() != 0
+            F[take] = f.T[take]
+            done = now_done.ravel() != 0
+        ks = ks.ravel().astype(int)
+        codes = np.where(kept[3] != 0, SOLVED, ITERATION_LIMIT)
+        need = kept[4] != 0
         data_np, safe = np.asarray(data), np.asarray(f_safe).T
         inside = np.all((self.model.f_min <= F) & (self.model.f_max >= F), axis=1)
         for i in np.flatnonzero(need | ~inside):  # rare: one by one
             F[i], codes[i] = self._conclude(data_np[:, i], F[i], codes[i], bool(need[i]), safe[i])
         bad = np.flatnonzero(np.asarray(valid).ravel() == 0)
         F[bad], codes[bad], ks[bad] = safe[bad], INVALID_INPUT, 0
+        low, gap, certified = low.ravel(), gap.ravel(), certified.ravel() != 0
         lost = need | ~np.isin(codes, (SOLVED, ITERATION_LIMIT))
         low[lost], gap[lost], certified[lost] = -np.inf, np.inf, False
-        certified &= codes == SOLVED
         return F, codes, ks, low, gap, certified
 
 

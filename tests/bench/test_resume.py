@@ -65,3 +65,8 @@ def test_rows_from_another_machine_are_measured_again(run_stress, csv_rows, tmp_
     assert len(after) == len(before)
     assert [r["solve_time_us"] for r in after] != [r["solve_time_us"] for r in before]
     assert "Other CPU" not in sidecar.read_text()
+    # nor rows measured by other forcedist code (its source digest)
+    sidecar.write_text(sidecar.read_text().replace("(source ", "(source 0"))
+    changed = run_stress(tmp_path, SOLVERS)
+    assert any("(differs in forcedist)" in n for n in changed.notes)
+    assert [r["solve_time_us"] for r in csv_rows(csv_path)] != [r["solve_time_us"] for r in after]

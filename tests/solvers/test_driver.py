@@ -1,8 +1,9 @@
 """The driver protocol of the exported solvers (:mod:`forcedist.exported.driver`) on scripted
 solvers: each start's iterates, flags and final values are given, so every rule of
 :meth:`Exported.run` (statuses, the iteration caps, which start's answer is kept, joining, the
-fallback, the safe forces) and of its CasADi twin :func:`stepper` is checked on its own. The
-tuned constants are pinned by value: they are the C driver's too."""
+fallback, the safe forces) is checked on its own, through the generated rules
+(:func:`advance_function`, :func:`choose_function`) that the batch's :func:`stepper` and the C
+driver call too. The tuned constants are pinned by value."""
 
 from __future__ import annotations
 
@@ -20,12 +21,14 @@ from forcedist.exported.driver import (
     JOIN_FRAC,
     KEEP_ABS,
     KEEP_REL,
+    KEPT_START,
     NUMERICAL_FAILURE,
     SOLVED,
     STATUS_CODES,
     Exported,
+    advance_function,
     batch_arrays,
-    certify_function,
+    choose_function,
     joins,
     keep_score,
     stepper,
@@ -51,7 +54,8 @@ class Scripted(Exported):
         self.join_size, self.join_tol = 1, 0.5
         self.valid, self.started, self.finished = valid, [], []
         self.bounds: dict[int, float] = {}
-        self.certify = certify_function("t")
+        self.state_size = 3
+        self._driver_functions("t")
         self.fallback_answer = (np.array([1.0, 2.0]), 0.0, 0.0)
         self.fallback_runs = 0
         self.fallback = SimpleNamespace(run=self._fallback, functions=lambda: ["fb"])
@@ -59,8 +63,9 @@ class Scripted(Exported):
             "setup": self.setup,
             "start": self.start,
             "step": self.step,
+            "advance": Evaluator(self.advance),
             "finish": self.finish,
-            "certify": Evaluator(self.certify),
+            "choose": Evaluator(self.choose),
         }
 
     def setup(self, tau, K, q, f_prev, have):
@@ -369,8 +374,8 @@ def test_the_safe_forces_are_a_copy():
 def test_functions_lists_the_c_drivers_calls():
     s = Scripted([[0.0]])
     s.setup, s.start, s.step, s.finish = "setup", "start", "step", "finish"  # type: ignore
-    s.certify = "certify"  # type: ignore
-    assert s.functions() == ["setup", "start", "step", "finish", "certify", "fb"]
+    s.advance, s.choose = "advance", "choose"  # type: ignore
+    assert s.functions() == ["setup", "start", "step", "advance", "finish", "choose", "fb"]
 
 
 def test_joins():
@@ -389,15 +394,15 @@ def test_stepper_is_the_drivers_stopping_rule():
     entry), with the cap at k = 3 and one known converged start at x = 10."""
     s, d = ca.SX.sym("s", 2), ca.SX.sym("d", 1)
     step = ca.Function("step", [s, d], [s + 1, d[0], 0])
-    it = stepper(step, max_iter=3, size=2, r=1, starts=1, join_tol=0.5)
+    it = stepper(step, advance_function("t", 2, 1, 1, 0.5), size=2)
     far = [100.0, 1.0]
 
     def apply(state, flag, k, raw, known=far):
-        return np.asarray(it([*state, flag, k], [raw], known)).ravel().tolist()
+        return np.asarray(it([*state, flag, k], [raw], known, 3)).ravel().tolist()
 
     assert apply([0, 0], 0, 0, 0) == [1, 1, 0, 1]  # runs on
     assert apply([0, 0], 0, 0, 1) == [0, 0, 1, 0]  # converged: the state is the answer
-    assert apply([0, 0], 0, 0, 3) == [1, 1, 1, 1]  # converged: the next one is
+    assert apply([0, 0], 0, 0, 3) == [1, 1, 3, 1]  # converged: the next one is
     assert apply([0, 0], 0, 0, 2) == [0, 0, 2, 0]  # failed
     assert apply([0, 0], 0, 3, 0) == [0, 0, 4, 3]  # the cap
     assert apply([0, 0], 0, 3, 1) == [0, 0, 1, 3]  # converged at the cap
@@ -405,13 +410,13 @@ def test_stepper_is_the_drivers_stopping_rule():
     assert apply([9.2, 0], 0, 0, 0, [10.0, 1.0]) == [10.2, 1, 5, 1]  # joined
     assert apply([9.2, 0], 0, 0, 0, [10.0, 0.0]) == [10.2, 1, 0, 1]  # not a converged one
     assert apply([8.0, 0], 0, 0, 0, [10.0, 1.0]) == [9, 1, 0, 1]
-    assert apply([9.2, 0], 0, 0, 3, [10.0, 1.0]) == [10.2, 1, 1, 1]
+    assert apply([9.2, 0], 0, 0, 3, [10.0, 1.0]) == [10.2, 1, 3, 1]  # settled, not joined
     assert apply([0, 0], 0, 3, 3) == [0, 0, 4, 3]  # the cap before a late convergence
-    for flag in (1, 2, 4, 5):  # a stopped state is a fixed point
+    for flag in (1, 2, 3, 4, 5):  # a stopped state is a fixed point
         assert apply([0, 0], flag, 1, 0) == [0, 0, flag, 1]
     assert (it.name(), it.name_in(), it.name_out()) == (
         "iterate",
-        ["aug", "data", "known"],
+        ["aug", "data", "known", "cap"],
         ["next"],
     )
 
@@ -420,10 +425,49 @@ def test_stepper_takes_the_steps_data():
     """The data input has the step's size (here 2: the raw flag and an offset)."""
     s, d = ca.SX.sym("s", 1), ca.SX.sym("d", 2)
     step = ca.Function("step", [s, d], [s + d[1], d[0], 0])
-    it = stepper(step, max_iter=5, size=1, r=1, starts=1, join_tol=0.0)
+    it = stepper(step, advance_function("t", 1, 1, 1, 0.0), size=1)
     assert it.size1_in(1) == 2
-    out = np.asarray(it([1.0, 0, 0], [0, 2.5], [0.0, 0.0])).ravel().tolist()
+    out = np.asarray(it([1.0, 0, 0], [0, 2.5], [0.0, 0.0], 5)).ravel().tolist()
     assert out == [3.5, 0, 1]
+
+
+def _choose(index, candidate, kept=KEPT_START, have=0.0):
+    """(take, kept_next, lower_bound, gap, certified, done) as floats and a list."""
+    out = choose_function("t")(index, have, candidate, kept)
+    take, kept_next, *rest = (np.asarray(o).ravel().tolist() for o in out)
+    return (take[0], kept_next, *(v[0] for v in rest))
+
+
+def test_choose_is_the_drivers_choice():
+    """The rule the loop, the batch and C apply, on its own: candidate = [ran, converged,
+    solved, need_fallback, objective, bound], kept = [score, objective, bound, solved,
+    need_fallback]."""
+    inf = np.inf
+    # the first start is always kept; its bound certifies it (gap 0.5: not within tolerance)
+    assert _choose(0, [1, 1, 0, 0, 2.0, 1.5]) == (1, [2.0, 2.0, 1.5, 1, 0], 1.5, 0.5, 0, 0)
+    # ... and within the tolerance (1e-6 J) it is certified, and the search is done
+    assert _choose(0, [1, 1, 0, 0, 2.0, 2.0 - 1e-6])[4:] == (1, 1)
+    # the solver's own final test counts as converged; a start at its cap is kept, not solved
+    assert _choose(0, [1, 0, 1, 0, 2.0, 2.0])[1][3] == 1
+    assert _choose(0, [1, 0, 0, 0, 2.0, 2.0])[1:] == ([2.0, 2.0, 2.0, 0, 0], 2.0, 0.0, 0, 0)
+    # a first start that needs the fallback: kept (score inf), done, not certified
+    assert _choose(0, [1, 1, 0, 1, 0.1, 0.1]) == (1, [inf, 0.1, 0.1, 1, 1], 0.1, 0.0, 0, 1)
+    kept = [2.0, 2.0, 1.5, 1, 0]
+    # a later start replaces the kept one only converged, without fallback, and lower
+    take, kept_next, *certificate = _choose(1, [1, 1, 0, 0, 1.75, 1.0], kept)
+    assert (take, kept_next, certificate) == (1, [1.75, 1.75, 1.5, 1, 0], [1.5, 0.25, 0, 0])
+    for cand in ([1, 0, 0, 0, 1.9, 1.0], [1, 1, 0, 1, 1.9, 1.0], [1, 1, 0, 0, 2.0, 1.0]):
+        assert _choose(1, cand, kept)[:2] == (0, kept)
+    # a start that did not run (joined, skipped) changes nothing, its bound included
+    assert _choose(1, [0, 1, 0, 0, 0.1, 1.99], kept)[:2] == (0, kept)
+    # a later start's bound certifies the kept answer
+    assert _choose(1, [1, 1, 0, 0, 3.0, 2.0], kept) == (0, [2.0, 2.0, 2.0, 1, 0], 2.0, 0.0, 1, 1)
+    # the kept answer needing the fallback stays done for the later starts (the batch)
+    assert _choose(1, [0, 0, 0, 0, 0.0, 0.0], [inf, 0.1, 0.1, 1, 1])[5] == 1
+    # with a previous tick the first start's score is its keep_score
+    assert _choose(0, [1, 1, 0, 0, 2.0, 0.0], have=1.0)[1][0] == pytest.approx(
+        keep_score(2.0, 1.0), rel=1e-15
+    )
 
 
 def test_batch_arrays_fill_in_the_nominal_joint_position():

@@ -134,7 +134,10 @@ def test_joining_starts_change_no_answer(solvers):
     comes near a converged one)."""
     model, rt, _ = solvers
     full = make_solver(rt.name, model)
-    full.impl.functions.join_tol = 0.0
+    functions = full.impl.functions
+    functions.join_tol = 0.0  # the rule is generated: built again with it
+    functions._driver_functions("fd")
+    functions.__dict__.pop("evaluators", None)
     single = make_solver(rt.name, model, options={"multistart": False})
     assert rt.impl.functions.join_tol == pytest.approx(0.01 * 115.0)
     counts = []
