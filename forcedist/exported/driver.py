@@ -47,7 +47,7 @@ KEEP_REL, KEEP_ABS = 1.0e-4, 1.0e-8
 JOIN_FRAC = 0.01
 
 
-def keep_score(objective: float, have_prev: float) -> float:
+def keep_score(objective: Any, have_prev: Any) -> Any:
     """The first start's objective as the further starts must beat it (see :data:`KEEP_REL`);
     on floats or CasADi expressions (:func:`choose_function`)."""
     return objective - have_prev * (KEEP_REL * abs(objective) + KEEP_ABS)

@@ -306,6 +306,7 @@ class RealtimeFunctions(Exported):
         ks = np.zeros((1, B))
         kept = np.tile(np.array(KEPT_START)[:, None], (1, B))
         F, done = np.zeros((B, m)), np.zeros(B, bool)
+        low, gap, certified = np.full(B, -np.inf), np.full(B, np.inf), np.zeros(B)
         known = np.zeros((self.starts, r + 1, B))  # per start: [kernel coordinates; converged]
         for j in range(self.starts):
             state = self.start.map(B, "thread", threads)(data, zeros, no, np.full((1, B), j))
