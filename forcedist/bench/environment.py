@@ -4,15 +4,13 @@ of forcedist's own source (the report headers and the store's machine record).""
 from __future__ import annotations
 
 import datetime
-import functools
-import hashlib
 import importlib.metadata
 import os
 import platform
 from pathlib import Path
 from typing import Any
 
-import forcedist
+from forcedist.codegen.manifest import source_hash
 from forcedist.machine import cpu_name
 from forcedist.solvers import REGISTRY
 from forcedist.version import __version__
@@ -62,28 +60,14 @@ def backend_versions() -> dict[str, str]:
     return out
 
 
-@functools.cache
-def source_digest() -> str:
-    """The first 16 hex digits of the SHA-256 of every file of the forcedist package (code,
-    templates, vendored C, data; by relative path and content): rows measured by other code
-    are not resumed, whatever the version number says."""
-    root = Path(forcedist.__file__).parent
-    digest = hashlib.sha256()
-    for path in sorted(root.rglob("*")):
-        if path.is_file() and "__pycache__" not in path.parts:
-            digest.update(path.relative_to(root).as_posix().encode() + b"\0")
-            digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
-
-
 def machine() -> dict[str, Any]:
     """Where a measurement was made: CPU, Python, platform, every backend's version and
-    forcedist's (its source digest, :func:`source_digest`)."""
+    forcedist's (with the start of its source hash, :func:`.manifest.source_hash`)."""
     return {
         "cpu": f"{cpu_name()} ({os.cpu_count()} logical cores)",
         "python": platform.python_version(),
         "platform": f"{platform.system()} {platform.machine()}",
-        "forcedist": f"{__version__} (source {source_digest()})",
+        "forcedist": f"{__version__} (source {source_hash()[:16]})",
         "versions": backend_versions(),
     }
 
@@ -101,5 +85,4 @@ __all__ = [
     "environment",
     "ipopt_version",
     "machine",
-    "source_digest",
 ]

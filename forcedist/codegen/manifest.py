@@ -71,12 +71,13 @@ def model_hash(model: HandModel) -> str:
 
 @functools.cache
 def source_hash() -> str:
-    """The SHA-256 of forcedist's own source (its modules and C templates), so that a changed
-    checkout with an unchanged version number is not taken for the one that wrote a package."""
+    """The SHA-256 of forcedist's own files (its modules, C templates, vendored C and data, by
+    relative path and content), so that a changed checkout with an unchanged version number is
+    not taken for the one that wrote a package (or measured a bench row)."""
     digest = hashlib.sha256()
-    files = sorted([*_PACKAGE.rglob("*.py"), *(_PACKAGE / "codegen" / "templates").iterdir()])
+    files = sorted(p for p in _PACKAGE.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
     for path in files:
-        digest.update(str(path.relative_to(_PACKAGE)).encode() + b"\0" + path.read_bytes())
+        digest.update(path.relative_to(_PACKAGE).as_posix().encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
 
 
