@@ -180,12 +180,12 @@ def joins(x: ca.SX, known: ca.SX, r: int, tol: float) -> ca.SX:
     """1 when the kernel coordinates ``x`` (r) are within ``tol`` of one of the converged starts
     in ``known`` (columns [y (r); valid (1)], one per start; invalid columns ignored)."""
     cols = known.shape[0] // (r + 1)
-    out = ca.SX(0)
+    count = ca.SX(0)  # a sum, not fmax: generated C calls libm for fmax
     for c in range(cols):
         y, valid = known[c * (r + 1) : c * (r + 1) + r], known[c * (r + 1) + r]
         d = x - y
-        out = ca.fmax(out, valid * (ca.dot(d, d) <= tol**2))
-    return out
+        count += valid * (ca.dot(d, d) <= tol**2)
+    return count > 0
 
 
 def stepper(step: ca.Function, advance: ca.Function, size: int) -> ca.Function:
