@@ -1,9 +1,10 @@
 """The driver protocol of every exported solver (:class:`Exported`): the status codes, the
 drivers' rules written once as CasADi functions (when a start ends, :func:`advance_function`;
 which start's answer is kept, its certificate and when the search ends,
-:func:`choose_function`), which the loop :meth:`Exported.run`, the batch (:func:`stepper`, for
-fixed-count folds) and the exported C driver all call, and the batch inputs
-(:func:`batch_arrays`)."""
+:func:`choose_function`), which the loop :meth:`Exported.run` and the batch (through
+:func:`stepper`: ``step`` and ``advance`` in one function, one call per iteration, folded for
+the batch) and the exported C driver (``step``, then ``advance``) all call, and the batch
+inputs (:func:`batch_arrays`)."""
 
 from __future__ import annotations
 
@@ -224,7 +225,9 @@ class Exported:
     (``solved``: the solver's own final test, for solvers without an early convergence test;
     ``lower_bound``: a lower bound on the (7.6) optimum from this start's answer, -inf without
     one), ``advance`` and ``choose`` (:func:`advance_function`, :func:`choose_function`: the
-    rules, which the loops here, in the batch and in C only apply) and ``fallback``, the
+    rules, which the loops here, in the batch and in C only apply; ``iterate`` is ``step`` with
+    ``advance`` folded in, :func:`stepper`, which :meth:`run` and the batch call and C
+    unfolds) and ``fallback``, the
     closest-torque forces (a :class:`.ClosestTorque`: its functions ``start``, ``step``,
     ``post`` and the loop :meth:`.ClosestTorque.run` around them, which the C driver repeats).
 
@@ -252,15 +255,18 @@ class Exported:
     step: ca.Function
     finish: ca.Function
     advance: ca.Function
+    iterate: ca.Function
     choose: ca.Function
     fallback: ClosestTorque
 
     def _driver_functions(self, prefix: str) -> None:
-        """Set ``advance`` and ``choose`` (after ``state_size``, ``starts``, ``join_size`` and
+        """Set ``advance``, ``iterate`` (``step`` with ``advance`` folded in: :func:`stepper`)
+        and ``choose`` (after ``step``, ``state_size``, ``starts``, ``join_size`` and
         ``join_tol``)."""
         self.advance = advance_function(
             prefix, self.state_size, self.join_size, self.starts, self.join_tol
         )
+        self.iterate = stepper(self.step, self.advance, self.state_size)
         self.choose = choose_function(prefix)
 
     def functions(self) -> list[ca.Function]:
@@ -278,7 +284,7 @@ class Exported:
     @cached_property
     def evaluators(self) -> dict[str, Evaluator]:
         """The functions :meth:`run` calls, on NumPy values (:class:`.Evaluator`)."""
-        names = ("setup", "start", "step", "advance", "finish", "choose")
+        names = ("setup", "start", "iterate", "finish", "choose")
         return {name: Evaluator(getattr(self, name)) for name in names}
 
     def cap(self, j: int) -> int:
@@ -324,16 +330,14 @@ class Exported:
         self, state: np.ndarray, data: np.ndarray, j: int, k: int, known: np.ndarray
     ) -> tuple[np.ndarray, int | None, int]:
         """Start ``j`` from ``state`` until ``advance`` ends it (the total count ``k`` goes on
-        over the starts): (its last iterate, SOLVED or ITERATION_LIMIT, or None when it joined
-        a converged start's answer in ``known``, k)."""
-        step, advance, cap = self.evaluators["step"], self.evaluators["advance"], self.cap(j)
-        while True:
-            nxt, raw = step(state, data)[:2]
-            flag, move = advance(raw, k, cap, nxt, known)
-            if move:
-                state, k = nxt, k + 1
-            if flag != RUNNING:
-                return state, OUTCOME[int(flag)], k
+        over the starts), one ``iterate`` call (``step`` and ``advance``) per iteration: (its
+        last iterate, SOLVED or ITERATION_LIMIT, or None when it joined a converged start's
+        answer in ``known``, k)."""
+        iterate, cap, size = self.evaluators["iterate"], self.cap(j), self.state_size
+        aug = np.concatenate([state, [RUNNING, k]])
+        while aug[size] == RUNNING:
+            aug = iterate(aug, data, known, cap)
+        return aug[:size], OUTCOME[int(aug[size])], int(aug[size + 1])
 
     def _conclude(
         self,

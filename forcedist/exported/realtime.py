@@ -113,7 +113,6 @@ from forcedist.exported.driver import (
     OUTCOME,
     SOLVED,
     Exported,
-    stepper,
 )
 from forcedist.exported.interior_point import PRIMAL_TOL, BoxIP, LocalResidual
 from forcedist.exported.options import C_INT_MAX, RealtimeOptions
@@ -207,7 +206,6 @@ class RealtimeFunctions(Exported):
         self.finish = self._finish_function(rd, state, residual, formulation, fopts, prefix)
         self._driver_functions(prefix)
         self.fallback = rd.fallback(options)
-        self.iterate = stepper(self.step, self.advance, self.state_size)
         self._block: ca.Function | None = None  # built on the first batch
 
     def _finish_function(

@@ -44,7 +44,9 @@ class Scripted(Exported):
     """Start j walks the kernel coordinates ``paths[j]`` (one step each; ``flags[j]`` the step
     flags, 0 when not given) and ends with ``ends[j]`` = (f, need_fallback, solved, objective)
     and the lower bound ``bounds[j]`` (-inf when not given);
-    the fallback answers ``fallback_answer`` = (f, infeasible, failed)."""
+    the fallback answers ``fallback_answer`` = (f, infeasible, failed). The script is a CasADi
+    ``step`` on the state [x, j, i], so the driver runs the real ``iterate`` (:func:`stepper`
+    with the generated ``advance``) and ``choose``; the other functions are Python."""
 
     def __init__(self, paths, flags=None, ends=None, *, max_iter=100, start_iter=10, valid=True):
         self.model = SimpleNamespace(m=2, f_min=np.zeros(2), f_max=np.full(2, 10.0))
@@ -55,18 +57,38 @@ class Scripted(Exported):
         self.valid, self.started, self.finished = valid, [], []
         self.bounds: dict[int, float] = {}
         self.state_size = 3
-        self._driver_functions("t")
         self.fallback_answer = (np.array([1.0, 2.0]), 0.0, 0.0)
         self.fallback_runs = 0
         self.fallback = SimpleNamespace(run=self._fallback, functions=lambda: ["fb"])
+
+    def run(self, tau, K_des, q, f_prev):
+        """The script as it is now (tests change paths and flags between runs)."""
+        self.step = self._script()
+        self._driver_functions("t")
         self.evaluators = {  # the scripted functions in place of CasADi's
             "setup": self.setup,
             "start": self.start,
-            "step": self.step,
-            "advance": Evaluator(self.advance),
+            "iterate": Evaluator(self.iterate),
             "finish": self.finish,
             "choose": Evaluator(self.choose),
         }
+        return super().run(tau, K_des, q, f_prev)
+
+    def _script(self) -> ca.Function:
+        """step([x, j, i], data) -> ([paths[j][i + 1] (the last entry past the end), j, i + 1],
+        flags[j][i] (0 past the end), 0)."""
+        state, data = ca.SX.sym("state", 3), ca.SX.sym("data", 1)
+        x_next, flag = ca.SX(0), ca.SX(0)
+        for j, path in enumerate(self.paths):
+            at_j = state[1] == j
+            x_j = ca.SX(path[-1])
+            for i in range(len(path) - 1):
+                x_j += (state[2] == i) * (path[i + 1] - path[-1])
+            flags = self.flags.get(j, [])
+            flag += at_j * sum((state[2] == i) * v for i, v in enumerate(flags))
+            x_next += at_j * x_j
+        nxt = ca.vertcat(x_next, state[1], state[2] + 1)
+        return ca.Function("step", [state, data], [nxt, flag, 0])
 
     def setup(self, tau, K, q, f_prev, have):
         self.inputs = (tau, K, q, f_prev)
@@ -78,15 +100,6 @@ class Scripted(Exported):
         self.start_inputs = (f_prev, have)
         self.started.append(j)
         return np.array([self.paths[j][0], j, 0.0])
-
-    def step(self, state, data):
-        assert data is DATA
-        _, j, i = state
-        j, i = int(j), int(i)
-        path, flags = self.paths[j], self.flags.get(j, [])
-        flag = flags[i] if i < len(flags) else 0
-        nxt = path[min(i + 1, len(path) - 1)]
-        return np.array([nxt, j, i + 1.0]), flag, None
 
     def finish(self, state, data):
         assert data is DATA
@@ -373,6 +386,7 @@ def test_the_safe_forces_are_a_copy():
 
 def test_functions_lists_the_c_drivers_calls():
     s = Scripted([[0.0]])
+    s.fallback = SimpleNamespace(functions=lambda: ["fb"])
     s.setup, s.start, s.step, s.finish = "setup", "start", "step", "finish"  # type: ignore
     s.advance, s.choose = "advance", "choose"  # type: ignore
     assert s.functions() == ["setup", "start", "step", "advance", "finish", "choose", "fb"]
