@@ -9,7 +9,8 @@ versions of forcedist, its source and CasADi, the flags) and of the compiler (pa
 ``--version``), so a changed model, option, solver or compiler yields a new package and an
 unchanged one is generated and compiled once: a cached package is reloaded without running
 CasADi's code generation (see :func:`compiled_package` for publication, clean-up and the check
-before loading).
+before loading). A package not used for :data:`UNUSED_S` (30 days) is removed when another is
+built: each source change or upgrade keys new packages, and the old ones would pile up.
 
 The SHA-256 recorded beside each library is a corruption check (a truncated or half-written
 file is rebuilt), not a security boundary: whoever can write the cache folder can write a
@@ -86,6 +87,8 @@ def compile_library(pkg: Package) -> Path:
 
 #: a temporary build folder older than this (s) is a leftover of a killed process
 STALE_S = 3600.0
+#: a published package not used for this long (s; its folder's time, set at each use) is removed
+UNUSED_S = 30 * 86400.0
 
 
 @functools.cache
@@ -120,6 +123,8 @@ def compiled_package(
     final = root / f"{slug(model.name)}-{key}-{digest[:16]}"
     build = functools.partial(build_export, model, key, fopts, options, prefix)
     if _verified(final, prefix):
+        with contextlib.suppress(OSError):
+            os.utime(final)  # used now: kept by the clean-up
         return Package(final, prefix, model, key, build)
     root.mkdir(mode=0o700, parents=True, exist_ok=True)
     _clean_stale(root)
@@ -167,15 +172,20 @@ def _publish(tmp: Path, final: Path, prefix: str) -> None:
 
 
 def _clean_stale(root: Path) -> None:
-    """Remove ``gen-<pid>-*`` folders of processes that are gone, or too old."""
+    """Remove ``gen-<pid>-*`` folders of processes that are gone, or too old, and packages not
+    used for :data:`UNUSED_S`."""
     now = time.time()
-    for path in root.glob("gen-*"):
-        pid = path.name.split("-")[1]
+    for path in root.iterdir():
         try:
-            alive = pid.isdigit() and _alive(int(pid)) and now - path.stat().st_mtime < STALE_S
+            age = now - path.stat().st_mtime
         except OSError:
             continue
-        if not alive:
+        if path.name.startswith("gen-"):
+            pid = path.name.split("-")[1]
+            stale = not (pid.isdigit() and _alive(int(pid)) and age < STALE_S)
+        else:
+            stale = path.is_dir() and age > UNUSED_S
+        if stale:
             shutil.rmtree(path, ignore_errors=True)
 
 

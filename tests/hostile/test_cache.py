@@ -60,6 +60,24 @@ def test_stale_temporaries_removed_and_corruption_rebuilt(tmp_path, monkeypatch,
     build.CompiledLibrary(again)  # rebuilt, verified, loaded
 
 
+def test_packages_unused_for_a_month_are_removed(tmp_path, monkeypatch, index):
+    """A build removes the packages not used for UNUSED_S; a package used now is kept (its
+    folder's time is set at each use), so is one used within the month."""
+    monkeypatch.setenv("FORCEDIST_CACHE", str(tmp_path))
+    used = build.compiled_package(index, "realtime", StiffnessOptions(), RealtimeOptions())
+    root = tmp_path / "c"
+    old, recent = root / "awiwi-index-realtime-0123456789abcdef", root / "awiwi-index-gradient-1"
+    for folder, days in ((old, 31), (recent, 29), (used.directory, 40)):
+        folder.mkdir(exist_ok=True)
+        t = folder.stat().st_mtime - days * 86400
+        os.utime(folder, (t, t))
+    again = build.compiled_package(index, "realtime", StiffnessOptions(), RealtimeOptions())
+    assert again.directory == used.directory  # a hit: used now
+    assert old.exists()  # a hit builds nothing, so nothing is removed
+    build.compiled_package(index, "realtime", StiffnessOptions(), RealtimeOptions(max_iter=41))
+    assert not old.exists() and recent.exists() and used.directory.exists()
+
+
 def test_key_changes_with_the_compiler(tmp_path, monkeypatch, index):
     monkeypatch.setenv("FORCEDIST_CACHE", str(tmp_path))
     a = build.compiled_package(index, "realtime", StiffnessOptions(), RealtimeOptions())
