@@ -108,9 +108,8 @@ def advance_function(prefix: str, size: int, r: int, starts: int, join_tol: floa
     limit = (raw != CONVERGED) * (k >= cap)
     fail = (raw == STOPPED) * (1 - limit)
     move = (raw != CONVERGED) * (1 - limit) * (1 - fail)
-    flag = ca.if_else(
-        raw == CONVERGED, CONVERGED, AT_CAP * limit + STOPPED * fail + SETTLED * (raw == 3) * move
-    )
+    ends = AT_CAP * limit + STOPPED * fail + SETTLED * (raw == SETTLED) * move
+    flag = ca.if_else(raw == CONVERGED, CONVERGED, ends)
     if r > 0:
         near = move * (raw == RUNNING) * joins(nxt[:r], known, r, join_tol)
         flag = ca.if_else(near, JOINED, flag)

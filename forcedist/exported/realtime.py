@@ -106,11 +106,14 @@ from forcedist.backend import CASADI, Expr, Ops
 from forcedist.errors import UsageError
 from forcedist.exported.active_set import BoxActiveSet
 from forcedist.exported.driver import (
+    AT_CAP,
     INVALID_INPUT,
     ITERATION_LIMIT,
     JOIN_FRAC,
+    JOINED,
     KEPT_START,
     OUTCOME,
+    RUNNING,
     SOLVED,
     Exported,
 )
@@ -309,8 +312,8 @@ class RealtimeFunctions(Exported):
         for j in range(self.starts):
             state = self.start.map(B, "thread", threads)(data, zeros, no, np.full((1, B), j))
             fold = self._fold(self.cap(j) + 1).map(B, "thread", threads)
-            # flag 4 (at the cap: no step) where the search is done
-            flag0 = np.where(done, 4.0, 0.0)[None]
+            # at the cap (no step) where the search is done
+            flag0 = np.where(done, AT_CAP, RUNNING)[None].astype(float)
             aug = np.asarray(
                 fold(ca.vertcat(state, flag0, ks), data, known.reshape(-1, B), self.cap(j))
             )
@@ -319,7 +322,7 @@ class RealtimeFunctions(Exported):
             converged = outcome == SOLVED
             known[j, :r], known[j, r] = aug[:r], converged
             f, need, solved, objective, bound = (np.asarray(a) for a in finish(aug[:size], data))
-            ran = ~done & (outcome != None)  # noqa: E711 (not joined)
+            ran = ~done & (flag != JOINED)
             candidate = np.vstack([ran, converged, solved, need, objective, bound])
             take, kept, low, gap, certified, now_done = (
                 np.asarray(a) for a in choose(np.full((1, B), j), no, candidate, kept)
