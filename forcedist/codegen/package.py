@@ -33,6 +33,7 @@ from forcedist.codegen import firmware, manifest
 from forcedist.codegen.manifest import BUILD_FLAGS, MANIFEST
 from forcedist.errors import FieldError, UsageError
 from forcedist.exported import EXPORTS, build_export, resolve_export
+from forcedist.exported.box_certificate import VERDICT_NAMES
 from forcedist.exported.driver import FLAG_NAMES, KEPT_START, Exported
 from forcedist.exported.request import INPUT_LIMIT
 from forcedist.model import HandModel
@@ -297,6 +298,7 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
     model, functions = fns.model, fns.functions()
     sizes = {k: max(getattr(f, f"sz_{k}")() for f in functions) for k in ("arg", "res", "iw", "w")}
     measures = fns.step.size1_out(2)
+    boxes = fns.certificate.boxes if fns.certificate is not None else 0
     doubles = (
         sizes["w"]
         + 1
@@ -306,6 +308,10 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         + model.m
         + fns.starts * (fns.join_size + 1)
         + len(KEPT_START)
+        + 2 * model.m
+        + 1
+        + (boxes + 1) * (3 * model.m + 1)
+        + 4 * model.m
     )
     pointers = sizes["arg"] + sizes["res"]
     mid = 0.5 * (model.f_min + model.f_max)
@@ -331,8 +337,12 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         "start_iter": fns.start_iter,
         "join_size": fns.join_size,
         "kept": len(KEPT_START),
+        "boxes": boxes,
         "kept_start": ", ".join(_c_double(x) for x in KEPT_START),
         "flag_enum": ", ".join(f"{prefix.upper()}_{n} = {v}" for v, n in enumerate(FLAG_NAMES)),
+        "verdict_enum": ", ".join(
+            f"{prefix.upper()}_{n} = {v}" for v, n in enumerate(VERDICT_NAMES)
+        ),
         "data_size": fns.data_size,
         "state_size": fns.state_size,
         "fallback_iter": fns.fallback.max_iter,

@@ -16,6 +16,7 @@ import casadi as ca
 import numpy as np
 
 from forcedist.backend import Evaluator
+from forcedist.exported.box_certificate import BoxCertificate
 from forcedist.exported.closest_torque import ClosestTorque
 from forcedist.exported.sx import function
 from forcedist.formulations.base import StiffnessOptions
@@ -257,6 +258,8 @@ class Exported:
     iterate: ca.Function
     choose: ca.Function
     fallback: ClosestTorque
+    #: the search that certifies the first start's answer (:mod:`.box_certificate`), or None
+    certificate: BoxCertificate | None = None
 
     def _driver_functions(self, prefix: str) -> None:
         """Set ``advance``, ``iterate`` (``step`` with ``advance`` folded in: :func:`stepper`)
@@ -278,6 +281,7 @@ class Exported:
             self.finish,
             self.choose,
             *self.fallback.functions(),
+            *(self.certificate.functions() if self.certificate is not None else []),
         ]
 
     @cached_property
@@ -313,7 +317,11 @@ class Exported:
                 known[j] = [*state[:r], 1.0]
             f, need_fallback, solved, objective, bound = ev["finish"](state, data)
             candidate = [1.0, code == SOLVED, solved, need_fallback, objective, bound]
+            before = kept
             take, kept, low, gap, certified, done = ev["choose"](j, have, candidate, kept)
+            if self._search(j, done, candidate):
+                candidate[5] = max(bound, self.certificate.run(f, data)[0])  # type: ignore[union-attr]
+                take, kept, low, gap, certified, done = ev["choose"](j, have, candidate, before)
             if take:
                 f_best = f
             if done:
@@ -324,6 +332,13 @@ class Exported:
         if kept[4] or code not in (SOLVED, ITERATION_LIMIT):  # not the start's answer
             low, gap, certified = -math.inf, math.inf, 0.0
         return Answer(f, code, k, low, gap, bool(certified))
+
+    def _search(self, j: int, done: float, candidate: list) -> bool:
+        """Whether the certificate's search runs on start ``j``'s answer (``choose`` did not
+        end the search, so the answer is not yet certified): the first start's, converged in
+        bounds (then ``choose`` is called again with the search's bound)."""
+        converged, need = candidate[1], candidate[3]
+        return self.certificate is not None and j == 0 and not done and converged and not need
 
     def _iterate(
         self, state: np.ndarray, data: np.ndarray, j: int, k: int, known: np.ndarray

@@ -156,7 +156,7 @@ class BarrierSystem:
     sig: ca.SX  #: z / s
     L: list[list[ca.SX]]  #: Cholesky factor of J^T J + B^T diag(curv + sig_lo + sig_hi) B
     g: ca.SX
-    r_at: Callable[[ca.SX], ca.SX]  #: the residual at other forces
+    r_at: Callable[[ca.SX], ca.SX] | None  #: the residual at other forces (None: no model)
 
     @staticmethod
     def at(
@@ -169,15 +169,51 @@ class BarrierSystem:
         residual: Callable[[ca.SX], ca.SX],
         local: LocalResidual | None,
     ) -> BarrierSystem:
-        B, m = frame.B, g.numel()
-        r, J, curv, r_at = residual_model(g, B, lo, residual, local)
-        grad = J.T @ r
+        r, J, curv, r_at = residual_model(g, frame.B, lo, residual, local)
+        phi = 0.5 * ca.dot(r, r)
+        return BarrierSystem._of(frame.B, g, s, z, lo, hi, phi, J.T @ r, J.T @ J, curv, r_at)
+
+    @staticmethod
+    def separable(
+        frame: KernelFrame,
+        g: ca.SX,
+        s: ca.SX,
+        z: ca.SX,
+        lo: ca.SX | ca.DM,
+        hi: ca.SX | ca.DM,
+        scale: ca.SX,
+        grad_g: ca.SX,
+        curv: ca.SX,
+    ) -> BarrierSystem:
+        """The system of a separable convex objective sum_i q_i(g_i) with gradient ``grad_g``
+        and curvature ``curv`` >= 0 at g (the box certificate's subproblem,
+        :mod:`.box_certificate`): Newton's model, no residual (``phi``: ``scale``, the size of
+        the objective that floors the centring target; no trial point)."""
+        grad = frame.B.T @ grad_g
+        return BarrierSystem._of(frame.B, g, s, z, lo, hi, scale, grad, 0, curv, None)
+
+    @staticmethod
+    def _of(
+        B: ca.SX | ca.DM,
+        g: ca.SX,
+        s: ca.SX,
+        z: ca.SX,
+        lo: ca.SX | ca.DM,
+        hi: ca.SX | ca.DM,
+        phi: ca.SX,
+        grad: ca.SX,
+        JtJ: ca.SX | int,
+        curv: ca.SX,
+        r_at: Callable[[ca.SX], ca.SX] | None,
+    ) -> BarrierSystem:
+        """The system with the Hessian model JtJ + B^T diag(curv + z / s) B."""
+        m = g.numel()
         s_inv = 1 / s
         sig = z * s_inv
-        L = cholesky(J.T @ J + B.T @ ca.diag(curv + sig[:m] + sig[m:]) @ B)
+        L = cholesky(JtJ + B.T @ ca.diag(curv + sig[:m] + sig[m:]) @ B)
         rp = ca.vertcat(g - lo, hi - g) - s
         rd = grad - B.T @ (z[:m] - z[m:])
-        return BarrierSystem(B, s, z, 0.5 * ca.dot(r, r), grad, rp, rd, s_inv, sig, L, g, r_at)
+        return BarrierSystem(B, s, z, phi, grad, rp, rd, s_inv, sig, L, g, r_at)
 
     @property
     def infeas(self) -> ca.SX:
@@ -220,6 +256,7 @@ def armijo(k: BarrierSystem, dy: ca.SX, Gd: ca.SX, ratio: ca.SX, tp: ca.SX, targ
     itself on a step t, so the l1 term lets steps that restore feasibility pass); the barrier
     change as one log of a product of factors in (0.005, inf) (ratio = ds / s). The full step
     passes on ~97% of iterations."""
+    assert k.r_at is not None, "a residual model's system"
     nu = 2 * ca.sum1(k.z) + 1e-6  # an exact-penalty weight needs nu > max z
     slope = minimum(ca.dot(k.grad, dy) - target * ca.sum1(ratio) - nu * k.infeas, 0.0)
     r_full = k.r_at(k.g + tp * Gd)

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 #: far below it for every hand of up to 256 tendons), and writing a package runs its test
 #: vectors to the cap in Python (about 0.1 ms an iteration each)
 MAX_ITERATIONS = 100_000
+#: the most boxes the certificate's search may take (the C driver's queue holds boxes + 1)
+MAX_BOXES = 4096
 #: the C driver's iteration counter is an ``int`` (32 bits on every target of the package)
 C_INT_MAX = 2**31 - 1
 
@@ -44,15 +46,22 @@ class RealtimeOptions:
     tol: float = 1.0e-10
     tol_dual: float = 1.0e-6
     fallback_iter: int = 30  #: iteration cap of the closest-torque fallback (.closest_torque)
+    #: boxes of the certificate's search on the first start's answer at most
+    #: (:mod:`.box_certificate`); 0: the Lagrangian bound alone. Measured on awiwi-index's
+    #: random suite: 31 boxes certified every request that the Lagrangian bound did not
+    boxes: int = 32
 
     def __post_init__(self) -> None:
         check_iterations(self, "max_iter", "start_iter", "fallback_iter")
+        if not 0 <= self.boxes <= MAX_BOXES:
+            raise ValueError(f"boxes must be from 0 to {MAX_BOXES}, got {self.boxes}")
         if not (self.tol > 0 and self.tol_dual > 0):
             raise ValueError("tol and tol_dual must be > 0")
 
 
 __all__ = [
     "C_INT_MAX",
+    "MAX_BOXES",
     "MAX_ITERATIONS",
     "RealtimeOptions",
     "check_iterations",

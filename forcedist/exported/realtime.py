@@ -105,6 +105,7 @@ import numpy as np
 from forcedist.backend import CASADI, Expr, Ops
 from forcedist.errors import UsageError
 from forcedist.exported.active_set import BoxActiveSet
+from forcedist.exported.box_certificate import BoxCertificate, search_laws
 from forcedist.exported.driver import (
     AT_CAP,
     INVALID_INPUT,
@@ -207,6 +208,10 @@ class RealtimeFunctions(Exported):
             ["next", "flag", "measures"],
         )
         self.finish = self._finish_function(rd, state, residual, formulation, fopts, prefix)
+        laws = search_laws(rd) if options.boxes else None
+        if laws is not None:
+            affine = functools.partial(affine_residual, rd.hand, formulation, fopts, rd.params)
+            self.certificate = BoxCertificate(rd, laws, affine, options, prefix)
         self._driver_functions(prefix)
         self.fallback = rd.fallback(options)
         self._block: ca.Function | None = None  # built on the first batch
@@ -324,9 +329,23 @@ class RealtimeFunctions(Exported):
             f, need, solved, objective, bound = (np.asarray(a) for a in finish(aug[:size], data))
             ran = ~done & (flag != JOINED)
             candidate = np.vstack([ran, converged, solved, need, objective, bound])
+            before = kept
             take, kept, low, gap, certified, now_done = (
                 np.asarray(a) for a in choose(np.full((1, B), j), no, candidate, kept)
             )
+            search = [
+                i
+                for i in range(B)
+                if ran[i] and self._search(j, now_done.ravel()[i], list(candidate[:, i]))
+            ]
+            if search:  # the certificate's search, request by request
+                data_np = np.asarray(data)
+                for i in search:
+                    found = self.certificate.run(f[:, i], data_np[:, i])[0]  # type: ignore[union-attr]
+                    candidate[5, i] = max(candidate[5, i], found)
+                take, kept, low, gap, certified, now_done = (
+                    np.asarray(a) for a in choose(np.full((1, B), j), no, candidate, before)
+                )
             take = take.ravel() != 0
             F[take] = f.T[take]
             done = now_done.ravel() != 0
@@ -391,13 +410,12 @@ def _evaluate(
     return evaluate
 
 
-def dual_bound(
+def affine_residual(
     model: HandModel, formulation: Formulation, fopts: StiffnessOptions, params: Params, f: ca.SX
-) -> ca.SX:
-    """The lower bound on the (7.6) optimum of :func:`forcedist.kernel.certificate.dual_bound`
-    at the in-bounds forces f with the multipliers of
-    :func:`forcedist.kernel.certificate.multipliers`, as a CasADi expression (at least 0; the
-    residual is affine in (k_t, f), A and B are its two Jacobians)."""
+) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
+    """(A, B, nu, k_t, k_t') at the forces f: the residual r(f) = A k_t(f) + B f - c of
+    :func:`stiffness_residual` is affine in (k_t, f) (A and B its two Jacobians, c = w o vec
+    K_des), nu its value at f."""
     m = model.m
     evaluate = _evaluate(model, formulation, fopts, params)
     k_sym, f_sym = ca.SX.sym("k", m), ca.SX.sym("f", m)
@@ -408,6 +426,18 @@ def dual_bound(
     A, B, nu = ca.substitute(
         [ca.jacobian(r_kf, k_sym), ca.jacobian(r_kf, f_sym), r_kf], [k_sym, f_sym], [k, f]
     )
+    return A, B, nu, k, k1
+
+
+def dual_bound(
+    model: HandModel, formulation: Formulation, fopts: StiffnessOptions, params: Params, f: ca.SX
+) -> ca.SX:
+    """The lower bound on the (7.6) optimum of :func:`forcedist.kernel.certificate.dual_bound`
+    at the in-bounds forces f with the multipliers of
+    :func:`forcedist.kernel.certificate.multipliers`, as a CasADi expression (at least 0; the
+    residual is affine in (k_t, f), A and B are its two Jacobians)."""
+    m = model.m
+    A, B, nu, k, k1 = affine_residual(model, formulation, fopts, params, f)
     rho = A.T @ nu
     W = params.basis
     grad = rho * k1 + B.T @ nu  # grad_f J
@@ -453,6 +483,7 @@ __all__ = [
     "METHODS",
     "START_FRAC",
     "RealtimeFunctions",
+    "affine_residual",
     "ray_length",
     "stiffness_residual",
 ]

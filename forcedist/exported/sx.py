@@ -74,11 +74,11 @@ def finite(x: ca.SX) -> ca.SX:
     return ca.fabs(ca.sum1(ca.vec(x))) <= 1e300
 
 
-def in_box(f: ca.SX, lo: ca.DM, hi: ca.DM, tol: float) -> ca.SX:
+def in_box(f: ca.SX, lo: ca.SX | ca.DM, hi: ca.SX | ca.DM, tol: float) -> ca.SX:
     return product(f >= lo - tol) * product(f <= hi + tol)
 
 
-def clip(f: ca.SX, lo: ca.DM, hi: ca.DM) -> ca.SX:
+def clip(f: ca.SX, lo: ca.SX | ca.DM, hi: ca.SX | ca.DM) -> ca.SX:
     return minimum(maximum(f, lo), hi)
 
 

@@ -187,6 +187,37 @@ def law_minimum(
     return low - SAFETY * scale
 
 
+def _law_value(covering: list[tuple[Piece, float, float]], x: ca.SX) -> ca.SX:
+    """k(x) for x in the covering's span, on the piece holding x."""
+    value = _piece_value(covering[-1][0], x)
+    for pc, _, pb in reversed(covering[:-1]):
+        value = ca.if_else(x < pb, _piece_value(pc, x), value)
+    return value
+
+
+def box_minimum(
+    law: LawBounds, span: tuple[float, float], lo: ca.SX, hi: ca.SX, a: ca.SX, b: ca.SX
+) -> ca.SX:
+    """A lower bound of min over [lo, hi] of a k(x) + b x for symbolic ends
+    span[0] <= lo <= hi <= span[1] (a box of the certificate's search,
+    :mod:`forcedist.exported.box_certificate`): the smallest value at the ends, at the joins
+    of the pieces and at the stationary points of each piece inside [lo, hi], widened by
+    ``SAFETY`` as :func:`law_minimum` (which is the case of fixed ends)."""
+    covering = law._covering(*span)
+    k_lo, k_hi = law.derivative_ranges(*span)[0]
+    scale = ca.fabs(a) * max(abs(k_lo), abs(k_hi)) + ca.fabs(b) * max(map(abs, span))
+    low = ca.fmin(a * _law_value(covering, lo) + b * lo, a * _law_value(covering, hi) + b * hi)
+    for n, (pc, pa, pb) in enumerate(covering):
+        points = [(x, ok) for x, ok in _stationary(pc, a, b)]
+        if n > 0:  # the join with the previous piece
+            points.append((ca.SX(pa), ca.SX(1)))
+        for x, ok in points:
+            inside = ok * (x >= ca.fmax(lo, pa)) * (x <= ca.fmin(hi, pb))
+            xs = ca.if_else(inside, x, ca.fmax(lo, pa))
+            low = ca.if_else(inside, ca.fmin(low, a * _piece_value(pc, xs) + b * xs), low)
+    return low - SAFETY * scale
+
+
 __all__ = [
     "ABS_GAP",
     "ACTIVE_TOL",
@@ -194,6 +225,7 @@ __all__ = [
     "REL_GAP",
     "RIDGE",
     "Certificate",
+    "box_minimum",
     "certify",
     "dual_bound",
     "gap_tolerance",

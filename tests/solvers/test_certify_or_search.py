@@ -23,16 +23,28 @@ from forcedist.solve import make_solver
 FINGER = str(Path(__file__).resolve().parents[2] / "examples" / "finger-3t" / "hand.toml")
 
 
-@pytest.mark.parametrize(("name", "count", "q_range"), [(FINGER, 24, 0.4), ("awiwi-index", 8, 0)])
+@pytest.mark.parametrize(
+    ("name", "count", "q_range", "boxes", "labels_seen"),
+    [
+        (FINGER, 24, 0.4, 32, {Optimality.CERTIFIED, Optimality.LOCAL}),
+        ("awiwi-index", 8, 0, 0, {Optimality.CERTIFIED, Optimality.LOCAL}),
+        # the box search certifies the answers the Lagrangian bound leaves local
+        ("awiwi-index", 8, 0, 32, {Optimality.CERTIFIED}),
+    ],
+)
 @pytest.mark.parametrize("method", ["realtime", "active-set"])
-def test_certified_answers_are_optimal_and_end_the_search(name, count, q_range, method):
+def test_certified_answers_are_optimal_and_end_the_search(
+    name, count, q_range, boxes, labels_seen, method
+):
     """A certified answer is the single start's (no further start ran), within its gap of the
     certified optimum J*, with lower_bound <= J*; a local one carries a bound <= J* too, and
-    its further starts ran (more iterations than the single start). Both labels occur."""
+    its further starts ran (more iterations than the single start). The labels seen are
+    those expected: both on the finger (two minima) and on awiwi-index with the Lagrangian
+    bound alone; with the box search every awiwi-index answer is certified."""
     model = get_model(name)
     multi, single = (
-        make_solver(method, model),
-        make_solver(method, model, options={"multistart": False}),
+        make_solver(method, model, options={"boxes": boxes}),
+        make_solver(method, model, options={"multistart": False, "boxes": boxes}),
     )
     best = make_solver("global", model)
     labels = set()
@@ -50,7 +62,7 @@ def test_certified_answers_are_optimal_and_end_the_search(name, count, q_range, 
             np.testing.assert_array_equal(a.f, b.f)
         else:
             assert a.optimality == Optimality.LOCAL and a.iterations > b.iterations
-    assert labels == {Optimality.CERTIFIED, Optimality.LOCAL}
+    assert labels == labels_seen
 
 
 @pytest.mark.parametrize("name", ["awiwi-thumb", FINGER])
@@ -80,17 +92,23 @@ def test_the_generated_bound_is_the_kernel_bound(name):
 
 
 def test_batch_certificates_equal_one_at_a_time():
+    """The batch's certificates are those of the loop, with the box search (which certifies
+    the requests the Lagrangian bound alone leaves local) and without it."""
     model = get_model("awiwi-index")
-    fns = make_solver("realtime", model).impl.functions
     requests = random_requests(model, 10, seed=9)
     tau = np.stack([r.tau_des for r in requests])
     K = np.stack([r.K_des for r in requests])
     q = np.tile(model.q_nominal, (len(requests), 1))
-    F, codes, ks, low, gap, certified = fns.run_batch(tau, K, q)
-    for i, req in enumerate(requests):
-        a = fns.run(req.tau_des, req.K_des, model.q_nominal, None)
-        np.testing.assert_allclose(F[i], a.f, atol=1e-9)
-        assert (codes[i], ks[i], certified[i]) == (a.code, a.iterations, a.certified)
-        assert low[i] == pytest.approx(a.lower_bound, rel=1e-12)
-        assert gap[i] == pytest.approx(a.gap, rel=1e-9, abs=1e-12)
-    assert set(certified.tolist()) == {True, False}
+    shares = {}
+    for boxes in (0, 32):
+        fns = make_solver("realtime", model, options={"boxes": boxes}).impl.functions
+        F, codes, ks, low, gap, certified = fns.run_batch(tau, K, q)
+        for i, req in enumerate(requests):
+            a = fns.run(req.tau_des, req.K_des, model.q_nominal, None)
+            np.testing.assert_allclose(F[i], a.f, atol=1e-9)
+            assert (codes[i], ks[i], certified[i]) == (a.code, a.iterations, a.certified)
+            assert low[i] == pytest.approx(a.lower_bound, rel=1e-12)
+            assert gap[i] == pytest.approx(a.gap, rel=1e-9, abs=1e-12)
+        shares[boxes] = certified.tolist()
+    assert set(shares[0]) == {True, False}
+    assert all(shares[32])

@@ -131,14 +131,16 @@ def test_joining_starts_change_no_answer(solvers):
     valley), in fewer iterations on each request where further starts ran (the interior point;
     where the first start's answer is certified none runs, and the counts are the single
     start's) or never more and fewer in all (the active set: on one of the 12 no further start
-    comes near a converged one)."""
+    comes near a converged one). Without the box search (``boxes`` 0), which certifies
+    these first answers on awiwi-index so that no further start runs."""
     model, rt, _ = solvers
-    full = make_solver(rt.name, model)
+    rt = make_solver(rt.name, model, options={"boxes": 0})
+    full = make_solver(rt.name, model, options={"boxes": 0})
     functions = full.impl.functions
     functions.join_tol = 0.0  # the rule is generated: built again with it
     functions._driver_functions("fd")
     functions.__dict__.pop("evaluators", None)
-    single = make_solver(rt.name, model, options={"multistart": False})
+    single = make_solver(rt.name, model, options={"multistart": False, "boxes": 0})
     assert rt.impl.functions.join_tol == pytest.approx(0.01 * 115.0)
     counts = []
     for req in suite(model, 12, seed=31):

@@ -1,0 +1,317 @@
+"""The box certificate of the exact real-time solvers (:class:`BoxCertificate`): the linearised
+bound of :mod:`forcedist.kernel.linearized` in generated code, a fixed-size branch and bound
+over boxes of forces (issue 22, "certify or search").
+
+With nu = r(f^) the residual at a start's answer f^, rho = A^T nu and beta = B^T nu (the
+residual is affine in (k_t, f): :func:`.realtime.affine_residual`), the convexity of
+0.5 ||.||^2 gives for every feasible f
+
+    J(f) >= J(f^) - phi(f^) + phi(f),    phi(f) = sum_i h_i(f_i),  h_i(x) = rho_i k_i(x) + beta_i x,
+
+so J* >= J(f^) - phi(f^) + min_F phi over the torque's polytope F = {f0 + W alpha, f_min <= f
+<= f_max}. The search bounds min_F phi from below box by box. In a box [l, u] of forces each
+term is replaced by a convex function below it: h_i itself where it is convex on the tendon's
+whole force range (rho_i k_i'' >= 0 there: for the quadratic spring, rho_i <= 0), else the
+line s_i x + e_i with s_i the chord's slope over [l_i, u_i] and e_i = min over [l_i, u_i] of
+h_i(x) - s_i x (:func:`forcedist.kernel.certificate.box_minimum`; the chord itself where h_i is
+concave). The convex problem
+
+    min_alpha  sum_i q_i(f_i),   f = f0 + W alpha,   l <= f <= u
+
+is solved by ``BOX_ITER`` iterations of the interior point of :mod:`.interior_point` (its
+predictor-corrector and fraction-to-boundary rule, Newton's model of the separable objective,
+no line search), unrolled, from the parent box's point; and its minimum is bounded below by
+the Lagrangian dual at the iterate's multipliers, exactly as :func:`.realtime.dual_bound` does
+for the whole range: with v = q'(f) + (z_u - z_l) and pi = W W^T v - v (so pi^T (f - f0) = 0 on
+F), min over the box of sum_i q_i(f_i) + pi_i (f_i - f0_i), tendon by tendon and exact. That is
+a valid bound whatever the iterate's accuracy.
+
+A box closes when its bound reaches ``target`` = phi(f^) - gap_tolerance(J(f^)); it proves
+that the linearised bound cannot certify f^ when the iterate is in the box and has phi below
+the target (a feasible point: stop); else it is split across the tendon whose line lies
+farthest below its term at the iterate, at the iterate's force (the middle when that is within
+``SPLIT_MARGIN`` of an end). The search takes the open box of the lowest bound first (the first
+of equal ones; a taken box's slot gets the last entry) and evaluates at most ``boxes`` boxes
+(:class:`.RealtimeOptions`); its bound is the smallest of the closed boxes' bounds and the open
+boxes' parents' bounds. The loop is :meth:`BoxCertificate.run`; the C driver repeats it. The
+drivers run it once, on the first start's answer when that converged in bounds and its
+Lagrangian bound did not certify it, and take the larger bound (:mod:`.driver`).
+
+Measured on 40 feasible requests each (single start, ``benchmarks/tools/certified_share.py``):
+the figures are in the closing note of issue 22 and the docs. A law with too many pieces for
+exact minima (:data:`forcedist.kernel.certificate.MAX_PIECES`) or without interval bounds gets
+no search (``boxes`` 0)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from forcedist.backend import CASADI, Evaluator
+from forcedist.exported.interior_point import (
+    COLD_MARGIN,
+    COLD_MU,
+    KERNEL_TAU_MIN,
+    PRIMAL_TOL,
+    BarrierSystem,
+    predictor_corrector,
+)
+from forcedist.exported.options import RealtimeOptions
+from forcedist.exported.request import RequestData
+from forcedist.exported.sx import (
+    at_least,
+    cholesky,
+    cholesky_solve,
+    clip,
+    decide_above,
+    finite,
+    function,
+    in_box,
+    kernel_frame,
+    max_step,
+    maximum,
+    minimum,
+    ratio_step,
+)
+from forcedist.kernel.certificate import (
+    ABS_GAP,
+    ACTIVE_TOL,
+    MAX_PIECES,
+    REL_GAP,
+    RIDGE,
+    box_minimum,
+    piece_count,
+)
+from forcedist.spring_bounds import LawBounds, law_bounds
+
+#: interior-point iterations per box (measured: 4 certify as many requests as 10 on
+#: awiwi-index's random suite, 3 about half of them; 6 keeps a margin)
+BOX_ITER = 6
+#: a box's verdict: its bound reaches the target; a feasible point below the target (the
+#: bound cannot certify: stop); split it
+CLOSED, BELOW, SPLIT = range(3)
+#: their names, in order (the C driver's enum)
+VERDICT_NAMES = ("CLOSED", "BELOW", "SPLIT")
+#: the split is at the iterate's force unless that lies within this share of the width of an
+#: end (then the middle)
+SPLIT_MARGIN = 1.0e-3
+#: a box narrower than this (N) takes the tangent at its lower end as its line's slope
+NARROW = 1.0e-12
+
+#: ``affine(f) -> (A, B, nu, k_t, k_t')`` at symbolic forces (:func:`.realtime.affine_residual`)
+Affine = Callable[[ca.SX], tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]]
+
+
+def search_laws(rd: RequestData) -> list[LawBounds] | None:
+    """The laws' interval bounds when the search can use them: every law has them and their
+    pieces on the force ranges are few enough for exact minima; else None."""
+    model = rd.model
+    laws = [law_bounds(s) for s in model.springs]
+    if not all(isinstance(law, LawBounds) for law in laws):
+        return None
+    if piece_count(laws, model.f_min, model.f_max) > MAX_PIECES:  # type: ignore[arg-type]
+        return None
+    return laws  # type: ignore[return-value]
+
+
+class BoxCertificate:
+    """The generated functions of the search (module docstring) and its loop :meth:`run`:
+
+    - ``relax(f, data) -> (terms, offset)``: terms = [rho; beta; target] at the forces f and
+      offset = J(f) - phi(f), so that J* >= offset + min_F phi;
+    - ``box(terms, data, lo, hi, start) -> (bound, verdict, split, at, point)``: one box's
+      bound on min phi over it, its verdict (:data:`CLOSED`, :data:`BELOW`, :data:`SPLIT`),
+      the tendon and force to split at, and the iterate's forces (the children's start)."""
+
+    def __init__(
+        self,
+        rd: RequestData,
+        laws: list[LawBounds],
+        affine: Affine,
+        options: RealtimeOptions,
+        prefix: str,
+    ) -> None:
+        self.model, self.boxes = rd.model, options.boxes
+        f = ca.SX.sym("f", self.model.m)
+        self.relax = function(
+            f"{prefix}_relax",
+            [f, rd.d],
+            [ca.densify(x) for x in self._relaxation(rd, affine, f)],  # C reads them dense
+            ["f", "data"],
+            ["terms", "offset"],
+        )
+        self.box = self._box_function(rd, laws, options, prefix)
+
+    def _relaxation(self, rd: RequestData, affine: Affine, f: ca.SX) -> tuple[ca.SX, ca.SX]:
+        """(terms, offset) at the forces f: nu is the residual r0 = r(f) moved by the least
+        change that makes f an exact KKT point of phi over F (with the least-squares
+        multipliers of the tendons on their bounds, as :func:`.realtime.dual_bound` takes
+        them): J >= nu^T r - 0.5 ||nu||^2 holds for every nu (weak duality), and an answer's
+        residual stationarity (up to tol_dual) would otherwise leave a first-order decrease of
+        phi along F, which over the force range exceeds the gap tolerance (measured: the
+        active set's answers). At f the bound is J(f) - 0.5 ||nu - r0||^2."""
+        model, m = self.model, self.model.m
+        A, B, r0, k, k1 = affine(f)
+        W = rd.params.basis
+        Jf = A @ ca.diag(k1) + B  # dy/df
+        active = (f <= model.f_min + ACTIVE_TOL) + (f >= model.f_max - ACTIVE_TOL)
+        DW = ca.diag(active) @ W
+        grad = Jf.T @ r0
+        lam = cholesky_solve(cholesky(DW @ DW.T + RIDGE * ca.SX.eye(m)), -DW @ (W.T @ grad))
+        e = W.T @ (grad + lam)  # the stationarity residual in F
+        M = W.T @ Jf.T
+        MMt = M @ M.T
+        ridge = RIDGE * ca.trace(MMt) / W.shape[1]
+        nu = r0 - M.T @ cholesky_solve(cholesky(MMt + ridge * ca.SX.eye(W.shape[1])), e)
+        rho, beta = A.T @ nu, B.T @ nu
+        objective = 0.5 * ca.dot(r0, r0)
+        phi = ca.dot(rho, k) + ca.dot(beta, f)
+        offset = ca.dot(nu, r0) - 0.5 * ca.dot(nu, nu) - phi
+        tol = ca.fmax(REL_GAP * ca.fabs(objective), ABS_GAP)
+        return ca.vertcat(rho, beta, objective - tol - offset), offset
+
+    def _box_function(
+        self, rd: RequestData, laws: list[LawBounds], options: RealtimeOptions, prefix: str
+    ) -> ca.Function:
+        model, m = self.model, self.model.m
+        terms = ca.SX.sym("terms", 2 * m + 1)
+        lo, hi, start = (ca.SX.sym(name, m) for name in ("lo", "hi", "start"))
+        rho, beta, target = terms[:m], terms[m : 2 * m], terms[2 * m]
+        f0, G = rd.params.f0, rd.params.basis
+        spans = list(zip(model.f_min.tolist(), model.f_max.tolist(), strict=True))
+
+        # the laws' jets for forces >= f_min (their continuations below decided away)
+        u = ca.SX.sym("u", m)
+        jet_u = ca.horzcat(*model.tendon_stiffness_jet(CASADI, u))
+        jet_u = decide_above(jet_u, u, rd.lo)
+
+        def jet(x: ca.SX) -> ca.SX:
+            """[k, k', k''] (m x 3) at forces x >= f_min."""
+            return ca.substitute(jet_u, u, x)
+
+        def h(x: ca.SX) -> ca.SX:
+            return rho * jet(x)[:, 0] + beta * x
+
+        # convex where rho_i k_i'' >= 0 on the whole range (k'' between its range's ends)
+        curvature = [
+            law.derivative_ranges(a, b)[2] for law, (a, b) in zip(laws, spans, strict=True)
+        ]
+        k2_lo, k2_hi = (ca.DM([c[e] for c in curvature]) for e in (0, 1))
+        convex = ca.if_else(rho >= 0, rho * k2_lo >= 0, rho * k2_hi >= 0)
+        width = hi - lo
+        narrow = width <= NARROW
+        chord = (h(hi) - h(lo)) / ca.if_else(narrow, 1.0, width)
+        slope = ca.if_else(narrow, rho * jet(lo)[:, 1] + beta, chord)
+
+        def minima(a: ca.SX, b: ca.SX) -> ca.SX:
+            return ca.vertcat(
+                *[
+                    box_minimum(law, span, lo[i], hi[i], a[i], b[i])
+                    for i, (law, span) in enumerate(zip(laws, spans, strict=True))
+                ]
+            )
+
+        floor = minima(rho, beta - slope)  # the lines: s_i x + e_i <= h_i(x) on the box
+        # each q_i = a_i k_i(x) + b_i x (+ e_i on a line): a = rho, b = beta where convex, else
+        # a = 0, b = the line's slope; so no select inside the iterations
+        a = ca.if_else(convex, rho, 0.0)
+        b = ca.if_else(convex, beta, slope)
+        scale = ca.fabs(target)  # of the objective: the floor of the centring target
+
+        frame = kernel_frame(G)
+        x = G.T @ (start - f0)
+        g = f0 + G @ x
+        s = maximum(ca.vertcat(g - lo, hi - g), COLD_MARGIN)
+        z = COLD_MU / s
+        for _ in range(BOX_ITER):
+            g = f0 + frame.B @ frame.coords(x)
+            k = jet(at_least(g, rd.lo))
+            grad, curv = a * k[:, 1] + b, maximum(a * k[:, 2], 0.0)
+            sys = BarrierSystem.separable(frame, g, s, z, lo, hi, scale, grad, curv)
+            dy, _, ds, dz, _, _ = predictor_corrector(sys, options.tol)
+            tp = ratio_step(ds * sys.s_inv, KERNEL_TAU_MIN)
+            td = max_step(1 / z, dz, KERNEL_TAU_MIN)
+            x, s, z = x + tp * frame.step(dy), s + tp * ds, z + td * dz
+        g = f0 + frame.B @ frame.coords(x)
+        point = clip(g, lo, hi)
+        k = jet(point)
+        v = a * k[:, 1] + b + z[m:] - z[:m]  # the gradient plus the bounds' signed multipliers
+        pi = G @ (G.T @ v) - v
+        c = slope + pi
+        low = ca.if_else(convex, minima(rho, beta + pi), floor + minimum(c * lo, c * hi))
+        bound = ca.sum1(low) - ca.dot(pi, f0)
+        bound = ca.if_else(finite(bound), bound, -ca.inf)
+        terms_at = rho * k[:, 0] + beta * point
+        below = in_box(g, lo, hi, PRIMAL_TOL) * (ca.sum1(terms_at) < target)
+        verdict = ca.if_else(bound >= target, CLOSED, ca.if_else(below, BELOW, SPLIT))
+        # the split: the largest gap between a line and its term at the point
+        gap = (1 - convex) * (terms_at - slope * point - floor)
+        inner = (point > lo + SPLIT_MARGIN * width) * (point < hi - SPLIT_MARGIN * width)
+        at_i = ca.if_else(inner, point, 0.5 * (lo + hi))
+        best, split, at = gap[0], ca.SX(0), at_i[0]
+        for i in range(1, m):
+            larger = gap[i] > best
+            best = ca.if_else(larger, gap[i], best)
+            split, at = ca.if_else(larger, i, split), ca.if_else(larger, at_i[i], at)
+        return function(
+            f"{prefix}_box",
+            [terms, rd.d, lo, hi, start],
+            [ca.densify(x) for x in (bound, verdict, split, at, point)],
+            ["terms", "data", "lo", "hi", "start"],
+            ["bound", "verdict", "split", "at", "point"],
+        )
+
+    def functions(self) -> list[ca.Function]:
+        return [self.relax, self.box]
+
+    @cached_property
+    def evaluators(self) -> dict[str, Evaluator]:
+        """The functions :meth:`run` calls, on NumPy values (:class:`.Evaluator`)."""
+        return {name: Evaluator(getattr(self, name)) for name in ("relax", "box")}
+
+    def run(self, f: np.ndarray, data: np.ndarray, full: bool = False) -> tuple[float, int]:
+        """(a lower bound on the (7.6) optimum from the forces f, the boxes evaluated): the
+        drivers' loop (the C driver's is the same; module docstring). ``full``: every box of
+        the budget, each split (the worst case's count)."""
+        ev, model = self.evaluators, self.model
+        terms, offset = ev["relax"](f, data)
+        # the open boxes: (parent's bound, lo, hi, start)
+        queue = [(-math.inf, model.f_min.copy(), model.f_max.copy(), np.asarray(f, float))]
+        closed, count = math.inf, 0
+        while queue and count < self.boxes:
+            best = min(range(len(queue)), key=lambda i: queue[i][0])  # the first lowest
+            key, lo, hi, start = queue[best]
+            queue[best] = queue[-1]
+            queue.pop()
+            bound, verdict, split, at, point = ev["box"](terms, data, lo, hi, start)
+            count += 1
+            bound = max(float(bound), key)
+            if verdict == CLOSED and not full:
+                closed = min(closed, bound)
+                continue
+            if verdict == BELOW and not full:
+                queue.append((bound, lo, hi, start))
+                break
+            j = int(split)
+            left_hi, right_lo = hi.copy(), lo.copy()
+            left_hi[j] = right_lo[j] = float(at)
+            queue += [(bound, lo, left_hi, point), (bound, right_lo, hi, point)]
+        low = min([closed, *(entry[0] for entry in queue)])
+        return float(offset) + low, count
+
+
+__all__ = [
+    "BELOW",
+    "BOX_ITER",
+    "CLOSED",
+    "NARROW",
+    "SPLIT",
+    "SPLIT_MARGIN",
+    "VERDICT_NAMES",
+    "BoxCertificate",
+    "search_laws",
+]
