@@ -130,7 +130,7 @@ class Result:
         >>> from forcedist import get_model, make_solver
         >>> result = make_solver("realtime", get_model("awiwi-index")).run(request)
         >>> str(result.status), str(result.optimality), result.f.shape
-        ('solved', 'local', (8,))
+        ('solved', 'certified', (8,))
         >>> result.metrics.tau_error < 1e-9, result.metrics.bound_violation
         (True, 0.0)
     """

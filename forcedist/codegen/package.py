@@ -298,7 +298,8 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
     model, functions = fns.model, fns.functions()
     sizes = {k: max(getattr(f, f"sz_{k}")() for f in functions) for k in ("arg", "res", "iw", "w")}
     measures = fns.step.size1_out(2)
-    boxes = fns.certificate.boxes if fns.certificate is not None else 0
+    cert = fns.certificate
+    boxes, presplit = (cert.boxes, cert.presplit) if cert is not None else (0, 0)
     doubles = (
         sizes["w"]
         + 1
@@ -310,7 +311,8 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         + len(KEPT_START)
         + 2 * model.m
         + 1
-        + (boxes + 1) * (3 * model.m + 1)
+        + 2 * (presplit + 1)
+        + (boxes + 2**presplit) * (3 * model.m + 1)
         + 4 * model.m
     )
     pointers = sizes["arg"] + sizes["res"]
@@ -338,6 +340,7 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         "join_size": fns.join_size,
         "kept": len(KEPT_START),
         "boxes": boxes,
+        "presplit": presplit,
         "kept_start": ", ".join(_c_double(x) for x in KEPT_START),
         "flag_enum": ", ".join(f"{prefix.upper()}_{n} = {v}" for v, n in enumerate(FLAG_NAMES)),
         "verdict_enum": ", ".join(

@@ -63,6 +63,7 @@ from forcedist.exported.interior_point import (
 from forcedist.exported.options import RealtimeOptions
 from forcedist.exported.request import RequestData
 from forcedist.exported.sx import (
+    argmin,
     at_least,
     cholesky,
     cholesky_solve,
@@ -99,6 +100,11 @@ VERDICT_NAMES = ("CLOSED", "BELOW", "SPLIT")
 #: the split is at the iterate's force unless that lies within this share of the width of an
 #: end (then the middle)
 SPLIT_MARGIN = 1.0e-3
+#: primal-dual active-set iterations of the corner bound's multipliers
+#: (:meth:`BoxCertificate._corner_function`)
+CORNER_ITER = 3
+#: the first splits: at most this many tendons (so at most 2^PRESPLIT first boxes)
+PRESPLIT = 4
 #: a box narrower than this (N) takes the tangent at its lower end as its line's slope
 NARROW = 1.0e-12
 
@@ -121,8 +127,9 @@ def search_laws(rd: RequestData) -> list[LawBounds] | None:
 class BoxCertificate:
     """The generated functions of the search (module docstring) and its loop :meth:`run`:
 
-    - ``relax(f, data) -> (terms, offset)``: terms = [rho; beta; target] at the forces f and
-      offset = J(f) - phi(f), so that J* >= offset + min_F phi;
+    - ``relax(f, data) -> (terms, offset, splits, ats)``: terms = [rho; beta; target] at the
+      forces f and offset, so that J* >= offset + min_F phi (:meth:`_relaxation`), and the
+      first splits: up to ``PRESPLIT`` tendons (index, or -1) and their forces f_i;
     - ``box(terms, data, lo, hi, start) -> (bound, verdict, split, at, point)``: one box's
       bound on min phi over it, its verdict (:data:`CLOSED`, :data:`BELOW`, :data:`SPLIT`),
       the tendon and force to split at, and the iterate's forces (the children's start)."""
@@ -135,25 +142,60 @@ class BoxCertificate:
         options: RealtimeOptions,
         prefix: str,
     ) -> None:
-        self.model, self.boxes = rd.model, options.boxes
-        f = ca.SX.sym("f", self.model.m)
+        model = rd.model
+        self.model, self.laws, self.boxes = model, laws, options.boxes
+        self.presplit = min(PRESPLIT, model.m)  #: the first splits' count (relax's outputs)
+        self.spans = list(zip(model.f_min.tolist(), model.f_max.tolist(), strict=True))
+        # the laws' jets for forces >= f_min (their continuations below decided away)
+        self._u = ca.SX.sym("u", model.m)
+        jet = ca.horzcat(*model.tendon_stiffness_jet(CASADI, self._u))
+        self._jet_u = decide_above(jet, self._u, rd.lo)
+        # k'' between these on each tendon's range: its term's curvature is rho_i k_i''
+        curvature = [
+            law.derivative_ranges(*span)[2] for law, span in zip(laws, self.spans, strict=True)
+        ]
+        self._k2 = tuple(ca.DM([c[e] for c in curvature]) for e in (0, 1))
+        f = ca.SX.sym("f", model.m)
         self.relax = function(
             f"{prefix}_relax",
             [f, rd.d],
             [ca.densify(x) for x in self._relaxation(rd, affine, f)],  # C reads them dense
             ["f", "data"],
-            ["terms", "offset"],
+            ["terms", "offset", "splits", "ats"],
         )
-        self.box = self._box_function(rd, laws, options, prefix)
+        self.box = self._box_function(rd, options, prefix)
+        self.corner = self._corner_function(rd, prefix)
 
-    def _relaxation(self, rd: RequestData, affine: Affine, f: ca.SX) -> tuple[ca.SX, ca.SX]:
-        """(terms, offset) at the forces f: nu is the residual r0 = r(f) moved by the least
-        change that makes f an exact KKT point of phi over F (with the least-squares
-        multipliers of the tendons on their bounds, as :func:`.realtime.dual_bound` takes
-        them): J >= nu^T r - 0.5 ||nu||^2 holds for every nu (weak duality), and an answer's
-        residual stationarity (up to tol_dual) would otherwise leave a first-order decrease of
-        phi along F, which over the force range exceeds the gap tolerance (measured: the
-        active set's answers). At f the bound is J(f) - 0.5 ||nu - r0||^2."""
+    def _jet(self, x: ca.SX | ca.DM) -> ca.SX:
+        """[k, k', k''] (m x 3) at forces x >= f_min."""
+        return ca.substitute(self._jet_u, self._u, x)
+
+    def _convex(self, rho: ca.SX) -> ca.SX:
+        """1 where the term rho_i k_i is convex on the whole force range."""
+        k2_lo, k2_hi = self._k2
+        return ca.if_else(rho >= 0, rho * k2_lo >= 0, rho * k2_hi >= 0)
+
+    def _minima(self, lo: ca.SX, hi: ca.SX, a: ca.SX, b: ca.SX) -> ca.SX:
+        """Per tendon a lower bound of min over [lo_i, hi_i] of a_i k_i(x) + b_i x."""
+        return ca.vertcat(
+            *[
+                box_minimum(law, span, lo[i], hi[i], a[i], b[i])
+                for i, (law, span) in enumerate(zip(self.laws, self.spans, strict=True))
+            ]
+        )
+
+    def _relaxation(self, rd: RequestData, affine: Affine, f: ca.SX) -> tuple[ca.SX, ...]:
+        """(terms, offset, splits, ats) at the forces f: nu is the residual r0 = r(f) moved by
+        the least change that makes f an exact KKT point of phi over F (with the
+        least-squares multipliers of the tendons on their bounds, as
+        :func:`.realtime.dual_bound` takes them): J >= nu^T r - 0.5 ||nu||^2 holds for every
+        nu (weak duality), and an answer's residual stationarity (up to tol_dual) would
+        otherwise leave a first-order decrease of phi along F, which over the force range
+        exceeds the gap tolerance (measured: the active set's answers). At f the bound is
+        J(f) - 0.5 ||nu - r0||^2. The first splits are at f itself, across the tendons inside
+        their range whose terms are not convex, the largest gaps between term and chord at f
+        first: a box with f as its corner on those tendons holds f as the minimum of its
+        relaxation where f is one of phi's, and closes (measured)."""
         model, m = self.model, self.model.m
         A, B, r0, k, k1 = affine(f)
         W = rd.params.basis
@@ -172,54 +214,112 @@ class BoxCertificate:
         phi = ca.dot(rho, k) + ca.dot(beta, f)
         offset = ca.dot(nu, r0) - 0.5 * ca.dot(nu, nu) - phi
         tol = ca.fmax(REL_GAP * ca.fabs(objective), ABS_GAP)
-        return ca.vertcat(rho, beta, objective - tol - offset), offset
+        # the first splits
+        lo, hi = rd.lo, rd.hi
+        h_lo, h_hi = rho * self._jet(lo)[:, 0] + beta * lo, rho * self._jet(hi)[:, 0] + beta * hi
+        chord = h_lo + (h_hi - h_lo) / (hi - lo) * (f - lo)
+        inner = (f > lo + SPLIT_MARGIN * (hi - lo)) * (f < hi - SPLIT_MARGIN * (hi - lo))
+        gap = ca.if_else(inner * (1 - self._convex(rho)), rho * k + beta * f - chord, 0.0)
+        # a gap that cannot matter: below the tolerance's share (numerically zero rho_i)
+        gap = ca.if_else(gap > tol / (4 * m), gap, 0.0)
+        splits = []
+        for _ in range(self.presplit):
+            index = argmin(-gap, 0.0)[1]  # the largest positive gap, or -1
+            splits.append(index)
+            gap = ca.if_else(ca.DM(range(m)) == index, 0.0, gap)
+        ats = ca.vertcat(
+            *[ca.if_else(ca.DM(range(m)) == j, f, 0.0).T @ ca.DM.ones(m) for j in splits]
+        )
+        return ca.vertcat(rho, beta, objective - tol - offset), offset, ca.vertcat(*splits), ats
 
-    def _box_function(
-        self, rd: RequestData, laws: list[LawBounds], options: RealtimeOptions, prefix: str
-    ) -> ca.Function:
-        model, m = self.model, self.model.m
+    def _lines(
+        self, lo: ca.SX, hi: ca.SX, rho: ca.SX, beta: ca.SX
+    ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+        """(convex, slope, a, b) of a box's convex terms: q_i = a_i k_i(x) + b_i x (+ e_i on a
+        line), a = rho and b = beta where the term is convex, else a = 0 and b = s_i, the slope
+        of the line s_i x + e_i <= h_i(x) on the box (the chord's)."""
+        jet = self._jet
+        convex = self._convex(rho)
+        width = hi - lo
+        narrow = width <= NARROW
+        h_lo, h_hi = rho * jet(lo)[:, 0] + beta * lo, rho * jet(hi)[:, 0] + beta * hi
+        chord = (h_hi - h_lo) / ca.if_else(narrow, 1.0, width)
+        slope = ca.if_else(narrow, rho * jet(lo)[:, 1] + beta, chord)
+        return convex, slope, ca.if_else(convex, rho, 0.0), ca.if_else(convex, beta, slope)
+
+    def _dual(
+        self,
+        G: ca.SX | ca.DM,
+        f0: ca.SX,
+        lo: ca.SX,
+        hi: ca.SX,
+        rho: ca.SX,
+        beta: ca.SX,
+        convex: ca.SX,
+        slope: ca.SX,
+        v: ca.SX,
+    ) -> tuple[ca.SX, ca.SX]:
+        """(the box's bound, the per-tendon minima) from v = q'(x) + the bounds' signed
+        multipliers at any x: pi = G G^T v - v is orthogonal to the torque's plane, and the
+        bound min over the box of sum_i q_i(f_i) + pi_i (f_i - f0_i), tendon by tendon, is
+        valid for every v (weak duality); one minimum per tendon: of h_i + pi_i x where
+        convex, else of h_i - s_i x (the line's e_i)."""
+        pi = G @ (G.T @ v) - v
+        least = self._minima(lo, hi, rho, ca.if_else(convex, beta + pi, beta - slope))
+        c = slope + pi
+        low = ca.if_else(convex, least, least + minimum(c * lo, c * hi))
+        bound = ca.sum1(low) - ca.dot(pi, f0)
+        return ca.if_else(finite(bound), bound, -ca.inf), least
+
+    def _corner_function(self, rd: RequestData, prefix: str) -> ca.Function:
+        """``corner(terms, data, lo, hi, f) -> (bound, closes)``: the box's bound with the
+        multipliers that make f (on the box's faces where it was split) a KKT point of the
+        box's convex problem as nearly as nonnegative multipliers can: the nonnegative least
+        squares of W^T (q'(f) + sum_i sign_i nu_i e_i) over the rows active at f, by
+        ``CORNER_ITER`` primal-dual active-set iterations (each an LS on the free rows, a
+        ridge for the rank r of the rows' Gram matrix). Where f is the minimum of the box's
+        relaxation, the bound is tight and the box closes without an interior point
+        (measured: every first box of awiwi-index's random and stress suites)."""
+        m = self.model.m
+        terms = ca.SX.sym("terms", 2 * m + 1)
+        lo, hi, f = (ca.SX.sym(name, m) for name in ("lo", "hi", "f"))
+        rho, beta, target = terms[:m], terms[m : 2 * m], terms[2 * m]
+        f0, G = rd.params.f0, rd.params.basis
+        convex, slope, a, b = self._lines(lo, hi, rho, beta)
+        g = a * self._jet(f)[:, 1] + b
+        upper, lower = f >= hi - ACTIVE_TOL, f <= lo + ACTIVE_TOL
+        sign = upper - lower * (1 - upper)
+        mask = sign != 0
+        gram = G @ G.T
+        H = ca.diag(sign) @ gram @ ca.diag(sign)
+        q = -ca.diag(sign) @ (gram @ g)  # C^T t with C = rows sign_i G_i, t = -G^T g
+        ridge = RIDGE * (1 + ca.trace(H))
+        free, nu = mask, ca.SX.zeros(m)
+        for _ in range(CORNER_ITER):
+            D = ca.diag(free)
+            L = cholesky(D @ H @ D + ridge * ca.SX.eye(m) + ca.diag(1 - free))
+            nu = cholesky_solve(L, D @ q)
+            lam = H @ nu - q
+            free = mask * ca.if_else(free, nu > 0, lam < 0)
+        lam = sign * maximum(nu, 0.0) * mask
+        bound = self._dual(G, f0, lo, hi, rho, beta, convex, slope, g + lam)[0]
+        return function(
+            f"{prefix}_corner",
+            [terms, rd.d, lo, hi, f],
+            [ca.densify(x) for x in (bound, bound >= target)],
+            ["terms", "data", "lo", "hi", "f"],
+            ["bound", "closes"],
+        )
+
+    def _box_function(self, rd: RequestData, options: RealtimeOptions, prefix: str) -> ca.Function:
+        m = self.model.m
         terms = ca.SX.sym("terms", 2 * m + 1)
         lo, hi, start = (ca.SX.sym(name, m) for name in ("lo", "hi", "start"))
         rho, beta, target = terms[:m], terms[m : 2 * m], terms[2 * m]
         f0, G = rd.params.f0, rd.params.basis
-        spans = list(zip(model.f_min.tolist(), model.f_max.tolist(), strict=True))
-
-        # the laws' jets for forces >= f_min (their continuations below decided away)
-        u = ca.SX.sym("u", m)
-        jet_u = ca.horzcat(*model.tendon_stiffness_jet(CASADI, u))
-        jet_u = decide_above(jet_u, u, rd.lo)
-
-        def jet(x: ca.SX) -> ca.SX:
-            """[k, k', k''] (m x 3) at forces x >= f_min."""
-            return ca.substitute(jet_u, u, x)
-
-        def h(x: ca.SX) -> ca.SX:
-            return rho * jet(x)[:, 0] + beta * x
-
-        # convex where rho_i k_i'' >= 0 on the whole range (k'' between its range's ends)
-        curvature = [
-            law.derivative_ranges(a, b)[2] for law, (a, b) in zip(laws, spans, strict=True)
-        ]
-        k2_lo, k2_hi = (ca.DM([c[e] for c in curvature]) for e in (0, 1))
-        convex = ca.if_else(rho >= 0, rho * k2_lo >= 0, rho * k2_hi >= 0)
+        jet = self._jet
+        convex, slope, a, b = self._lines(lo, hi, rho, beta)
         width = hi - lo
-        narrow = width <= NARROW
-        chord = (h(hi) - h(lo)) / ca.if_else(narrow, 1.0, width)
-        slope = ca.if_else(narrow, rho * jet(lo)[:, 1] + beta, chord)
-
-        def minima(a: ca.SX, b: ca.SX) -> ca.SX:
-            return ca.vertcat(
-                *[
-                    box_minimum(law, span, lo[i], hi[i], a[i], b[i])
-                    for i, (law, span) in enumerate(zip(laws, spans, strict=True))
-                ]
-            )
-
-        floor = minima(rho, beta - slope)  # the lines: s_i x + e_i <= h_i(x) on the box
-        # each q_i = a_i k_i(x) + b_i x (+ e_i on a line): a = rho, b = beta where convex, else
-        # a = 0, b = the line's slope; so no select inside the iterations
-        a = ca.if_else(convex, rho, 0.0)
-        b = ca.if_else(convex, beta, slope)
         scale = ca.fabs(target)  # of the objective: the floor of the centring target
 
         frame = kernel_frame(G)
@@ -240,23 +340,16 @@ class BoxCertificate:
         point = clip(g, lo, hi)
         k = jet(point)
         v = a * k[:, 1] + b + z[m:] - z[:m]  # the gradient plus the bounds' signed multipliers
-        pi = G @ (G.T @ v) - v
-        c = slope + pi
-        low = ca.if_else(convex, minima(rho, beta + pi), floor + minimum(c * lo, c * hi))
-        bound = ca.sum1(low) - ca.dot(pi, f0)
-        bound = ca.if_else(finite(bound), bound, -ca.inf)
+        bound, least = self._dual(G, f0, lo, hi, rho, beta, convex, slope, v)
         terms_at = rho * k[:, 0] + beta * point
         below = in_box(g, lo, hi, PRIMAL_TOL) * (ca.sum1(terms_at) < target)
         verdict = ca.if_else(bound >= target, CLOSED, ca.if_else(below, BELOW, SPLIT))
         # the split: the largest gap between a line and its term at the point
-        gap = (1 - convex) * (terms_at - slope * point - floor)
+        gap = (1 - convex) * (terms_at - slope * point - least)
         inner = (point > lo + SPLIT_MARGIN * width) * (point < hi - SPLIT_MARGIN * width)
         at_i = ca.if_else(inner, point, 0.5 * (lo + hi))
-        best, split, at = gap[0], ca.SX(0), at_i[0]
-        for i in range(1, m):
-            larger = gap[i] > best
-            best = ca.if_else(larger, gap[i], best)
-            split, at = ca.if_else(larger, i, split), ca.if_else(larger, at_i[i], at)
+        split = maximum(argmin(-gap, ca.inf)[1], 0.0)  # the largest gap (the first tendon: none)
+        at = ca.if_else(ca.DM(range(m)) == split, at_i, 0.0).T @ ca.DM.ones(m)
         return function(
             f"{prefix}_box",
             [terms, rd.d, lo, hi, start],
@@ -266,22 +359,41 @@ class BoxCertificate:
         )
 
     def functions(self) -> list[ca.Function]:
-        return [self.relax, self.box]
+        return [self.relax, self.corner, self.box]
 
     @cached_property
     def evaluators(self) -> dict[str, Evaluator]:
         """The functions :meth:`run` calls, on NumPy values (:class:`.Evaluator`)."""
-        return {name: Evaluator(getattr(self, name)) for name in ("relax", "box")}
+        return {name: Evaluator(getattr(self, name)) for name in ("relax", "corner", "box")}
 
     def run(self, f: np.ndarray, data: np.ndarray, full: bool = False) -> tuple[float, int]:
         """(a lower bound on the (7.6) optimum from the forces f, the boxes evaluated): the
         drivers' loop (the C driver's is the same; module docstring). ``full``: every box of
         the budget, each split (the worst case's count)."""
         ev, model = self.evaluators, self.model
-        terms, offset = ev["relax"](f, data)
-        # the open boxes: (parent's bound, lo, hi, start)
+        terms, offset, splits, ats = ev["relax"](f, data)
+        # the open boxes: (parent's bound, lo, hi, start); the first splits at f
         queue = [(-math.inf, model.f_min.copy(), model.f_max.copy(), np.asarray(f, float))]
-        closed, count = math.inf, 0
+        for j, at in zip(
+            np.atleast_1d(splits).astype(int).tolist(), np.atleast_1d(ats), strict=True
+        ):
+            if j >= 0:  # every box halved at f_j: the left halves, then the right ones
+                lefts, rights = [], []
+                for key, lo, hi, start in queue:
+                    left_hi, right_lo = hi.copy(), lo.copy()
+                    left_hi[j] = right_lo[j] = at
+                    lefts.append((key, lo, left_hi, start))
+                    rights.append((key, right_lo, hi, start))
+                queue = lefts + rights
+        # the first boxes' corner bounds at f: those that close need no interior point
+        closed, count, first = math.inf, 0, []
+        for _, lo, hi, start in queue:
+            bound, closes = ev["corner"](terms, data, lo, hi, f)
+            if closes and not full:
+                closed = min(closed, float(bound))
+            else:
+                first.append((float(bound), lo, hi, start))
+        queue = first
         while queue and count < self.boxes:
             best = min(range(len(queue)), key=lambda i: queue[i][0])  # the first lowest
             key, lo, hi, start = queue[best]
@@ -308,7 +420,9 @@ __all__ = [
     "BELOW",
     "BOX_ITER",
     "CLOSED",
+    "CORNER_ITER",
     "NARROW",
+    "PRESPLIT",
     "SPLIT",
     "SPLIT_MARGIN",
     "VERDICT_NAMES",

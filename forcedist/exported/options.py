@@ -46,10 +46,12 @@ class RealtimeOptions:
     tol: float = 1.0e-10
     tol_dual: float = 1.0e-6
     fallback_iter: int = 30  #: iteration cap of the closest-torque fallback (.closest_torque)
-    #: boxes of the certificate's search on the first start's answer at most
-    #: (:mod:`.box_certificate`); 0: the Lagrangian bound alone. Measured on awiwi-index's
-    #: random suite: 31 boxes certified every request that the Lagrangian bound did not
-    boxes: int = 32
+    #: interior-point boxes of the certificate's search on the first start's answer at most,
+    #: after its corner bounds (:mod:`.box_certificate`); 0: no search, the Lagrangian bound
+    #: alone. The corner bounds certify awiwi-index's random and stress requests with none;
+    #: on 40 random awiwi-thumb requests 4, 8, 16 and 32 boxes certified 12, 13, 17 and 17
+    #: single-start answers, on 40 sheath-hand ones 22, 26, 27 and 28
+    boxes: int = 16
 
     def __post_init__(self) -> None:
         check_iterations(self, "max_iter", "start_iter", "fallback_iter")

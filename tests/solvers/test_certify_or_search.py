@@ -26,10 +26,10 @@ FINGER = str(Path(__file__).resolve().parents[2] / "examples" / "finger-3t" / "h
 @pytest.mark.parametrize(
     ("name", "count", "q_range", "boxes", "labels_seen"),
     [
-        (FINGER, 24, 0.4, 32, {Optimality.CERTIFIED, Optimality.LOCAL}),
+        (FINGER, 24, 0.4, 16, {Optimality.CERTIFIED, Optimality.LOCAL}),
         ("awiwi-index", 8, 0, 0, {Optimality.CERTIFIED, Optimality.LOCAL}),
         # the box search certifies the answers the Lagrangian bound leaves local
-        ("awiwi-index", 8, 0, 32, {Optimality.CERTIFIED}),
+        ("awiwi-index", 8, 0, 16, {Optimality.CERTIFIED}),
     ],
 )
 @pytest.mark.parametrize("method", ["realtime", "active-set"])
@@ -100,7 +100,7 @@ def test_batch_certificates_equal_one_at_a_time():
     K = np.stack([r.K_des for r in requests])
     q = np.tile(model.q_nominal, (len(requests), 1))
     shares = {}
-    for boxes in (0, 32):
+    for boxes in (0, 16):
         fns = make_solver("realtime", model, options={"boxes": boxes}).impl.functions
         F, codes, ks, low, gap, certified = fns.run_batch(tau, K, q)
         for i, req in enumerate(requests):
@@ -111,4 +111,4 @@ def test_batch_certificates_equal_one_at_a_time():
             assert gap[i] == pytest.approx(a.gap, rel=1e-9, abs=1e-12)
         shares[boxes] = certified.tolist()
     assert set(shares[0]) == {True, False}
-    assert all(shares[32])
+    assert all(shares[16])

@@ -289,14 +289,20 @@ def test_scip_refuses_piecewise_laws():
 
 
 @pytest.mark.parametrize(
-    ("solver", "label"),
-    [("global", "certified"), ("ipopt", "local"), ("realtime", "local"), ("qp-affine", "none")],
+    ("solver", "label", "options"),
+    [
+        ("global", "certified", {}),
+        ("ipopt", "local", {}),
+        ("realtime", "certified", {}),  # by the box search
+        ("realtime", "local", {"boxes": 0}),  # the Lagrangian bound alone leaves these local
+        ("qp-affine", "none", {}),
+    ],
 )
-def test_optimality_labels(solver, label):
+def test_optimality_labels(solver, label, options):
     """Each answer says what is known of its optimality; a certified one carries the bound."""
     model = get_model("awiwi-index")
     for req in random_requests(model, 2, seed=2):
-        result = make_solver(solver, model).run(req)
+        result = make_solver(solver, model, options=options).run(req)
         assert result.optimality == label
         if label == "certified":
             assert result.lower_bound <= result.metrics.objective + 1e-12
