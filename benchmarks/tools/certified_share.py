@@ -7,7 +7,9 @@ single start, and the soundness check: no lower bound above J*, no certified ans
 more than its gap. The trajectory is solved tick by tick, warm-started, as the bench runs it.
 
     .venv/bin/python benchmarks/tools/certified_share.py --model awiwi-index \
-        --suite random trajectory stress [--solver active-set]
+        --suite random trajectory stress [--solver active-set] [--option boxes=0 ...]
+
+(``--option boxes=0``: the Lagrangian bound alone, as before the box search of issue 22.)
 """
 
 from __future__ import annotations
@@ -25,13 +27,15 @@ from forcedist.problem import Optimality, Status
 from forcedist.solve import make_solver
 
 
-def measure(model_name: str, suite_name: str, solver_name: str) -> dict:
+def measure(
+    model_name: str, suite_name: str, solver_name: str, options: dict | None = None
+) -> dict:
     cfg = load_config()
     model = get_model(resolve_model(model_name))
     suite = make_suite(suite_name, model, dict(cfg.suite(suite_name)), cfg.seed)
     cache = load_cache(cache_path(REFERENCE_DIR, model, suite_name))
-    solver = make_solver(solver_name, model)
-    single = make_solver(solver_name, model, options={"multistart": False})
+    solver = make_solver(solver_name, model, options=options or {})
+    single = make_solver(solver_name, model, options={**(options or {}), "multistart": False})
     rows, left_out, prev, prev_single = [], 0, None, None
     for case in suite.cases:
         res = solver.run(case.request, prev if suite.chained else None)
@@ -82,13 +86,15 @@ def main() -> int:
     parser.add_argument("--model", default="awiwi-index")
     parser.add_argument("--suite", nargs="+", default=["random"])
     parser.add_argument("--solver", default="realtime")
+    parser.add_argument("--option", action="append", default=[], help="solver option k=v")
     args = parser.parse_args()
+    options = dict(pair.split("=", 1) for pair in args.option)
     bad = 0
     for suite_name in args.suite:
-        r = measure(args.model, suite_name, args.solver)
+        r = measure(args.model, suite_name, args.solver, options)
         bad += r["unsound"]
         print(
-            f"{r['model']} {r['suite']} {args.solver}: {r['requests']} requests "
+            f"{r['model']} {r['suite']} {args.solver} {options or ''}: {r['requests']} requests "
             f"({r['left_out']} left out), certified {r['certified']:.1%}, unsound "
             f"{r['unsound']}, at optimum {r['at_optimum']:.1%}, iterations median "
             f"{r['iterations_median']:g} mean {r['iterations_mean']:.1f} (single start mean "

@@ -2,45 +2,63 @@
 bound of :mod:`forcedist.kernel.linearized` in generated code, a fixed-size branch and bound
 over boxes of forces (issue 22, "certify or search").
 
-With nu = r(f^) the residual at a start's answer f^, rho = A^T nu and beta = B^T nu (the
-residual is affine in (k_t, f): :func:`.realtime.affine_residual`), the convexity of
-0.5 ||.||^2 gives for every feasible f
+For any nu (weak duality, 0.5 ||r||^2 >= nu^T r - 0.5 ||nu||^2) and y(f) = A k_t(f) + B f (the
+residual r = y - c is affine in (k_t, f): :func:`.realtime.affine_residual`),
 
-    J(f) >= J(f^) - phi(f^) + phi(f),    phi(f) = sum_i h_i(f_i),  h_i(x) = rho_i k_i(x) + beta_i x,
+    J(f) >= offset + phi(f),  phi(f) = nu^T y(f) = sum_i h_i(f_i),
+    h_i(x) = rho_i k_i(x) + beta_i x,
 
-so J* >= J(f^) - phi(f^) + min_F phi over the torque's polytope F = {f0 + W alpha, f_min <= f
-<= f_max}. The search bounds min_F phi from below box by box. In a box [l, u] of forces each
-term is replaced by a convex function below it: h_i itself where it is convex on the tendon's
-whole force range (rho_i k_i'' >= 0 there: for the quadratic spring, rho_i <= 0), else the
-line s_i x + e_i with s_i the chord's slope over [l_i, u_i] and e_i = min over [l_i, u_i] of
-h_i(x) - s_i x (:func:`forcedist.kernel.certificate.box_minimum`; the chord itself where h_i is
-concave). The convex problem
+rho = A^T nu, beta = B^T nu, so J* >= offset + min_F phi over the torque's polytope
+F = {f0 + W alpha, f_min <= f <= f_max}. ``relax`` takes nu at a start's answer f^: its residual,
+moved by the least change that makes f^ an exact KKT point of phi over F (then the bound at f^
+is J(f^) to second order in the answer's stationarity residual; :meth:`BoxCertificate._relaxation`).
+
+The search bounds min_F phi from below box by box. In a box [l, u] of forces each term is
+replaced by a convex function below it: h_i itself where it is convex on the tendon's whole force
+range (rho_i k_i'' >= 0 there: for the quadratic spring, rho_i <= 0), else the line s_i x + e_i
+with s_i the chord's slope over [l_i, u_i] and e_i = min over [l_i, u_i] of h_i(x) - s_i x
+(:func:`forcedist.kernel.certificate.box_minimum`; the chord itself where h_i is concave). Any
+multipliers bound the box's convex problem
 
     min_alpha  sum_i q_i(f_i),   f = f0 + W alpha,   l <= f <= u
 
-is solved by ``BOX_ITER`` iterations of the interior point of :mod:`.interior_point` (its
-predictor-corrector and fraction-to-boundary rule, Newton's model of the separable objective,
-no line search), unrolled, from the parent box's point; and its minimum is bounded below by
-the Lagrangian dual at the iterate's multipliers, exactly as :func:`.realtime.dual_bound` does
-for the whole range: with v = q'(f) + (z_u - z_l) and pi = W W^T v - v (so pi^T (f - f0) = 0 on
-F), min over the box of sum_i q_i(f_i) + pi_i (f_i - f0_i), tendon by tendon and exact. That is
-a valid bound whatever the iterate's accuracy.
+from below by its Lagrangian dual, exactly as :func:`.realtime.dual_bound` does for the whole
+range: with v = q'(x) + the bounds' signed multipliers at any x and pi = W W^T v - v (so
+pi^T (f - f0) = 0 on F), min over the box of sum_i q_i(f_i) + pi_i (f_i - f0_i), tendon by tendon
+and exact; valid whatever the multipliers' accuracy. The boxes get their multipliers in three
+ways, cheapest first:
 
-A box closes when its bound reaches ``target`` = phi(f^) - gap_tolerance(J(f^)); it proves
-that the linearised bound cannot certify f^ when the iterate is in the box and has phi below
-the target (a feasible point: stop); else it is split across the tendon whose line lies
-farthest below its term at the iterate, at the iterate's force (the middle when that is within
-``SPLIT_MARGIN`` of an end). The search takes the open box of the lowest bound first (the first
-of equal ones; a taken box's slot gets the last entry) and evaluates at most ``boxes`` boxes
-(:class:`.RealtimeOptions`); its bound is the smallest of the closed boxes' bounds and the open
-boxes' parents' bounds. The loop is :meth:`BoxCertificate.run`; the C driver repeats it. The
-drivers run it once, on the first start's answer when that converged in bounds and its
-Lagrangian bound did not certify it, and take the larger bound (:mod:`.driver`).
+- the first boxes: f^ split across up to ``PRESPLIT`` tendons inside their range whose terms are
+  not convex (the largest gaps between term and chord at f^ first), up to 2^PRESPLIT boxes with
+  f^ as their corner on those tendons;
+- each first box's corner bound (``corner``): the multipliers that make f^ a KKT point of the
+  box's convex problem as nearly as nonnegative ones can (a nonnegative least squares over the
+  rows active at f^, ``CORNER_ITER`` primal-dual active-set iterations): tight where f^ is the
+  minimum of the box's relaxation;
+- a box left open (``box``): ``BOX_ITER`` unrolled iterations of the interior point of
+  :mod:`.interior_point` on its convex problem (its predictor-corrector and fraction-to-boundary
+  rule, Newton's model of the separable objective, no line search), from the parent's point,
+  bounded at the last iterate's multipliers.
 
-Measured on 40 feasible requests each (single start, ``benchmarks/tools/certified_share.py``):
-the figures are in the closing note of issue 22 and the docs. A law with too many pieces for
-exact minima (:data:`forcedist.kernel.certificate.MAX_PIECES`) or without interval bounds gets
-no search (``boxes`` 0)."""
+A box closes when its bound reaches ``target`` = J(f^) - gap_tolerance(J(f^)) - offset; an
+interior-point box proves that this bound cannot certify f^ when its iterate is in the box and
+has phi below the target (a feasible point: stop); else it is split across the tendon whose line
+lies farthest below its term at the iterate, at the iterate's force (the middle when that is
+within ``SPLIT_MARGIN`` of an end). The search takes the open box of the lowest bound first (the
+first of equal ones; a taken box's slot gets the last entry) and evaluates at most ``boxes``
+interior-point boxes (:class:`.RealtimeOptions`); its bound is offset plus the smallest of the
+closed boxes' bounds and the open boxes' parents' bounds. The loop is :meth:`BoxCertificate.run`;
+the C driver repeats it. The drivers run it once, on the first start's answer when that
+converged in bounds and its Lagrangian bound did not certify it, and take the larger bound
+(:mod:`.driver`).
+
+Measured (``benchmarks/tools/certified_share.py``, every suite with a certified reference): the
+corner bounds close every first box of awiwi-index's random and stress requests, so that the
+search certifies them with no interior-point box; the shares per model and suite are in the
+docs' Multimodality page. A law with too many pieces for exact minima
+(:data:`forcedist.kernel.certificate.MAX_PIECES`: the calibrated hand's) or without interval
+bounds gets no search.
+"""
 
 from __future__ import annotations
 
@@ -110,6 +128,17 @@ NARROW = 1.0e-12
 
 #: ``affine(f) -> (A, B, nu, k_t, k_t')`` at symbolic forces (:func:`.realtime.affine_residual`)
 Affine = Callable[[ca.SX], tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]]
+
+
+def active_multipliers(W: ca.SX | ca.DM, active: ca.SX, grad: ca.SX) -> ca.SX:
+    """The signed multipliers of the force rows active at a point (``active`` 0/1 per tendon)
+    for the gradient ``grad``: the least squares (ridge ``RIDGE``) of W^T (grad + lam) = 0 with
+    lam on the active tendons, :func:`forcedist.kernel.certificate.multipliers` as an
+    expression, solved as lam = -D W (W^T D W + RIDGE I)^-1 W^T grad (D = diag(active); the
+    same as the m x m normal equations, an r x r system)."""
+    r = W.shape[1]
+    L = cholesky(W.T @ ca.diag(active) @ W + RIDGE * ca.SX.eye(r))
+    return -ca.diag(active) @ (W @ cholesky_solve(L, W.T @ grad))
 
 
 def search_laws(rd: RequestData) -> list[LawBounds] | None:
@@ -201,9 +230,8 @@ class BoxCertificate:
         W = rd.params.basis
         Jf = A @ ca.diag(k1) + B  # dy/df
         active = (f <= model.f_min + ACTIVE_TOL) + (f >= model.f_max - ACTIVE_TOL)
-        DW = ca.diag(active) @ W
         grad = Jf.T @ r0
-        lam = cholesky_solve(cholesky(DW @ DW.T + RIDGE * ca.SX.eye(m)), -DW @ (W.T @ grad))
+        lam = active_multipliers(W, active, grad)
         e = W.T @ (grad + lam)  # the stationarity residual in F
         M = W.T @ Jf.T
         MMt = M @ M.T
@@ -276,8 +304,8 @@ class BoxCertificate:
         multipliers that make f (on the box's faces where it was split) a KKT point of the
         box's convex problem as nearly as nonnegative multipliers can: the nonnegative least
         squares of W^T (q'(f) + sum_i sign_i nu_i e_i) over the rows active at f, by
-        ``CORNER_ITER`` primal-dual active-set iterations (each an LS on the free rows, a
-        ridge for the rank r of the rows' Gram matrix). Where f is the minimum of the box's
+        ``CORNER_ITER`` primal-dual active-set iterations (each an LS on the free rows, with
+        a ridge: more than r free rows are dependent). Where f is the minimum of the box's
         relaxation, the bound is tight and the box closes without an interior point
         (measured: every first box of awiwi-index's random and stress suites)."""
         m = self.model.m
@@ -290,16 +318,17 @@ class BoxCertificate:
         upper, lower = f >= hi - ACTIVE_TOL, f <= lo + ACTIVE_TOL
         sign = upper - lower * (1 - upper)
         mask = sign != 0
-        gram = G @ G.T
-        H = ca.diag(sign) @ gram @ ca.diag(sign)
-        q = -ca.diag(sign) @ (gram @ g)  # C^T t with C = rows sign_i G_i, t = -G^T g
-        ridge = RIDGE * (1 + ca.trace(H))
+        # min ||C nu - t|| over nu >= 0 on the active rows: C = G^T diag(sign), t = -G^T g; each
+        # LS on the free rows F as nu_F = C_F^T (C_F C_F^T + ridge)^-1 t, an r x r system
+        # (C_F C_F^T = G^T diag(F) G: sign^2 = 1)
+        r = G.shape[1]
+        C, t = G.T @ ca.diag(sign), -G.T @ g
+        ridge = RIDGE * (1 + ca.sum1(mask))
         free, nu = mask, ca.SX.zeros(m)
         for _ in range(CORNER_ITER):
-            D = ca.diag(free)
-            L = cholesky(D @ H @ D + ridge * ca.SX.eye(m) + ca.diag(1 - free))
-            nu = cholesky_solve(L, D @ q)
-            lam = H @ nu - q
+            L = cholesky(G.T @ ca.diag(free) @ G + ridge * ca.SX.eye(r))
+            nu = free * (C.T @ cholesky_solve(L, t))
+            lam = C.T @ (C @ nu - t)  # the gradient of 0.5 ||C nu - t||^2
             free = mask * ca.if_else(free, nu > 0, lam < 0)
         lam = sign * maximum(nu, 0.0) * mask
         bound = self._dual(G, f0, lo, hi, rho, beta, convex, slope, g + lam)[0]
@@ -427,5 +456,6 @@ __all__ = [
     "SPLIT_MARGIN",
     "VERDICT_NAMES",
     "BoxCertificate",
+    "active_multipliers",
     "search_laws",
 ]

@@ -70,8 +70,10 @@ tick's basin unless another is clearly better; :func:`.driver.keep_score`); the 
 the chosen iterate is not primal feasible. Two rules cut the further starts short without
 changing the answer beyond tolerance: none runs once the chosen answer is certified by the best
 bound of the starts so far ("certify or search": no start can then be lower by more than the
-gap tolerance), and one stops when its iterate comes within ``JOIN_FRAC`` of the smallest force
-range of a converged start's answer (it is converging there; :mod:`.driver`).
+gap tolerance; the first start's bound is the larger of its Lagrangian bound and the box
+search's, :mod:`.box_certificate`, which runs where the former does not certify), and one
+stops when its iterate comes within ``JOIN_FRAC`` of the smallest force range of a converged
+start's answer (it is converging there; :mod:`.driver`).
 ``multistart = False`` runs start 0 only (the single-start solver, certified or local too).
 The exported C driver of :mod:`forcedist.codegen` is the same loop around the same functions.
 ``solve_batch`` maps, per start, a fixed-count ``fold`` of the same step with the drivers'
@@ -86,7 +88,8 @@ solver's gap (max(1e-6 J, 1e-9)), with its ``lower_bound`` and ``gap``; the othe
 minima (the docs' Multimodality page), and the structured starts find the global one on every
 request of the benchmark's suites measured against the certified references
 (``benchmarks/tools/check_realtime.py``), which is a measurement, not a certificate (``global``
-certifies them). The max-norm (7.10) is not handled
+certifies them). The search's worst case adds its boxes to the iterations' (the C driver's
+worst-case build counts them too). The max-norm (7.10) is not handled
 (``norm = "max"`` is refused). An infeasible torque returns the in-bounds forces minimising the
 2-norm torque error (the LP of :mod:`forcedist.feasibility` minimises the max-abs error; the QP
 is what fits in fixed-size generated code).
@@ -105,7 +108,7 @@ import numpy as np
 from forcedist.backend import CASADI, Expr, Ops
 from forcedist.errors import UsageError
 from forcedist.exported.active_set import BoxActiveSet
-from forcedist.exported.box_certificate import BoxCertificate, search_laws
+from forcedist.exported.box_certificate import BoxCertificate, active_multipliers, search_laws
 from forcedist.exported.driver import (
     AT_CAP,
     INVALID_INPUT,
@@ -122,8 +125,6 @@ from forcedist.exported.interior_point import PRIMAL_TOL, BoxIP, LocalResidual
 from forcedist.exported.options import C_INT_MAX, RealtimeOptions
 from forcedist.exported.request import RequestData
 from forcedist.exported.sx import (
-    cholesky,
-    cholesky_solve,
     clip,
     function,
     in_box,
@@ -134,7 +135,6 @@ from forcedist.formulations.base import Formulation, Params, StiffnessOptions
 from forcedist.kernel.certificate import (
     ACTIVE_TOL,
     MAX_PIECES,
-    RIDGE,
     law_minimum,
     piece_count,
 )
@@ -436,15 +436,12 @@ def dual_bound(
     at the in-bounds forces f with the multipliers of
     :func:`forcedist.kernel.certificate.multipliers`, as a CasADi expression (at least 0; the
     residual is affine in (k_t, f), A and B are its two Jacobians)."""
-    m = model.m
     A, B, nu, k, k1 = affine_residual(model, formulation, fopts, params, f)
     rho = A.T @ nu
     W = params.basis
     grad = rho * k1 + B.T @ nu  # grad_f J
     active = (f <= model.f_min + ACTIVE_TOL) + (f >= model.f_max - ACTIVE_TOL)
-    DW = ca.diag(active) @ W
-    L = cholesky(DW @ DW.T + RIDGE * ca.SX.eye(m))
-    lam = cholesky_solve(L, -DW @ (W.T @ grad))
+    lam = active_multipliers(W, active, grad)
     v = grad + lam
     pi = W @ (W.T @ v) - v
     b = B.T @ nu + pi

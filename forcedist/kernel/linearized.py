@@ -29,10 +29,9 @@ certify f^.
 
 The result is a sound lower bound on the (7.6) optimum, at least the Lagrangian bound of
 :func:`.certificate.certify`; certified by the same rule (:func:`.certificate.gap_tolerance`).
-The global solver tries it before its tree (:mod:`forcedist.solvers.branch_bound`). Python
-only: the generated real-time solvers (and so C) still certify by the Lagrangian bound; the
-LPs per request (median 7, at most 31 on awiwi-index random requests) are what a fixed-size
-version would have to fit.
+The global solver tries it before its tree (:mod:`forcedist.solvers.branch_bound`). The
+generated real-time solvers (and so C) compute the same bound by a fixed-size search of their
+own, without LPs (:mod:`forcedist.exported.box_certificate`).
 """
 
 from __future__ import annotations
