@@ -87,6 +87,8 @@ def test_solved_only_when_the_judge_accepts(index, requests, name, formulation, 
         ("realtime", "7.6", {"max_iter": "0"}, "invalid option: max_iter must be from 1 to"),
         ("realtime", "7.6", {"start_iter": "0"}, "invalid option: start_iter must be from 1 to"),
         ("realtime", "7.6", {"multistart": "2"}, "option 'multistart' must be true or false"),
+        ("realtime", "7.6", {"boxes": "-1"}, "invalid option: boxes must be from 0 to 4096"),
+        ("c:realtime", "7.6", {"boxes": "5000"}, "invalid option: boxes must be from 0 to 4096"),
     ],
 )
 def test_bad_options_are_refused_at_make_time(index, name, formulation, options, message):
