@@ -33,7 +33,7 @@ from forcedist.codegen import firmware, manifest
 from forcedist.codegen.manifest import BUILD_FLAGS, MANIFEST
 from forcedist.errors import FieldError, UsageError
 from forcedist.exported import EXPORTS, build_export, resolve_export
-from forcedist.exported.box_certificate import VERDICT_NAMES
+from forcedist.exported.box_certificate import VERDICT_NAMES, WHOLE_AFTER
 from forcedist.exported.driver import FLAG_NAMES, KEPT_START, Exported
 from forcedist.exported.request import INPUT_LIMIT
 from forcedist.model import HandModel
@@ -341,6 +341,7 @@ def _variables(fns: Exported, key: str, prefix: str, model_arg: str) -> dict[str
         "kept": len(KEPT_START),
         "boxes": boxes,
         "presplit": presplit,
+        "whole_after": WHOLE_AFTER,
         "kept_start": ", ".join(_c_double(x) for x in KEPT_START),
         "flag_enum": ", ".join(f"{prefix.upper()}_{n} = {v}" for v, n in enumerate(FLAG_NAMES)),
         "verdict_enum": ", ".join(

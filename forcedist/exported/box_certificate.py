@@ -40,6 +40,11 @@ ways, cheapest first:
   rule, Newton's model of the separable objective, no line search), from the parent's point,
   bounded at the last iterate's multipliers.
 
+Once ``WHOLE_AFTER`` first boxes stay open after their corner bounds, the whole force range
+gets a ``box``: closed, it certifies at once; a feasible point below the target proves that no
+split can certify, and the search ends with that box's bound (so the search gives up early where
+the relaxation is too weak: the thumb's random requests).
+
 A box closes when its bound reaches ``target`` = J(f^) - gap_tolerance(J(f^)) - offset; an
 interior-point box proves that this bound cannot certify f^ when its iterate is in the box and
 has phi below the target (a feasible point: stop); else it is split across the tendon whose line
@@ -47,10 +52,11 @@ lies farthest below its term at the iterate, at the iterate's force (the middle 
 within ``SPLIT_MARGIN`` of an end). The search takes the open box of the lowest bound first (the
 first of equal ones; a taken box's slot gets the last entry) and evaluates at most ``boxes``
 interior-point boxes (:class:`.RealtimeOptions`); its bound is offset plus the smallest of the
-closed boxes' bounds and the open boxes' parents' bounds. The loop is :meth:`BoxCertificate.run`;
-the C driver repeats it. The drivers run it once, on the first start's answer when that
-converged in bounds and its Lagrangian bound did not certify it, and take the larger bound
-(:mod:`.driver`).
+closed boxes' bounds and the open boxes' parents' bounds (the whole range's box counts as
+one of the ``boxes``). The loop is :meth:`BoxCertificate.run`;
+the C driver repeats it. The drivers run it once, where ``choose`` says so (its ``search``
+output, :func:`.driver.choose_function`: on the first start's answer when that converged in
+bounds and its Lagrangian bound did not certify it), and ``choose`` takes the larger bound.
 
 Measured (``benchmarks/tools/certified_share.py``, every suite with a certified reference): the
 corner bounds close every first box of awiwi-index's random and stress requests, so that the
@@ -123,6 +129,15 @@ SPLIT_MARGIN = 1.0e-3
 CORNER_ITER = 3
 #: the first splits: at most this many tendons (so at most 2^PRESPLIT first boxes)
 PRESPLIT = 4
+#: once this many first boxes stay open after their corner bounds, the whole force range gets
+#: an interior-point box: closed, it certifies; a feasible point below the target ends the
+#: search (no split can certify). Measured on the 192 searched requests of awiwi-thumb's random
+#: suite (interior-point boxes / corners / certified): never 658 / 2117 / 21, after 1 open box
+#: 595 / 623 / 20, 2: 586 / 812 / 20, 3: 578 / 1129 / 21; on its trajectory's 1182 searched
+#: ticks 11504 / 2470 / 1113 never, 12606 / 2365 / 1112 after 1, 11492 / 2395 / 1113 after 3;
+#: unchanged on awiwi-index's random suite (its corners close), within 1 % of the boxes on the
+#: sheath hand's and finger-3t's
+WHOLE_AFTER = 3
 #: a box narrower than this (N) takes the tangent at its lower end as its line's slope
 NARROW = 1.0e-12
 
@@ -414,14 +429,20 @@ class BoxCertificate:
                     lefts.append((key, lo, left_hi, start))
                     rights.append((key, right_lo, hi, start))
                 queue = lefts + rights
-        # the first boxes' corner bounds at f: those that close need no interior point
+        # the first boxes' corner bounds at f: those that close need no interior point; once
+        # WHOLE_AFTER have not, the whole range's box may end the search
         closed, count, first = math.inf, 0, []
         for _, lo, hi, start in queue:
             bound, closes = ev["corner"](terms, data, lo, hi, f)
             if closes and not full:
                 closed = min(closed, float(bound))
-            else:
-                first.append((float(bound), lo, hi, start))
+                continue
+            first.append((float(bound), lo, hi, start))
+            if len(first) == WHOLE_AFTER:
+                whole, verdict, *_ = ev["box"](terms, data, model.f_min, model.f_max, f)
+                count = 1
+                if verdict != SPLIT and not full:
+                    return float(offset) + float(whole), count
         queue = first
         while queue and count < self.boxes:
             best = min(range(len(queue)), key=lambda i: queue[i][0])  # the first lowest
@@ -455,6 +476,7 @@ __all__ = [
     "SPLIT",
     "SPLIT_MARGIN",
     "VERDICT_NAMES",
+    "WHOLE_AFTER",
     "BoxCertificate",
     "active_multipliers",
     "search_laws",

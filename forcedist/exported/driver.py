@@ -1,7 +1,7 @@
 """The driver protocol of every exported solver (:class:`Exported`): the status codes, the
 drivers' rules written once as CasADi functions (when a start ends, :func:`advance_function`;
-which start's answer is kept, its certificate and when the search ends,
-:func:`choose_function`), which the loop :meth:`Exported.run` and the batch (through
+which start's answer is kept, its certificate, when the certificate's search runs and when
+the starts end, :func:`choose_function`), which the loop :meth:`Exported.run` and the batch (through
 :func:`stepper`: ``step`` and ``advance`` in one function, one call per iteration, folded for
 the batch) and the exported C driver (``step``, then ``advance``) all call, and the batch
 inputs (:func:`batch_arrays`)."""
@@ -123,10 +123,10 @@ def advance_function(prefix: str, size: int, r: int, starts: int, join_tol: floa
     )
 
 
-def choose_function(prefix: str) -> ca.Function:
+def choose_function(prefix: str, searches: bool) -> ca.Function:
     """``<prefix>_choose(index, have_prev, candidate, kept) -> (take, kept_next, lower_bound,
-    gap, certified, done)``: the drivers' choice between starts (Python, the batch and C call
-    it; written once). ``candidate`` = [ran, converged, solved, need_fallback, objective,
+    gap, certified, done, search)``: the drivers' choice between starts (Python, the batch and
+    C call it; written once). ``candidate`` = [ran, converged, solved, need_fallback, objective,
     bound] of start ``index`` (``ran`` 0: it joined a converged start or was skipped, and
     changes nothing; ``converged``: the loop's flag said so; ``solved``: the solver's own final
     test; ``bound``: its lower bound on the (7.6) optimum); ``kept`` the record of the answer
@@ -137,7 +137,11 @@ def choose_function(prefix: str) -> ca.Function:
     (:func:`certify_function`), certified only when it is solved and needs no fallback.
     ``done``: no further start is to run: the kept answer needs the fallback (only the first
     start's can: an infeasible torque, where no start can do better), or it is certified (no
-    start can be lower by more than the gap tolerance)."""
+    start can be lower by more than the gap tolerance). ``search`` (only where ``searches``:
+    the solver has a :class:`.BoxCertificate`): the certificate's search is to run on this
+    answer, the first start's, converged in bounds and not certified; the drivers run it once
+    and call ``choose`` again with its bound in ``bound`` and ``kept_next`` as ``kept`` (for
+    the first start the same record, the best bound now the larger of the two)."""
     index, have = ca.SX.sym("index"), ca.SX.sym("have_prev")
     cand, kept = ca.SX.sym("candidate", 6), ca.SX.sym("kept", len(KEPT_START))
     ran, converged, final, need, objective, bound = (cand[i] for i in range(6))
@@ -157,12 +161,13 @@ def choose_function(prefix: str) -> ca.Function:
     low, gap, ok = certify_function(prefix)(kept_next[1], lower)
     certified = ok * kept_next[3] * (kept_next[4] == 0)
     done = ca.fmax(kept_next[4], certified)
+    search = searches * first * ran * converged * (need == 0) * (1 - done)
     return function(
         f"{prefix}_choose",
         [index, have, cand, kept],
-        [take, kept_next, low, gap, certified, done],
+        [take, kept_next, low, gap, certified, done, search],
         ["index", "have_prev", "candidate", "kept"],
-        ["take", "kept_next", "lower_bound", "gap", "certified", "done"],
+        ["take", "kept_next", "lower_bound", "gap", "certified", "done", "search"],
     )
 
 
@@ -238,7 +243,8 @@ class Exported:
     answer by the best lower bound of the starts so far, and ends the search once it is
     certified (no start can be lower by more than the gap tolerance) or when the first start
     ends not primal feasible (an infeasible torque: then no start can be); then the fallback
-    runs. Certified is reported only for a solved answer that needed no fallback."""
+    runs. Where ``choose`` says so (``search``), the certificate's search runs once on the first
+    start's answer and ``choose`` is called again with its bound. Certified is reported only for a solved answer that needed no fallback."""
 
     model: HandModel
     options: Any  #: the solver's options dataclass
@@ -269,7 +275,7 @@ class Exported:
             prefix, self.state_size, self.join_size, self.starts, self.join_tol
         )
         self.iterate = stepper(self.step, self.advance, self.state_size)
-        self.choose = choose_function(prefix)
+        self.choose = choose_function(prefix, self.certificate is not None)
 
     def functions(self) -> list[ca.Function]:
         """The functions the C driver calls."""
@@ -317,11 +323,10 @@ class Exported:
                 known[j] = [*state[:r], 1.0]
             f, need_fallback, solved, objective, bound = ev["finish"](state, data)
             candidate = [1.0, code == SOLVED, solved, need_fallback, objective, bound]
-            before = kept
-            take, kept, low, gap, certified, done = ev["choose"](j, have, candidate, kept)
-            if self._search(j, done, candidate):
-                candidate[5] = max(bound, self.certificate.run(f, data)[0])  # type: ignore[union-attr]
-                take, kept, low, gap, certified, done = ev["choose"](j, have, candidate, before)
+            take, kept, low, gap, certified, done, search = ev["choose"](j, have, candidate, kept)
+            if search:
+                candidate[5] = self.certificate.run(f, data)[0]  # type: ignore[union-attr]
+                take, kept, low, gap, certified, done, _ = ev["choose"](j, have, candidate, kept)
             if take:
                 f_best = f
             if done:
@@ -332,13 +337,6 @@ class Exported:
         if kept[4] or code not in (SOLVED, ITERATION_LIMIT):  # not the start's answer
             low, gap, certified = -math.inf, math.inf, 0.0
         return Answer(f, code, k, low, gap, bool(certified))
-
-    def _search(self, j: int, done: float, candidate: list) -> bool:
-        """Whether the certificate's search runs on start ``j``'s answer (``choose`` did not
-        end the search, so the answer is not yet certified): the first start's, converged in
-        bounds (then ``choose`` is called again with the search's bound)."""
-        converged, need = candidate[1], candidate[3]
-        return self.certificate is not None and j == 0 and not done and converged and not need
 
     def _iterate(
         self, state: np.ndarray, data: np.ndarray, j: int, k: int, known: np.ndarray

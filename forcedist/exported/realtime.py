@@ -329,22 +329,15 @@ class RealtimeFunctions(Exported):
             f, need, solved, objective, bound = (np.asarray(a) for a in finish(aug[:size], data))
             ran = ~done & (flag != JOINED)
             candidate = np.vstack([ran, converged, solved, need, objective, bound])
-            before = kept
-            take, kept, low, gap, certified, now_done = (
+            take, kept, low, gap, certified, now_done, search = (
                 np.asarray(a) for a in choose(np.full((1, B), j), no, candidate, kept)
             )
-            search = [
-                i
-                for i in range(B)
-                if ran[i] and self._search(j, now_done.ravel()[i], list(candidate[:, i]))
-            ]
-            if search:  # the certificate's search, request by request
+            if search.any():  # the certificate's search, request by request
                 data_np = np.asarray(data)
-                for i in search:
-                    found = self.certificate.run(f[:, i], data_np[:, i])[0]  # type: ignore[union-attr]
-                    candidate[5, i] = max(candidate[5, i], found)
-                take, kept, low, gap, certified, now_done = (
-                    np.asarray(a) for a in choose(np.full((1, B), j), no, candidate, before)
+                for i in np.flatnonzero(search.ravel()):
+                    candidate[5, i] = self.certificate.run(f[:, i], data_np[:, i])[0]  # type: ignore[union-attr]
+                take, kept, low, gap, certified, now_done, _ = (
+                    np.asarray(a) for a in choose(np.full((1, B), j), no, candidate, kept)
                 )
             take = take.ravel() != 0
             F[take] = f.T[take]

@@ -11,8 +11,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from forcedist.exported import box_certificate
 from forcedist.exported.box_certificate import BELOW
-from forcedist.kernel.certificate import box_minimum
+from forcedist.kernel.certificate import ABS_GAP, REL_GAP, box_minimum
 from forcedist.models import get_model
 from forcedist.sampling import random_requests
 from forcedist.solve import make_solver
@@ -132,3 +133,35 @@ def test_the_corner_bounds_close_the_first_boxes_on_the_index_finger():
         assert bound <= objective and objective - bound <= 1e-6 * objective
         searched += lagrangian.run(request).optimality != "certified"
     assert searched > 0
+
+
+def test_the_whole_range_box_ends_searches_that_cannot_certify(monkeypatch):
+    """On awiwi-thumb's random requests, where the relaxation is often too weak, the whole
+    range's box (after ``WHOLE_AFTER`` open first boxes) ends searches before the rest of
+    their corner bounds: on every request the search certifies what it certifies without that
+    box, with fewer corner bounds and no more interior-point boxes in all."""
+    model = get_model("awiwi-thumb")
+    fns = make_solver("realtime", model, options={"multistart": False}).impl.functions
+    evaluators, corners = fns.certificate.evaluators, []
+    corner = evaluators["corner"]
+    monkeypatch.setitem(evaluators, "corner", lambda *a: corners.append(1) or corner(*a))
+    runs = {}
+    for after in (box_certificate.WHOLE_AFTER, 2**model.m):  # the second: never
+        monkeypatch.setattr(box_certificate, "WHOLE_AFTER", after)
+        corners.clear()
+        outcome = []
+        for request in random_requests(model, 24, seed=3):
+            q = model.q_nominal
+            answer = fns.run(request.tau_des, request.K_des, q, None)
+            data = fns.setup(
+                request.tau_des, np.ravel(request.K_des, order="F"), q, model.f_min, 0
+            )[0]
+            objective = answer.lower_bound + answer.gap
+            bound, count = fns.certificate.run(answer.f, data)
+            outcome.append((bound >= objective - max(REL_GAP * objective, ABS_GAP), count))
+        runs[after] = outcome, len(corners)
+    (early, early_corners), (never, never_corners) = runs.values()
+    assert [c for c, _ in early] == [c for c, _ in never]
+    assert 0 < sum(not c for c, _ in early) < len(early)  # both kinds of request
+    assert early_corners < never_corners
+    assert sum(n for _, n in early) <= sum(m for _, m in never)

@@ -445,11 +445,12 @@ def test_stepper_takes_the_steps_data():
     assert out == [3.5, 0, 1]
 
 
-def _choose(index, candidate, kept=KEPT_START, have=0.0):
-    """(take, kept_next, lower_bound, gap, certified, done) as floats and a list."""
-    out = choose_function("t")(index, have, candidate, kept)
+def _choose(index, candidate, kept=KEPT_START, have=0.0, searches=False):
+    """(take, kept_next, lower_bound, gap, certified, done) as floats and a list, and
+    ``search`` last where ``searches`` (the solver has a certificate's search)."""
+    out = choose_function("t", searches)(index, have, candidate, kept)
     take, kept_next, *rest = (np.asarray(o).ravel().tolist() for o in out)
-    return (take[0], kept_next, *(v[0] for v in rest))
+    return (take[0], kept_next, *(v[0] for v in rest[: 5 if searches else 4]))
 
 
 def test_choose_is_the_drivers_choice():
@@ -482,6 +483,36 @@ def test_choose_is_the_drivers_choice():
     assert _choose(0, [1, 1, 0, 0, 2.0, 0.0], have=1.0)[1][0] == pytest.approx(
         keep_score(2.0, 1.0), rel=1e-15
     )
+
+
+def test_choose_says_when_the_search_runs():
+    """The certificate search's trigger, written once in ``choose``: only where the solver has
+    a search, on the first start's answer that ran, converged and needs no fallback, and that
+    its own bound does not certify; called again with the search's bound, the record is the
+    first call's with the larger of the two bounds."""
+    first = [1, 1, 0, 0, 2.0, 1.5]
+    assert _choose(0, first, searches=True)[6] == 1
+    assert choose_function("t", False)(0, 0.0, first, KEPT_START)[6] == 0
+    kept = [2.0, 2.0, 1.5, 1, 0]
+    for index, cand in (
+        (1, [1, 1, 0, 0, 1.75, 1.0]),  # a later start
+        (0, [0, 1, 0, 0, 2.0, 1.5]),  # did not run
+        (0, [1, 0, 1, 0, 2.0, 1.5]),  # passed its final test, did not converge
+        (0, [1, 1, 0, 1, 2.0, 1.5]),  # needs the fallback
+        (0, [1, 1, 0, 0, 2.0, 2.0 - 1e-6]),  # certified by its own bound
+    ):
+        assert _choose(index, cand, kept if index else KEPT_START, searches=True)[6] == 0
+    record = _choose(0, first, searches=True)[1]
+    assert record == kept
+    # the second call: the search's bound, higher or lower than the start's own
+    assert _choose(0, [1, 1, 0, 0, 2.0, 1.9], record, searches=True)[:4] == (
+        1,
+        [2.0, 2.0, 1.9, 1, 0],
+        1.9,
+        pytest.approx(0.1),
+    )
+    assert _choose(0, [1, 1, 0, 0, 2.0, 1.0], record, searches=True)[1] == kept
+    assert _choose(0, [1, 1, 0, 0, 2.0, 2.0], record, searches=True)[4:] == (1, 1, 0)
 
 
 def test_batch_arrays_fill_in_the_nominal_joint_position():

@@ -6,6 +6,7 @@ by the files before it in its worker)."""
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 
@@ -331,27 +332,34 @@ def test_both_methods_reach_the_same_optimum_on_multimodal_requests(model_name):
         assert gap <= max(1e-6 * b.metrics.objective, 1e-9), case.request.id
 
 
-def _basins(model, s: float):
+@functools.cache
+def _single():
+    """The example finger's single-start ``realtime`` solver (built once: the bisection below
+    solves 80 requests with it)."""
+    return make_solver("realtime", get_model(FINGER), options={"multistart": False})
+
+
+def _basins(s: float):
     """The example finger's ``two-minima`` request with K_des[0, 0] moved by ``s``, and the
     two local minima of (7.6) there (A: the flexor at f_min, B: the extensor at f_max), each
     found by the single-start solver warm-started in its basin: (request, f_A, J_A, f_B, J_B)."""
     line = json.loads((Path(FINGER).parent / "requests.jsonl").read_text().splitlines()[0])
     req = Request(np.array(line["tau"]), np.array(line["K_des"]) + np.diag([s, 0.0]))
-    single = make_solver("realtime", model, options={"multistart": False})
     out = []
     for f in (np.array([8.0, 60.0, 88.0]), np.array([45.0, 97.0, 96.0])):
-        res = single.run(req, warm_start=f)
+        res = _single().run(req, warm_start=f)
         out += [res.f, res.metrics.objective]
     return req, *out
 
 
-def _crossing(model, margin: float) -> float:
+@functools.cache
+def _crossing(margin: float) -> float:
     """The s at which basin B is lower than basin A by ``margin`` J_A (bisection: A is lower at
-    s = -0.5, B at s = 0)."""
+    s = -0.5, B at s = 0; the same for every solver parametrised below, so computed once)."""
     lo, hi = -0.5, 0.0
     for _ in range(40):
         mid = 0.5 * (lo + hi)
-        _, _, J_A, _, J_B = _basins(model, mid)
+        _, _, J_A, _, J_B = _basins(mid)
         gain = (J_A - J_B) / J_A
         lo, hi = (mid, hi) if gain < margin else (lo, mid)
     return hi
@@ -365,7 +373,7 @@ def test_trajectory_keeps_its_basin_unless_another_is_clearly_better(solver):
     model = get_model(FINGER)
     rt = make_solver(solver, model)
     for factor, expect_B in ((0.5, False), (10.0, True)):
-        req, f_A, J_A, f_B, J_B = _basins(model, _crossing(model, factor * KEEP_REL))
+        req, f_A, J_A, f_B, J_B = _basins(_crossing(factor * KEEP_REL))
         assert np.abs(f_A - f_B).max() > 20.0 and J_B < J_A
         cold = rt.run(req)
         np.testing.assert_allclose(cold.f, f_B, atol=1e-4)
@@ -383,7 +391,7 @@ def test_trajectory_through_a_basin_swap():
     path = np.r_[np.linspace(-0.6, 0.2, 12), np.linspace(0.2, -0.6, 12)]
     previous, jumps = None, 0
     for s in path:
-        req = _basins(model, s)[0]
+        req = _basins(s)[0]
         res = rt.run(req, warm_start=previous)
         J_star = best.run(req).metrics.objective
         J = res.metrics.objective
