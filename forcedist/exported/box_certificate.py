@@ -125,8 +125,12 @@ VERDICT_NAMES = ("CLOSED", "BELOW", "SPLIT")
 #: end (then the middle)
 SPLIT_MARGIN = 1.0e-3
 #: primal-dual active-set iterations of the corner bound's multipliers
-#: (:meth:`BoxCertificate._corner_function`)
-CORNER_ITER = 3
+#: (:meth:`BoxCertificate._corner_function`). Measured on the searched requests of awiwi-index
+#: (random, stress), the sheath hand and finger-3t (random, multimodal) and awiwi-thumb
+#: (random): 2 certify the same requests as 3 with the same interior-point boxes (thumb: 590
+#: against 578) at 2099 instead of 2537 operations per corner; 1 leaves the index's first boxes
+#: open (965 interior-point boxes on its 175 searched random requests, against none)
+CORNER_ITER = 2
 #: the first splits: at most this many tendons (so at most 2^PRESPLIT first boxes)
 PRESPLIT = 4
 #: once this many first boxes stay open after their corner bounds, the whole force range gets
