@@ -24,6 +24,12 @@ SHEATH = str(EXAMPLES / "sheath-hand" / "hand.toml")
 FINGER = str(EXAMPLES / "finger-3t" / "hand.toml")
 
 
+def _data(fns, request, q):
+    """The request's data vector (``setup``, cold) as a NumPy array, as the drivers pass it."""
+    out = fns.setup(request.tau_des, np.ravel(request.K_des, order="F"), q, fns.model.f_min, 0)
+    return np.asarray(out[0], float).ravel()
+
+
 @pytest.mark.parametrize("name", ["awiwi-index", SHEATH, FINGER])
 def test_box_minimum_is_the_minimum_over_the_box(name):
     """For random sub-intervals of the force range and random terms a k(x) + b x (either sign),
@@ -62,7 +68,7 @@ def test_the_search_bounds_the_optimum_from_any_forces(name):
     q_range = 0.0 if model.constant_coupling else 0.4
     for request in random_requests(model, 4, seed=8, q_range=q_range):
         q = model.q_nominal if request.q is None else request.q
-        data = fns.setup(request.tau_des, np.ravel(request.K_des, order="F"), q, model.f_min, 0)[0]
+        data = _data(fns, request, q)
         J_star = best.run(request).metrics.objective  # type: ignore[union-attr]
         answer = fns.run(request.tau_des, request.K_des, q, None).f
         for f in (answer, rng.uniform(model.f_min, model.f_max)):
@@ -79,7 +85,7 @@ def test_a_point_below_the_target_stops_the_search():
     cert = fns.certificate
     request = random_requests(model, 1, seed=8)[0]
     q = model.q_nominal
-    data = fns.setup(request.tau_des, np.ravel(request.K_des, order="F"), q, model.f_min, 0)[0]
+    data = _data(fns, request, q)
     answer = fns.run(request.tau_des, request.K_des, q, None)
     far = np.where(answer.f > 0.5 * (model.f_min + model.f_max), model.f_min, model.f_max)
     terms = cert.evaluators["relax"](far, data)[0]
@@ -94,9 +100,7 @@ def test_the_worst_case_takes_every_box():
     model = get_model("awiwi-index")
     fns = make_solver("realtime", model, options={"boxes": 5}).impl.functions
     request = random_requests(model, 1, seed=8)[0]
-    data = fns.setup(
-        request.tau_des, np.ravel(request.K_des, order="F"), model.q_nominal, model.f_min, 0
-    )[0]
+    data = _data(fns, request, model.q_nominal)
     f = fns.run(request.tau_des, request.K_des, model.q_nominal, None).f
     assert fns.certificate.run(f, data, full=True)[1] == 5
 
@@ -126,7 +130,7 @@ def test_the_corner_bounds_close_the_first_boxes_on_the_index_finger():
     for request in random_requests(model, 12, seed=12):
         q = model.q_nominal
         answer = fns.run(request.tau_des, request.K_des, q, None)
-        data = fns.setup(request.tau_des, np.ravel(request.K_des, order="F"), q, model.f_min, 0)[0]
+        data = _data(fns, request, q)
         bound, count = fns.certificate.run(answer.f, data)
         objective = answer.lower_bound + answer.gap
         assert answer.certified and count == 0
@@ -153,9 +157,7 @@ def test_the_whole_range_box_ends_searches_that_cannot_certify(monkeypatch):
         for request in random_requests(model, 24, seed=3):
             q = model.q_nominal
             answer = fns.run(request.tau_des, request.K_des, q, None)
-            data = fns.setup(
-                request.tau_des, np.ravel(request.K_des, order="F"), q, model.f_min, 0
-            )[0]
+            data = _data(fns, request, q)
             objective = answer.lower_bound + answer.gap
             bound, count = fns.certificate.run(answer.f, data)
             outcome.append((bound >= objective - max(REL_GAP * objective, ABS_GAP), count))
