@@ -244,7 +244,8 @@ class Exported:
     certified (no start can be lower by more than the gap tolerance) or when the first start
     ends not primal feasible (an infeasible torque: then no start can be); then the fallback
     runs. Where ``choose`` says so (``search``), the certificate's search runs once on the first
-    start's answer and ``choose`` is called again with its bound. Certified is reported only for a solved answer that needed no fallback."""
+    start's answer and ``choose`` is called again with its bound. Certified is reported only
+    for a solved answer that needed no fallback."""
 
     model: HandModel
     options: Any  #: the solver's options dataclass
