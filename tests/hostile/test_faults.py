@@ -139,10 +139,13 @@ def many_requests(tmp_path_factory, index):
 def _interrupt_after(args, first_lines: int, out_path=None):
     """Start forcedist, wait for ``first_lines`` result lines, send SIGINT: (exit status,
     seconds from the signal to the exit, stdout lines, stderr)."""
+    # unbuffered: a buffered readline reads ahead, and communicate() reads the pipe past that
+    # buffer, so the bytes read ahead were lost (a fast solver's lines came out cut)
     proc = subprocess.Popen(
         [sys.executable, "-m", "forcedist", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
+        bufsize=0,
     )
     lines = [proc.stdout.readline() for _ in range(first_lines)]
     t0 = time.monotonic()
