@@ -143,25 +143,45 @@ def test_the_whole_range_box_ends_searches_that_cannot_certify(monkeypatch):
     """On awiwi-thumb's random requests, where the relaxation is often too weak, the whole
     range's box (after ``WHOLE_AFTER`` open first boxes) ends searches before the rest of
     their corner bounds: on every request the search certifies what it certifies without that
-    box, with fewer corner bounds and no more interior-point boxes in all."""
+    box, with fewer corner bounds and no more interior-point boxes in all; the whole range's box
+    runs exactly when the ``WHOLE_AFTER``-th first box stays open."""
     model = get_model("awiwi-thumb")
     fns = make_solver("realtime", model, options={"multistart": False}).impl.functions
-    evaluators, corners = fns.certificate.evaluators, []
-    corner = evaluators["corner"]
-    monkeypatch.setitem(evaluators, "corner", lambda *a: corners.append(1) or corner(*a))
-    runs = {}
-    for after in (box_certificate.WHOLE_AFTER, 2**model.m):  # the second: never
+    evaluators, corners, opened, wholes = fns.certificate.evaluators, [], [], []
+    corner, box = evaluators["corner"], evaluators["box"]
+
+    def counted_corner(*args):
+        out = corner(*args)
+        corners.append(1)
+        opened.append(not out[1])
+        return out
+
+    def whole_box(*args):
+        lo, hi = args[2], args[3]
+        if np.array_equal(lo, model.f_min) and np.array_equal(hi, model.f_max):
+            wholes.append(sum(opened))  # the open first boxes so far in this search
+        return box(*args)
+
+    monkeypatch.setitem(evaluators, "corner", counted_corner)
+    monkeypatch.setitem(evaluators, "box", whole_box)
+    runs, default = {}, box_certificate.WHOLE_AFTER
+    for after in (default, 2**model.m):  # the second: never
         monkeypatch.setattr(box_certificate, "WHOLE_AFTER", after)
         corners.clear()
-        outcome = []
+        outcome, wholes_seen = [], []
         for request in random_requests(model, 24, seed=3):
             q = model.q_nominal
             answer = fns.run(request.tau_des, request.K_des, q, None)
             data = _data(fns, request, q)
             objective = answer.lower_bound + answer.gap
+            opened.clear()
+            wholes.clear()
             bound, count = fns.certificate.run(answer.f, data)
             outcome.append((bound >= objective - max(REL_GAP * objective, ABS_GAP), count))
+            wholes_seen += wholes
         runs[after] = outcome, len(corners)
+        assert wholes_seen == ([after] * len(wholes_seen))
+        assert bool(wholes_seen) == (after == default)
     (early, early_corners), (never, never_corners) = runs.values()
     assert [c for c, _ in early] == [c for c, _ in never]
     assert 0 < sum(not c for c, _ in early) < len(early)  # both kinds of request
