@@ -18,7 +18,7 @@ import numpy as np
 from forcedist.backend import Evaluator
 from forcedist.exported.box_certificate import BoxCertificate
 from forcedist.exported.closest_torque import ClosestTorque
-from forcedist.exported.sx import function
+from forcedist.exported.sx import fixed, function
 from forcedist.formulations.base import StiffnessOptions
 from forcedist.kernel.certificate import ABS_GAP, REL_GAP
 from forcedist.model import HandModel
@@ -62,9 +62,12 @@ def certify_function(prefix: str) -> ca.Function:
     the global solver's tolerance max(REL_GAP |J|, ABS_GAP) (:mod:`forcedist.kernel.certificate`);
     part of :func:`choose_function`."""
     objective, lower = ca.SX.sym("objective"), ca.SX.sym("bound")
-    low = ca.fmin(lower, objective)
+    # comparisons, not fmin and fmax (generated C calls libm for those), each ordered so that
+    # a NaN objective is ignored as fmin and fmax ignore it
+    low = ca.if_else(objective < lower, objective, lower)
     gap = objective - low
-    ok = gap <= ca.fmax(REL_GAP * ca.fabs(objective), ABS_GAP)
+    tol = REL_GAP * ca.fabs(objective)
+    ok = gap <= ca.if_else(tol > ABS_GAP, tol, ABS_GAP)
     return function(
         f"{prefix}_certify",
         [objective, lower],
@@ -147,10 +150,10 @@ def choose_function(prefix: str, searches: bool) -> ca.Function:
     ran, converged, final, need, objective, bound = (cand[i] for i in range(6))
     score, best, lower, best_solved, best_need = (kept[i] for i in range(len(KEPT_START)))
     first = index == 0
-    solved = ca.fmax(converged, final) != 0
+    solved = (converged != 0) + (final != 0) > 0
     take = ran * ca.if_else(first, 1, solved * (need == 0) * (objective < score))
     first_score = ca.if_else(need != 0, ca.inf, keep_score(objective, have))
-    lower = ca.if_else(ran, ca.fmax(lower, bound), lower)
+    lower = ca.if_else(ran * (bound > lower), bound, lower)  # a NaN bound is ignored
     kept_next = ca.vertcat(
         ca.if_else(take, ca.if_else(first, first_score, objective), score),
         ca.if_else(take, objective, best),
@@ -160,8 +163,9 @@ def choose_function(prefix: str, searches: bool) -> ca.Function:
     )
     low, gap, ok = certify_function(prefix)(kept_next[1], lower)
     certified = ok * kept_next[3] * (kept_next[4] == 0)
-    done = ca.fmax(kept_next[4], certified)
-    search = searches * first * ran * converged * (need == 0) * (1 - done)
+    done = (kept_next[4] != 0) + certified > 0
+    # an answer that needs the fallback is done already (kept_next[4] is the first's need)
+    search = searches * first * ran * converged * (1 - done)
     return function(
         f"{prefix}_choose",
         [index, have, cand, kept],
@@ -278,13 +282,28 @@ class Exported:
         self.iterate = stepper(self.step, self.advance, self.state_size)
         self.choose = choose_function(prefix, self.certificate is not None)
 
+    @cached_property
+    def start_first(self) -> ca.Function:
+        """``start`` at index 0, the C driver's first start (CasADi folds the index through
+        it: on awiwi-index 377 SX operations against 796)."""
+        return fixed(self.start, f"{self.start.name()}_first", index=0)
+
+    @cached_property
+    def advance_first(self) -> ca.Function:
+        """``advance`` with no converged start to join (``known`` 0), the C driver's rule for
+        the first start (30 SX operations against 215 on awiwi-index)."""
+        return fixed(self.advance, f"{self.advance.name()}_first", known=0)
+
     def functions(self) -> list[ca.Function]:
-        """The functions the C driver calls."""
+        """The functions the C driver calls (``start`` and ``advance`` only where there are
+        further starts)."""
+        further = [self.start, self.advance] if self.starts > 1 else []
         return [
             self.setup,
-            self.start,
+            self.start_first,
             self.step,
-            self.advance,
+            self.advance_first,
+            *further,
             self.finish,
             self.choose,
             *self.fallback.functions(),

@@ -35,9 +35,18 @@ TAU_MIN = 0.995
 #: to the objective as its gap test is; nearer 1 than TAU_MIN, so that an active bound's
 #: slack may shrink 1000-fold a step: median iterations 6 -> 5 on awiwi-index's random suite
 KERNEL_TAU_MIN = 0.999
-#: a step that moves the forces by at most this (N, 2-norm) and ends within the gap and
-#: primal tolerances ends the iteration (flag 3)
+#: the active set's step test (:mod:`.active_set`): its Newton step at a converged state moves
+#: the forces by at most this (N, 2-norm)
 STEP_TOL = 1.0e-4
+#: a step of the interior point that moves the forces by at most this (N, 2-norm) and ends
+#: within the gap and primal tolerances ends the iteration (flag 3: settled, the next state
+#: is the answer), so no further call only finds the convergence there (flag 1). 1e-4 left
+#: that call on 39 % of awiwi-index's warm trajectory ticks (3.22 step calls a tick against
+#: 2.82 at 3e-2, whose settled ticks then all pass the full test; 5.57 against 5.20 a random
+#: request); against 1e-4 the answers of the random and trajectory suites of awiwi-index,
+#: awiwi-thumb, the sheath hand and finger-3t moved by at most 0.011 N and their (7.6)
+#: objective by at most 1.2e-8 relative (1e-1: 1.3e-7), far inside the gap tolerance REL_GAP
+SETTLE_STEP = 3.0e-2
 #: cold start: slack margin (N) and initial complementarity s_i z_i
 COLD_MARGIN, COLD_MU = 1.0, 3.0
 #: warm start from the previous tick's forces
@@ -128,10 +137,10 @@ class BoxIP:
             * finite(ca.vertcat(k.phi, k.rp, k.rd))
         )
         # or converged at ``next``: the Newton step solved the linearised conditions, moved the
-        # forces by at most STEP_TOL (2-norm) and leaves complementarity and feasibility in
+        # forces by at most SETTLE_STEP (2-norm) and leaves complementarity and feasibility in
         # tolerance
         settled = (
-            (tp * tp * ca.dot(dx, dx) <= STEP_TOL**2)  # ||G dx|| = ||dx||: G orthonormal
+            (tp * tp * ca.dot(dx, dx) <= SETTLE_STEP**2)  # ||G dx|| = ||dx||: G orthonormal
             * ((1 - tp) * measures[1] <= PRIMAL_TOL)
             * (ca.dot(s_new, z_new) <= opts.tol * (1 + k.phi))
         )
@@ -322,6 +331,7 @@ __all__ = [
     "COLD_MU",
     "KERNEL_TAU_MIN",
     "PRIMAL_TOL",
+    "SETTLE_STEP",
     "SHORT_STEP",
     "STEP_TOL",
     "TAU_MIN",

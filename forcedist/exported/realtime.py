@@ -39,7 +39,7 @@ The iteration is written once, as CasADi SX functions built per model:
   multipliers], the working set the tendons of f_prev on their bounds, or those that bound
   the ray).
 - ``step(state, data) -> (next, flag, measures)``: the convergence test at ``state`` (flag 1),
-  else the iteration (flag 0; 3 when the step settled the iteration, ``STEP_TOL``; 2 when
+  else the iteration (flag 0; 3 when the step settled the iteration, ``SETTLE_STEP``; 2 when
   ``next`` is not finite, for the active set when its held rows cannot be met, and when
   ``setup`` proved the torque infeasible (:func:`.request.proves_infeasible`, the data's
   last entry): the state then is not primal feasible, so the fallback runs; on a proven

@@ -197,6 +197,19 @@ def function(
     return ca.Function(name, inputs, outputs, names_in, names_out, {"cse": True})
 
 
+def fixed(fn: ca.Function, name: str, **values: Sym) -> ca.Function:
+    """``fn`` with the named inputs fixed to constants (numbers or DM), the others kept in
+    order: CasADi folds the constants through ``fn``'s operations, so the generated C does
+    only what those values leave (the drivers' first-start functions,
+    :meth:`.driver.Exported._driver_functions`)."""
+    kept = [i for i in range(fn.n_in()) if fn.name_in(i) not in values]
+    args = {fn.name_in(i): ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in kept}
+    constants = {k: ca.SX(v * ca.DM.ones(fn.sparsity_in(k))) for k, v in values.items()}
+    out = fn.call({**args, **constants})
+    names_out = fn.name_out()
+    return function(name, list(args.values()), [out[k] for k in names_out], list(args), names_out)
+
+
 @dataclass(frozen=True)
 class KernelFrame:
     """The coordinates a local step computes in: the state holds x, the coordinates of the
@@ -298,6 +311,7 @@ __all__ = [
     "clip",
     "decide_above",
     "finite",
+    "fixed",
     "forward_solve",
     "function",
     "in_box",

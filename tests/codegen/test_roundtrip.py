@@ -45,9 +45,13 @@ def compiled(tmp_path_factory):
     built = {}
 
     def get(model_name: str, solver: str):
+        """``solver`` a name, or ``single`` for the single-start ``realtime``."""
         if (model_name, solver) not in built:
             out = tmp_path_factory.mktemp(f"{Path(model_name).stem}-{solver}")
-            pkg = generate(get_model(model_name), solver, out)
+            name, options = (
+                ("realtime", {"multistart": False}) if solver == "single" else (solver, {})
+            )
+            pkg = generate(get_model(model_name), name, out, options)
             compile_library(pkg)  # -std=c99 -O2 -Wall -Wextra -Werror -pedantic
             built[model_name, solver] = pkg, CompiledLibrary(pkg)
         return built[model_name, solver]
@@ -66,6 +70,7 @@ def suite(model, count, seed):
         ("awiwi-thumb", 30, "realtime"),
         ("awiwi-index", 20, "active-set"),
         ("awiwi-thumb", 10, "active-set"),
+        ("awiwi-thumb", 20, "single"),
         pytest.param(WRAPPED, 6, "realtime", id="mjcf-wrapped-finger-6-realtime"),
     ],
 )
@@ -73,7 +78,8 @@ def test_realtime_round_trip(compiled, model_name, count, solver):
     """Seeded requests, cold and warm-started from the previous answer, plus an infeasible
     torque: the C forces equal the Python driver's within 1e-9 N, with the same statuses and
     the same certificate (label, lower bound and gap to rounding; either local method of the
-    exact solver). Both labels occur."""
+    exact solver, and the single start: its C driver has no further start's functions). Both
+    labels occur."""
     pkg, lib = compiled(model_name, solver)
     model = pkg.model
     requests = suite(model, count, seed=30)

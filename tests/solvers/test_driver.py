@@ -35,6 +35,7 @@ from forcedist.exported.driver import (
 )
 from forcedist.models import get_model
 from forcedist.problem import Request, Status
+from forcedist.solve import make_solver
 
 F_SAFE = np.array([7.0, 7.0])
 DATA = np.array([0.25])  #: the request data of the scripted solver, passed to every function
@@ -384,12 +385,47 @@ def test_the_safe_forces_are_a_copy():
     assert code == NUMERICAL_FAILURE and not np.shares_memory(f, F_SAFE)
 
 
-def test_functions_lists_the_c_drivers_calls():
-    s = Scripted([[0.0]])
+@pytest.mark.parametrize("starts", [1, 2])
+def test_functions_lists_the_c_drivers_calls(starts):
+    """The first start's functions always, the general ones only where further starts run."""
+    s = Scripted([[0.0]] * starts)
     s.fallback = SimpleNamespace(functions=lambda: ["fb"])
     s.setup, s.start, s.step, s.finish = "setup", "start", "step", "finish"  # type: ignore
     s.advance, s.choose = "advance", "choose"  # type: ignore
-    assert s.functions() == ["setup", "start", "step", "advance", "finish", "choose", "fb"]
+    s.start_first, s.advance_first = "start_first", "advance_first"  # type: ignore
+    further = ["start", "advance"] if starts > 1 else []
+    assert s.functions() == [
+        "setup",
+        "start_first",
+        "step",
+        "advance_first",
+        *further,
+        "finish",
+        "choose",
+        "fb",
+    ]
+
+
+def test_the_first_starts_functions_are_the_general_ones_at_index_0():
+    """``start_first`` and ``advance_first`` give what ``start`` at index 0 and ``advance``
+    with no converged start give, on random inputs (awiwi-index, every raw flag), and are
+    smaller."""
+    fns = make_solver("realtime", get_model("awiwi-index")).impl.functions
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        args = [rng.normal(size=fns.start.size1_in(i)) for i in range(3)]
+        args[2] = float(rng.integers(0, 2))  # have_prev
+        np.testing.assert_array_equal(fns.start_first(*args), fns.start(*args, 0))
+    known = np.zeros(fns.advance.size1_in(4))
+    for raw in range(4):
+        for k, cap in ((0, 5), (5, 5)):
+            nxt = rng.normal(size=fns.state_size)
+            first = fns.advance_first(raw, k, cap, nxt)
+            assert [float(a) for a in first] == [
+                float(a) for a in fns.advance(raw, k, cap, nxt, known)
+            ]
+    assert fns.start_first.n_instructions() < fns.start.n_instructions() / 2
+    assert fns.advance_first.n_instructions() < fns.advance.n_instructions() / 2
 
 
 def test_joins():
