@@ -17,7 +17,7 @@ The search bounds min_F phi from below box by box. In a box [l, u] of forces eac
 replaced by a convex function below it: h_i itself where it is convex on the tendon's whole force
 range (rho_i k_i'' >= 0 there: for the quadratic spring, rho_i <= 0), else the line s_i x + e_i
 with s_i the chord's slope over [l_i, u_i] and e_i = min over [l_i, u_i] of h_i(x) - s_i x
-(:func:`forcedist.kernel.certificate.box_minimum`; the chord itself where h_i is concave). Any
+(:func:`.law_minima.box_minimum`; the chord itself where h_i is concave). Any
 multipliers bound the box's convex problem
 
     min_alpha  sum_i q_i(f_i),   f = f0 + W alpha,   l <= f <= u
@@ -84,6 +84,7 @@ from forcedist.exported.interior_point import (
     BarrierSystem,
     predictor_corrector,
 )
+from forcedist.exported.law_minima import box_minimum
 from forcedist.exported.options import RealtimeOptions
 from forcedist.exported.request import RequestData
 from forcedist.exported.sx import (
@@ -108,7 +109,6 @@ from forcedist.kernel.certificate import (
     MAX_PIECES,
     REL_GAP,
     RIDGE,
-    box_minimum,
     piece_count,
 )
 from forcedist.spring_bounds import LawBounds, law_bounds
@@ -204,10 +204,12 @@ class BoxCertificate:
         ]
         self._k2 = tuple(ca.DM([c[e] for c in curvature]) for e in (0, 1))
         f = ca.SX.sym("f", model.m)
+        # at a start's answer, in bounds: the laws' continuations below f_min decided away
+        relaxation = [decide_above(x, f, rd.lo) for x in self._relaxation(rd, affine, f)]
         self.relax = function(
             f"{prefix}_relax",
             [f, rd.d],
-            [ca.densify(x) for x in self._relaxation(rd, affine, f)],  # C reads them dense
+            [ca.densify(x) for x in relaxation],  # C reads them dense
             ["f", "data"],
             ["terms", "offset", "splits", "ats"],
         )
@@ -260,7 +262,7 @@ class BoxCertificate:
         objective = 0.5 * ca.dot(r0, r0)
         phi = ca.dot(rho, k) + ca.dot(beta, f)
         offset = ca.dot(nu, r0) - 0.5 * ca.dot(nu, nu) - phi
-        tol = ca.fmax(REL_GAP * ca.fabs(objective), ABS_GAP)
+        tol = maximum(REL_GAP * ca.fabs(objective), ABS_GAP)
         # the first splits
         lo, hi = rd.lo, rd.hi
         h_lo, h_hi = rho * self._jet(lo)[:, 0] + beta * lo, rho * self._jet(hi)[:, 0] + beta * hi

@@ -122,10 +122,12 @@ from forcedist.exported.driver import (
     Exported,
 )
 from forcedist.exported.interior_point import PRIMAL_TOL, BoxIP, LocalResidual
+from forcedist.exported.law_minima import law_minimum
 from forcedist.exported.options import C_INT_MAX, RealtimeOptions
 from forcedist.exported.request import RequestData
 from forcedist.exported.sx import (
     clip,
+    decide_above,
     function,
     in_box,
     maximum,
@@ -135,7 +137,6 @@ from forcedist.formulations.base import Formulation, Params, StiffnessOptions
 from forcedist.kernel.certificate import (
     ACTIVE_TOL,
     MAX_PIECES,
-    law_minimum,
     piece_count,
 )
 from forcedist.model import HandModel
@@ -226,11 +227,18 @@ class RealtimeFunctions(Exported):
         prefix: str,
     ) -> ca.Function:
         """``<prefix>_finish``: a start's forces clipped to the box, whether they need the
-        fallback, their (7.6) objective and the certificate's lower bound at them."""
+        fallback, their (7.6) objective and the certificate's lower bound at them (the laws'
+        continuations below f_min, such as the quadratic law's exp, left out: 1452 -> 1322 SX
+        operations on awiwi-index)."""
         f_raw = rd.forces(self.iteration.split(state)[0])
         f_out = clip(f_raw, rd.lo, rd.hi)
-        r_out = residual(f_out)
-        bound = dual_bound(rd.hand, formulation, fopts, rd.params, f_out)
+        # in symbols fs, with the laws' branches below f_min decided away (f_out >= f_min)
+        fs = ca.SX.sym("f", self.model.m)
+        r_fs = residual(fs)
+        at_fs = ca.vertcat(
+            0.5 * ca.dot(r_fs, r_fs), dual_bound(rd.hand, formulation, fopts, rd.params, fs)
+        )
+        objective, bound = ca.vertsplit(ca.substitute(decide_above(at_fs, fs, rd.lo), fs, f_out))
         return function(
             f"{prefix}_finish",
             [state, rd.d],
@@ -238,7 +246,7 @@ class RealtimeFunctions(Exported):
                 f_out,
                 1 - in_box(f_raw, rd.lo, rd.hi, PRIMAL_TOL),
                 0,
-                0.5 * ca.dot(r_out, r_out),
+                objective,
                 bound,
             ],
             ["state", "data"],
@@ -444,7 +452,7 @@ def dual_bound(
     for i, law in enumerate(laws):
         low = law_minimum(law, float(model.f_min[i]), float(model.f_max[i]), rho[i], b[i], exact)
         slack += rho[i] * k[i] + b[i] * f[i] - low
-    return ca.fmax(0.5 * ca.dot(nu, nu) - slack + ca.dot(pi, f - params.f0), 0.0)
+    return maximum(0.5 * ca.dot(nu, nu) - slack + ca.dot(pi, f - params.f0), 0.0)
 
 
 def stiffness_residual(

@@ -26,6 +26,7 @@ from forcedist.exported.sx import (
     in_box,
     kernel_basis,
     maximum,
+    minimum,
     product,
     within,
 )
@@ -52,7 +53,7 @@ def proves_infeasible(
     as ||x|| = ||f - f0|| <= R = ||max(hi + tol - f0, f0 - lo + tol)||; so
     floor - y^T f0 > ||W^T y|| R leaves no such f. Any y gives a valid test; 0 when it proves
     nothing."""
-    floor = ca.sum1(ca.fmin(y * (lo - tol), y * (hi + tol)))
+    floor = ca.sum1(minimum(y * (lo - tol), y * (hi + tol)))
     margin = floor - ca.dot(y, f0)
     reach = maximum(hi + tol - f0, f0 - lo + tol)
     return (margin > 0) * (margin > ca.norm_2(W.T @ y) * ca.norm_2(reach))

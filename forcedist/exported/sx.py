@@ -104,12 +104,13 @@ def decide_above(expr: ca.SX, u: ca.SX, lo: ca.DM) -> ca.SX:
     where u >= lo. ``expr`` itself where it holds an operation this does not replay (a call:
     a table law's segment lookup)."""
     rest = [v for v in ca.symvar(expr) if not ca.depends_on(v, u)]
-    fn = ca.Function("decide", [u, ca.vertcat(*rest)], [ca.vec(expr)])
+    column = ca.vec(expr)
+    fn = ca.Function("decide", [u, ca.vertcat(*rest)], [column])
     inputs = [ca.vertsplit(u), rest]
     bound = np.asarray(ca.DM(lo), float).ravel()
     work: list = [None] * fn.sz_w()
     low: dict[int, float] = {}  # work slots holding an entry of u: its lower bound
-    out = [ca.SX(0)] * expr.numel()
+    out = [ca.SX(0)] * column.nnz()  # the output's structural nonzeros, in order
     for k in range(fn.n_instructions()):
         op, i, o = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
         if op == ca.OP_OUTPUT:
@@ -130,7 +131,7 @@ def decide_above(expr: ca.SX, u: ca.SX, lo: ca.DM) -> ca.SX:
         if op == ca.OP_INPUT and i[0] == 0:
             low[o[0]] = bound[i[1]]
         work[o[0]] = value
-    return ca.reshape(ca.vertcat(*out), expr.shape)
+    return ca.reshape(ca.SX(column.sparsity(), ca.vertcat(ca.SX(0, 1), *out)), expr.shape)
 
 
 def _decided(op: int, args: list, low: list) -> ca.SX | None:

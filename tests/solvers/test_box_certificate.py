@@ -13,7 +13,8 @@ import pytest
 
 from forcedist.exported import box_certificate
 from forcedist.exported.box_certificate import BELOW
-from forcedist.kernel.certificate import ABS_GAP, REL_GAP, box_minimum
+from forcedist.exported.law_minima import box_minimum
+from forcedist.kernel.certificate import ABS_GAP, REL_GAP
 from forcedist.models import get_model
 from forcedist.sampling import random_requests
 from forcedist.solve import make_solver

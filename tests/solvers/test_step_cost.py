@@ -53,6 +53,21 @@ def test_the_quadratic_law_above_f_min_is_its_square_root_branch():
     np.testing.assert_array_equal(ops(f), ca.Function("g", [u], [jet])(f))
 
 
+def test_a_sparse_expression_keeps_its_entries_in_place():
+    """Structural zeros before a decided entry (the relaxation's terms: a rho_i that is 0 by
+    structure) leave every entry where it was (the nonzeros were once written densely,
+    shifting them up)."""
+    law = QuadraticSpring(k0=1000.0, c=4.0e6)
+    u, v = ca.SX.sym("u", 2), ca.SX.sym("v")
+    expr = ca.vertcat(ca.SX(1, 1), law.jet(CASADI, u)[0], ca.SX(1, 1), v * u[0], ca.SX(1, 1))
+    decided = decide_above(expr, u, ca.DM([5.0, 5.0]))
+    assert decided.sparsity() == expr.sparsity()
+    args = ([7.0, 60.0], 3.0)
+    np.testing.assert_array_equal(
+        ca.Function("f", [u, v], [decided])(*args), ca.Function("g", [u, v], [expr])(*args)
+    )
+
+
 def test_a_bound_below_the_branch_point_decides_nothing():
     law = QuadraticSpring(k0=1000.0, c=4.0e6)
     u = ca.SX.sym("u")
