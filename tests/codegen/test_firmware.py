@@ -114,7 +114,9 @@ def test_worst_stack_refuses_unbounded_stacks(tmp_path, nodes, message):
 )
 def test_readme_states_the_cortex_m7_footprint(tmp_path):
     """The README's footprint section is a fresh measurement of the package: the objects' bss is
-    the static workspace, which holds at least the CasADi work vector (8-byte doubles)."""
+    the static workspace, which holds at least the CasADi work vector (8-byte doubles). The
+    library functions it calls are libm's sqrt and log, and not exp (the quadratic law's branch
+    below f_min, decided away in every function), fmin or fmax (comparisons instead)."""
     pkg = generate(get_model("awiwi-index"), "realtime", tmp_path)
     measured = footprint(tmp_path, pkg.prefix)
     assert measured.markdown(pkg.prefix) in pkg.directory.joinpath("README.md").read_text()
@@ -125,4 +127,5 @@ def test_readme_states_the_cortex_m7_footprint(tmp_path):
     assert measured.workspace_bytes >= 8 * sz_w
     assert measured.linked.flash > objects["fd_casadi.c"].text
     assert 0 < measured.stack_bytes < 64 * 1024
-    assert "exp" in measured.stack_leaves
+    assert {"log", "sqrt"} <= set(measured.stack_leaves)
+    assert not {"exp", "fmin", "fmax"} & set(measured.stack_leaves)
