@@ -20,7 +20,7 @@ WRAPPED = Path(__file__).resolve().parents[2] / "examples" / "mjcf-wrapped-finge
 
 
 def same(a, b) -> bool:
-    return np.array_equal(np.ravel(a), np.ravel(b))
+    return np.array_equal(np.asarray(a).ravel(), np.asarray(b).ravel())
 
 
 @pytest.mark.parametrize(
@@ -36,7 +36,9 @@ def test_iteration_reads_the_geometry_from_the_data(model_name, solver):
     n, no_prev = model.n, np.zeros(model.m)
     req = random_requests(model, 1, seed=3, q_range=0.4)[0]
     assert req.q is not None  # a posture away from q_nominal
-    data = np.ravel(fns.setup(req.tau_des, np.ravel(req.K_des, order="F"), req.q, no_prev, 0)[0])
+    data = np.asarray(
+        fns.setup(req.tau_des, np.ravel(req.K_des, order="F"), req.q, no_prev, 0)[0]
+    ).ravel()
     moved = data.copy()
     moved[n + n * n : 2 * n + n * n] += 0.3  # [tau, vec K_des, q, ...]: q
     state, aug = fns.start(data, no_prev, 0, 0), fb.start(data)
