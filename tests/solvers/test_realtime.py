@@ -19,6 +19,7 @@ from forcedist.bench.config import load_config
 from forcedist.bench.suites import make_suite
 from forcedist.errors import UsageError
 from forcedist.exported.driver import KEEP_ABS, KEEP_REL
+from forcedist.exported.interior_point import SETTLE_STEP
 from forcedist.exported.sx import kernel_basis
 from forcedist.feasibility import closest_torque_forces, midrange_forces
 from forcedist.judging import judge
@@ -128,12 +129,14 @@ def test_no_further_start_when_the_stiffness_is_achieved(solver):
 def test_joining_starts_change_no_answer(solvers):
     """A further start stops once it comes within join_tol of a converged start (JOIN_FRAC):
     on seeded requests the answers are those of the same starts each run to convergence
-    (join_tol = 0; the same objective, forces within 1e-3 N where the minimum is a flat
-    valley), in fewer iterations on each request where further starts ran (the interior point;
-    where the first start's answer is certified none runs, and the counts are the single
-    start's) or never more and fewer in all (the active set: on one of the 12 no further start
-    comes near a converged one). Without the box search (``boxes`` 0), which certifies
-    these first answers on awiwi-index so that no further start runs."""
+    (join_tol = 0; the same objective, forces within SETTLE_STEP where the minimum is a flat
+    valley: a step that short ends a start, and two starts settle 7e-3 N apart on the thumb;
+    within 1e-3 N when only steps of 1e-4 N ended one), in fewer iterations on each request
+    where further starts ran (the interior point; where the first start's answer is certified
+    none runs, and the counts are the single start's) or never more and fewer in all (the
+    active set: on one of the 12 no further start comes near a converged one). Without the
+    box search (``boxes`` 0), which certifies these first answers on awiwi-index so that no
+    further start runs."""
     model, rt, _ = solvers
     rt = make_solver(rt.name, model, options={"boxes": 0})
     full = make_solver(rt.name, model, options={"boxes": 0})
@@ -148,7 +151,7 @@ def test_joining_starts_change_no_answer(solvers):
         ours, ref = rt.run(req), full.run(req)
         assert ours.status == ref.status == Status.SOLVED
         assert ours.metrics.objective == pytest.approx(ref.metrics.objective, rel=1e-9, abs=1e-12)
-        np.testing.assert_allclose(ours.f, ref.f, atol=1e-3)
+        np.testing.assert_allclose(ours.f, ref.f, atol=SETTLE_STEP)
         counts.append((ours.iterations, ref.iterations, single.run(req).iterations))
     assert all(a <= b for a, b, _ in counts)
     assert sum(a for a, _, _ in counts) < sum(b for _, b, _ in counts)
