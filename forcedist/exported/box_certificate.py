@@ -155,9 +155,9 @@ def active_multipliers(W: ca.SX | ca.DM, active: ca.SX, grad: ca.SX) -> ca.SX:
     lam on the active tendons, :func:`forcedist.kernel.certificate.multipliers` as an
     expression, solved as lam = -D W (W^T D W + RIDGE I)^-1 W^T grad (D = diag(active); the
     same as the m x m normal equations, an r x r system)."""
-    r = W.shape[1]
-    L = cholesky(W.T @ ca.diag(active) @ W + RIDGE * ca.SX.eye(r))
-    return -ca.diag(active) @ (W @ cholesky_solve(L, W.T @ grad))
+    frame = kernel_frame(W)  # W's products through its sparse frame
+    L = cholesky(frame.gram(active) + RIDGE * ca.SX.eye(W.shape[1]))
+    return -active * frame.g(cholesky_solve(L, frame.g_t(grad)))
 
 
 def search_laws(rd: RequestData) -> list[LawBounds] | None:
@@ -253,8 +253,9 @@ class BoxCertificate:
         active = (f <= model.f_min + ACTIVE_TOL) + (f >= model.f_max - ACTIVE_TOL)
         grad = Jf.T @ r0
         lam = active_multipliers(W, active, grad)
-        e = W.T @ (grad + lam)  # the stationarity residual in F
-        M = W.T @ Jf.T
+        frame = kernel_frame(W)  # W's products through its sparse frame
+        e = frame.g_t(grad + lam)  # the stationarity residual in F
+        M = frame.g_t(Jf.T)
         MMt = M @ M.T
         ridge = RIDGE * ca.trace(MMt) / W.shape[1]
         nu = r0 - M.T @ cholesky_solve(cholesky(MMt + ridge * ca.SX.eye(W.shape[1])), e)
@@ -313,7 +314,7 @@ class BoxCertificate:
         bound min over the box of sum_i q_i(f_i) + pi_i (f_i - f0_i), tendon by tendon, is
         valid for every v (weak duality); one minimum per tendon: of h_i + pi_i x where
         convex, else of h_i - s_i x (the line's e_i)."""
-        pi = G @ (G.T @ v) - v
+        pi = kernel_frame(G).project(v) - v
         least = self._minima(lo, hi, rho, ca.if_else(convex, beta + pi, beta - slope))
         c = slope + pi
         low = ca.if_else(convex, least, least + minimum(c * lo, c * hi))
@@ -342,14 +343,15 @@ class BoxCertificate:
         # min ||C nu - t|| over nu >= 0 on the active rows: C = G^T diag(sign), t = -G^T g; each
         # LS on the free rows F as nu_F = C_F^T (C_F C_F^T + ridge)^-1 t, an r x r system
         # (C_F C_F^T = G^T diag(F) G: sign^2 = 1)
-        r = G.shape[1]
-        C, t = G.T @ ca.diag(sign), -G.T @ g
+        # (C^T y = sign G y, C nu = G^T (sign nu): products with G through its sparse frame)
+        r, frame = G.shape[1], kernel_frame(G)
+        t = -frame.g_t(g)
         ridge = RIDGE * (1 + ca.sum1(mask))
         free, nu = mask, ca.SX.zeros(m)
         for _ in range(CORNER_ITER):
-            L = cholesky(G.T @ ca.diag(free) @ G + ridge * ca.SX.eye(r))
-            nu = free * (C.T @ cholesky_solve(L, t))
-            lam = C.T @ (C @ nu - t)  # the gradient of 0.5 ||C nu - t||^2
+            L = cholesky(frame.gram(free) + ridge * ca.SX.eye(r))
+            nu = free * sign * frame.g(cholesky_solve(L, t))
+            lam = sign * frame.g(frame.g_t(sign * nu) - t)  # the gradient of 0.5 ||C nu - t||^2
             free = mask * ca.if_else(free, nu > 0, lam < 0)
         lam = sign * maximum(nu, 0.0) * mask
         bound = self._dual(G, f0, lo, hi, rho, beta, convex, slope, g + lam)[0]

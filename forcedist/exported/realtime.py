@@ -130,6 +130,7 @@ from forcedist.exported.sx import (
     decide_above,
     function,
     in_box,
+    kernel_frame,
     maximum,
     vmin,
 )
@@ -444,7 +445,7 @@ def dual_bound(
     active = (f <= model.f_min + ACTIVE_TOL) + (f >= model.f_max - ACTIVE_TOL)
     lam = active_multipliers(W, active, grad)
     v = grad + lam
-    pi = W @ (W.T @ v) - v
+    pi = kernel_frame(W).project(v) - v  # W W^T v through W's sparse frame
     b = B.T @ nu + pi
     laws = [law_bounds(s) for s in model.springs]
     exact = piece_count(laws, model.f_min, model.f_max) <= MAX_PIECES

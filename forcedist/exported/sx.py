@@ -239,6 +239,27 @@ class KernelFrame:
         """The trace in the state's coordinates of H = B^T A B (a Hessian in y)."""
         return ca.trace(H) if self.metric is None else ca.sum1(ca.sum2(H * self.metric))
 
+    # G's own products through the sparse B (G = B from_x): the same values to rounding
+
+    def g_t(self, v: ca.SX) -> ca.SX:
+        """G^T v."""
+        u = self.B.T @ v
+        return u if self.from_x is None else self.from_x.T @ u
+
+    def g(self, x: ca.SX) -> ca.SX:
+        """G x."""
+        return self.B @ (x if self.from_x is None else self.from_x @ x)
+
+    def gram(self, d: ca.SX) -> ca.SX:
+        """G^T diag(d) G."""
+        H = self.B.T @ ca.diag(d) @ self.B
+        return H if self.from_x is None else self.from_x.T @ H @ self.from_x
+
+    def project(self, v: ca.SX) -> ca.SX:
+        """G G^T v, the projection onto the basis' span (B metric B^T v)."""
+        u = self.B.T @ v
+        return self.B @ (u if self.metric is None else self.metric @ u)
+
 
 #: entries of the reduced basis this close to an integer (relative to 1) are that integer
 SNAP_TOL = 64 * np.finfo(float).eps

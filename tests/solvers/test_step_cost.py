@@ -36,6 +36,24 @@ def test_the_index_finger_frame_is_sparse_and_spans_the_kernel():
     np.testing.assert_allclose(model.P(model.q_nominal).T @ B, 0.0, atol=1e-15)
 
 
+@pytest.mark.parametrize("model_name", ["awiwi-index", "awiwi-thumb"])
+def test_the_frame_gives_the_products_of_the_orthonormal_basis(model_name):
+    """G x, G^T v, G^T diag(d) G and G G^T v through the sparse frame equal the dense
+    products to rounding (the certificates' linear algebra uses them)."""
+    G = kernel_frame(ca.DM(get_model(model_name).torque_basis()[1]))
+    Gd = np.asarray(get_model(model_name).torque_basis()[1])
+    m, r = Gd.shape
+    rng = np.random.default_rng(5)
+    x, v, d = rng.normal(size=r), rng.normal(size=m), rng.uniform(0, 1, m)
+    for got, want in (
+        (G.g(ca.DM(x)), Gd @ x),
+        (G.g_t(ca.DM(v)), Gd.T @ v),
+        (G.gram(ca.DM(d)), Gd.T @ np.diag(d) @ Gd),
+        (G.project(ca.DM(v)), Gd @ (Gd.T @ v)),
+    ):
+        np.testing.assert_allclose(np.asarray(ca.DM(got)).reshape(np.shape(want)), want, atol=1e-13)
+
+
 def test_a_symbolic_basis_keeps_its_coordinates():
     G = ca.SX.sym("G", 8, 4)
     frame = kernel_frame(G)
