@@ -7,7 +7,7 @@ Lagrangian bound of :func:`.realtime.dual_bound`, the numeric one being
 
 min and max are comparisons (:mod:`.sx`, no libm calls), each ordered to give what libm's
 fmin and fmax give where a candidate is NaN (it is ignored); measured on awiwi-index, the
-feasible random requests' median went from 42,676 to 40,846 instructions per ``fd_solve``
+feasible random requests' median went from 42,676 to 40,694 instructions per ``fd_solve``
 (callgrind), for the same answers."""
 
 from __future__ import annotations

@@ -201,8 +201,8 @@ def function(
 def fixed(fn: ca.Function, name: str, **values: Sym) -> ca.Function:
     """``fn`` with the named inputs fixed to constants (numbers or DM), the others kept in
     order: CasADi folds the constants through ``fn``'s operations, so the generated C does
-    only what those values leave (the drivers' first-start functions,
-    :meth:`.driver.Exported._driver_functions`)."""
+    only what those values leave (the C driver's first-start functions,
+    :attr:`.driver.Exported.start_first` and :attr:`.driver.Exported.advance_first`)."""
     kept = [i for i in range(fn.n_in()) if fn.name_in(i) not in values]
     args = {fn.name_in(i): ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in kept}
     constants = {k: ca.SX(v * ca.DM.ones(fn.sparsity_in(k))) for k, v in values.items()}

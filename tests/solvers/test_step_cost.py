@@ -9,13 +9,17 @@ import numpy as np
 import pytest
 
 from forcedist.backend import CASADI
+from forcedist.bench.config import load_config
+from forcedist.bench.suites import make_suite
 from forcedist.exported import resolve_export
+from forcedist.exported.interior_point import SETTLE_STEP, STEP_TOL
 from forcedist.exported.realtime import METHODS as METHOD_CLASSES
 from forcedist.exported.realtime import RealtimeFunctions, stiffness_residual
 from forcedist.exported.request import RequestData
 from forcedist.exported.sx import at_least, decide_above, kernel_frame
 from forcedist.formulations import get_formulation
 from forcedist.models import get_model
+from forcedist.solve import make_solver
 from forcedist.springs import PiecewiseSpring, QuadraticSpring
 
 METHODS = ("realtime", "active-set")
@@ -161,3 +165,35 @@ def test_the_index_finger_step_evaluates_no_law_branch_below_f_min(method):
         model, get_formulation("7.6"), r.formulation_options, r.options, method=method
     ).step
     assert ca.OP_EXP not in {step.instruction_id(k) for k in range(step.n_instructions())}
+
+
+def test_a_step_within_settle_step_ends_the_start():
+    """On 60 warm awiwi-index trajectory ticks (the first start, from the previous answer)
+    a start ends by a call that only finds the convergence (flag 1) only after a step that
+    moved the forces by more than SETTLE_STEP; steps between STEP_TOL and SETTLE_STEP occur
+    and settle (flag 3: the next state is the answer)."""
+    model = get_model("awiwi-index")
+    cfg = load_config()
+    fns = make_solver("realtime", model).impl.functions
+    r = model.kernel_dim
+    ticks = make_suite("trajectory", model, cfg.suite("trajectory"), cfg.seed).cases[:60]
+    prev, settled_between = None, 0
+    for case in ticks:
+        req = case.request
+        q = model.q_nominal if req.q is None else req.q
+        fp, have = (np.zeros(model.m), 0.0) if prev is None else (prev, 1.0)
+        data = np.asarray(fns.setup(req.tau_des, np.ravel(req.K_des, order="F"), q, fp, have)[0])
+        state, moved = np.asarray(fns.start_first(data, fp, have)).ravel(), None
+        while True:
+            nxt, raw, _ = (np.asarray(a).ravel() for a in fns.step(state, data))
+            step = float(np.linalg.norm(nxt[:r] - state[:r]))
+            if raw[0] == 1:
+                assert moved is None or moved > SETTLE_STEP
+                break
+            if raw[0] == 3:
+                settled_between += STEP_TOL < step <= SETTLE_STEP
+                break
+            assert raw[0] == 0
+            state, moved = nxt, step
+        prev = fns.run(req.tau_des, req.K_des, q, prev).f
+    assert settled_between > 0
